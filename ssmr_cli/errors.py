@@ -1,0 +1,53 @@
+"""One exception tree for the whole package; only the CLI turns these into exit codes."""
+
+from __future__ import annotations
+
+
+class SsmrError(Exception):
+    """Base of every error ssmr raises on purpose."""
+
+    exit_code = 1
+
+
+class ConfigError(SsmrError, ValueError):
+    """A configuration file or option is wrong. The message names the file and the field."""
+
+    exit_code = 2
+
+
+class DataError(SsmrError, ValueError):
+    """A run folder, log or data file is missing, malformed or lacks required columns."""
+
+    exit_code = 3
+
+
+class LinkError(SsmrError, OSError):
+    """A link to a robot or sensor failed: handshake, lost link, closed port, sensor silence."""
+
+    exit_code = 4
+
+
+class HandshakeError(LinkError):
+    """The device did not answer the protocol handshake as expected."""
+
+
+class LinkLostError(LinkError):
+    """A link that was up stopped delivering valid packets (timeout, closed port, unplugged)."""
+
+    exit_code = 5
+
+
+class SensorTimeoutError(LinkLostError):
+    """A sensor (IMU or GPS) stayed silent for longer than its configured timeout."""
+
+
+class ModelError(SsmrError, ValueError):
+    """A checkpoint or estimator does not fit the data or robot it is asked to work with."""
+
+    exit_code = 6
+
+
+class RunInterrupted(SsmrError):
+    """The user interrupted a run (Ctrl-C); the robot was stopped and the log is complete."""
+
+    exit_code = 130
