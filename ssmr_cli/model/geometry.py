@@ -1,0 +1,52 @@
+"""Robot geometry profiles (wheel radius, track, ICR bounds)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class RobotProfile:
+    """Geometry of a skid-steer robot.
+
+    ``track_m`` is 2c in the paper (distance between left and right wheel contact lines);
+    ``x0_m`` is the longitudinal ICR offset used to turn a lateral velocity into a yaw rate
+    (labels, Eqs. 13-15, and compensation, Eq. 54) -- it must not be 0.
+    """
+
+    name: str
+    wheel_radius_m: float
+    track_m: float
+    x0_m: float
+    max_wheel_radps: float
+    #: distance from the reference point (COM) to the front axle, m (GPS antenna lever arm)
+    front_axle_m: float = 0.135
+
+    @property
+    def c_m(self) -> float:
+        """Half track c (paper, Fig. 1)."""
+        return self.track_m / 2.0
+
+
+#: Pioneer 3-AT: wheel radius 0.111 m and track 0.394 m from the manufacturer URDF; the ICR
+#: offset is the magnitude of Table 2's x0 bound (0.15 m); 1.2 m/s top speed -> wheel rad/s.
+PIONEER_3AT = RobotProfile(
+    name="pioneer-3at",
+    wheel_radius_m=0.111,
+    track_m=0.394,
+    x0_m=0.15,
+    max_wheel_radps=1.2 / 0.111,
+    front_axle_m=0.135,
+)
+
+#: Clearpath Warthog (../shared/data/drive-warthog-grass): radius 0.3 m, track 1.08 m.
+WARTHOG = RobotProfile(
+    name="warthog",
+    wheel_radius_m=0.3,
+    track_m=1.08,
+    x0_m=0.15,
+    max_wheel_radps=18.0 / 0.3,
+    front_axle_m=0.0,
+)
+
+PROFILES: dict[str, RobotProfile] = {p.name: p for p in (PIONEER_3AT, WARTHOG)}

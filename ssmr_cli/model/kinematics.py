@@ -1,0 +1,99 @@
+"""Vehicle-level kinematics of a skid-steer robot with slip and undesired skid (Eqs. 1, 9-22).
+
+Sign convention (a decision, the paper is inconsistent here): the nonholonomic constraint is
+``v_y + x0*omega = 0`` (Eq. 17, ``A(q) = [-sin th, cos th, x0]``, and Eq. 8, ``omega = -v_y/x0``).
+Eq. 14 as printed (``v_Iy - x0*omega_I = 0``) has the opposite sign, which would make Eq. 16
+read ``omega = -omega_I + ...``; we use ``v_Iy = -x0*omega_I``, which is the only sign that
+makes Eqs. 8, 13, 16, 17 and 18 agree. Then Eq. 16: ``omega = omega_I + sigma_v/x0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Below this no-slip speed (m/s) the slip ratio is undefined and reported as NaN.
+SLIP_MIN_SPEED_MPS = 0.02
+
+
+def no_slip_velocity(
+    wheel_l_radps: float, wheel_r_radps: float, wheel_radius_m: float, track_m: float
+) -> tuple[float, float]:
+    """No-slip body velocities from the wheel speeds: v_Ix (Eq. 11) and omega_I (Eq. 15)."""
+    v_ix = wheel_radius_m * (wheel_l_radps + wheel_r_radps) / 2.0
+    w_i = wheel_radius_m * (wheel_r_radps - wheel_l_radps) / track_m
+    return v_ix, w_i
+
+
+def wheel_speeds(
+    v_mps: float, w_radps: float, wheel_radius_m: float, track_m: float
+) -> tuple[float, float]:
+    """Wheel angular speeds for a no-slip body velocity (Eq. 9, first two rows; Eq. 20 with
+    s_L = s_R = 0). Returns (omega_L, omega_R) in rad/s."""
+    c = track_m / 2.0
+    return (v_mps - c * w_radps) / wheel_radius_m, (v_mps + c * w_radps) / wheel_radius_m
+
+
+def vehicle_slip(v_ix_mps: float, v_x_mps: float) -> float:
+    """Vehicle slip ratio s_v = (v_Ix - v_x) / v_Ix (Eq. 10); NaN when |v_Ix| is too small."""
+    if abs(v_ix_mps) < SLIP_MIN_SPEED_MPS:
+        return math.nan
+    return (v_ix_mps - v_x_mps) / v_ix_mps
+
+
+def undesired_skid(w_i_radps: float, v_y_mps: float, x0_m: float) -> float:
+    """Undesired skid sigma_v = v_Iy - v_y (Eq. 13) with v_Iy = -x0*omega_I (Eq. 14, sign as
+    decided in the module docstring). m/s."""
+    return -x0_m * w_i_radps - v_y_mps
+
+
+def slip_labels(
+    wheel_l_radps: FloatArray,
+    wheel_r_radps: FloatArray,
+    v_x_mps: FloatArray,
+    v_y_mps: FloatArray,
+    wheel_radius_m: float,
+    track_m: float,
+    x0_m: float,
+    min_speed_mps: float = SLIP_MIN_SPEED_MPS,
+) -> tuple[FloatArray, FloatArray]:
+    """Vectorised s_v (Eqs. 10-12) and sigma_v (Eqs. 13-15) from wheel speeds and body velocity.
+
+    s_v is NaN where the no-slip speed is below ``min_speed_mps`` (turning on the spot)."""
+    wl = np.asarray(wheel_l_radps, dtype=float)
+    wr = np.asarray(wheel_r_radps, dtype=float)
+    v_ix = wheel_radius_m * (wl + wr) / 2.0
+    w_i = wheel_radius_m * (wr - wl) / track_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_v = np.where(np.abs(v_ix) >= min_speed_mps, (v_ix - np.asarray(v_x_mps)) / v_ix, np.nan)
+    sigma_v = -x0_m * w_i - np.asarray(v_y_mps, dtype=float)
+    return s_v, sigma_v
+
+
+def body_velocity_with_slip(
+    v_ix_mps: float, w_i_radps: float, s_v: float, sigma_v_mps: float, x0_m: float
+) -> tuple[float, float]:
+    """(v_x, omega) = (xi, rho) of Eq. 16 from the no-slip velocities and the two slip terms."""
+    return v_ix_mps * (1.0 - s_v), w_i_radps + sigma_v_mps / x0_m
+
+
+def pose_rate(theta_rad: float, v_x_mps: float, w_radps: float, x0_m: float) -> tuple[float, float, float]:
+    """World-frame rate of the pose, Eq. 18: q_dot = R(q) mu."""
+    c, s = math.cos(theta_rad), math.sin(theta_rad)
+    return v_x_mps * c + x0_m * w_radps * s, v_x_mps * s - x0_m * w_radps * c, w_radps
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to (-pi, pi]."""
+    w = math.remainder(a, 2.0 * math.pi)
+    return math.pi if w == -math.pi else w
+
+
+def wrap_angles(a: FloatArray) -> FloatArray:
+    """Vectorised wrap to (-pi, pi]."""
+    w = np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(w <= -np.pi, np.pi, w)
