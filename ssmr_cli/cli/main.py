@@ -1,0 +1,36 @@
+"""The ``ssmr`` command: builds the typer app from one thin module per subcommand."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+app = typer.Typer(
+    name="ssmr",
+    help="Trajectory-tracking experiments for skid-steering mobile robots: drive SMC / SMC-SS on a "
+    "Pioneer 3-AT or its simulator, train slip/skid estimators, evaluate, test and plot.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+#: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
+COMMANDS: tuple[str, ...] = ("drive", "sim", "train", "evaluate", "stats", "plot")
+
+for _name in COMMANDS:
+    try:
+        _module = importlib.import_module(f"ssmr_cli.cli.{_name}")
+    except ModuleNotFoundError as exc:  # a subcommand whose module is not written yet
+        if exc.name != f"ssmr_cli.cli.{_name}":
+            raise
+        continue
+    _module.register(app)
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()
