@@ -1,4 +1,4 @@
-"""YAML loading into typed config models, with errors of the form ``path: dotted.field: message``."""
+"""YAML loading into typed config models; errors read ``path: dotted.field: message``."""
 
 from __future__ import annotations
 
@@ -57,7 +57,9 @@ def read_yaml(path: Path | str) -> dict[str, Any]:
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{p}: <root>: expected a mapping of keys to values, got {type(data).__name__}")
+        raise ConfigError(
+            f"{p}: <root>: expected a mapping of keys to values, got {type(data).__name__}"
+        )
     return data
 
 

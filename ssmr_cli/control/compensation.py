@@ -1,0 +1,45 @@
+"""SMC-SS: slip and undesired-skid compensation of the SMC output (Eqs. 53-54) and limits.
+
+Decision on Eq. 54's sign: the robot's yaw rate is omega = omega_I + sigma_v / x0 (Eq. 16, with
+the sign of Eq. 14 fixed as in ssmr_cli.model.kinematics). To obtain omega = omega_r the wheels
+must be commanded omega_I = omega_r - sigma_v / x0. Eq. 54 as printed (+) would double the
+disturbance instead of cancelling it. Eq. 53 inverts Eq. 12 as printed.
+
+Guards: s_v is clamped to [s_min, s_max] with s_max < 1 (so 1 / (1 - s_v) stays finite), and a
+non-finite estimate means no compensation for that step (reported as ``skipped``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class CompensationSettings:
+    x0_m: float = 0.15
+    s_v_min: float = -0.5
+    s_v_max: float = 0.8
+    sigma_max_mps: float = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class Compensated:
+    v_mps: float
+    w_radps: float
+    skipped: bool
+
+
+def compensate(
+    v_r_mps: float, w_r_radps: float, s_v: float, sigma_v_mps: float, cfg: CompensationSettings
+) -> Compensated:
+    """Eqs. 53-54 (with the sign of Eq. 54 decided in the module docstring)."""
+    if not (math.isfinite(s_v) and math.isfinite(sigma_v_mps)):
+        return Compensated(v_r_mps, w_r_radps, True)
+    s = min(max(s_v, cfg.s_v_min), cfg.s_v_max)
+    sig = min(max(sigma_v_mps, -cfg.sigma_max_mps), cfg.sigma_max_mps)
+    return Compensated(v_r_mps / (1.0 - s), w_r_radps - sig / cfg.x0_m, False)
+
+
+def clip(x: float, limit: float) -> float:
+    return limit if x > limit else (-limit if x < -limit else x)

@@ -1,0 +1,189 @@
+"""The sliding-mode trajectory tracker of Section IV (Eqs. 23-44), as a pure step function.
+
+Derivation decisions (the paper's equations are not fully consistent; each choice is tested
+in tests/control/test_smc.py):
+
+* Error dynamics (Eq. 26) and h1, h2 (Eqs. 33-34) are re-derived from Eqs. 18, 24 and 30 with
+  the controller's nominal ICR x0_hat (default 0, Sec. IV-C). The coefficient of w_r in
+  ds1/dt is eps2/c2 (Eq. 31); Eq. 46's 1/c1 is a typo.
+* Equivalent control (Eqs. 37-38). h2 is affine in d = x0_hat - eps1:
+  h2 = A + d (f_w + lambda2 w), so w_hat = -c2 h2 / d = -c2 (f_w + lambda2 w) - c2 A / d, singular
+  at d = 0 (eps1 = 0 for x0_hat = 0). Sec. IV-C's L'Hopital limit assumes A -> 0 with eps1, which
+  does not hold while eps2 or eps3 are non-zero, and on the trajectory itself 0/0 leaves w_r
+  undetermined by ds2/dt = 0 (the s2 manifold has no authority there). We blend with
+  rho = d^2 / (d^2 + delta^2):  w_hat = rho (-c2 h2 / d) + (1 - rho) w_traj, where
+  rho / d = d / (d^2 + delta^2) is bounded by 1 / (2 delta) and w_traj = c2 (dw_d - f_w(w_d) +
+  lambda3 (w_d - w)) is the equivalent control that keeps the robot on the desired trajectory
+  (w -> w_d). Far from the singularity (|d| >> delta) this is Eq. 37; at d = 0 it is finite and
+  smooth. (Eq. 57 as printed, f_w + lambda2 w, drops the factor -c2 and, used alone, makes w decay
+  to 0 at rate lambda2 whenever eps1 = 0: on the circle and at the bow's cusps the robot stops
+  turning.)
+  v_hat = c1 (h1 + eps2 w_r / c2) uses the final w_r, so the eps2 w_r / c2 coupling of Eq. 31
+  is cancelled with the nominal c; Eq. 42's explicit eps2 w_bar / c2 term is then not needed.
+* Switching terms (Eqs. 41-44) with sat(s/gamma). The magnitudes follow the robust-SMC rule
+  "uncertainty bound plus reaching margin": K_i = h_bar_i + k_i with h_bar_i >= 0 the bound of
+  |h_i(c) - h_i(c_nominal)| over the +/-25 % band (Eqs. 41-42 print -h_bar + k, which is
+  smaller than the uncertainty it has to dominate). The w-channel gain is divided by
+  |x0_min| + |eps1|: Table 2's x0_min = -0.15 m makes the printed x0_min - |eps1| negative and
+  never zero, so we use its magnitude and make the sign explicit. Sign: ds2/dt decreases with w
+  through -d w_r / c2 and through v_d cos(eps3) (w_d - w); near eps1 = 0 only the second acts,
+  and it flips sign when the robot reverses (the bow after each cusp). The correction is
+  therefore multiplied by a smooth sign of that authority, a / sqrt(a^2 + v_eps^2) with
+  a = v_d cos(eps3) - kappa d. Without this the bow diverges after the first cusp.
+  ds1/dt decreases with v_r, so v_bar = +c1_bar K1 sat(s1/gamma1).
+* Constants. Table 2's constants (``PAPER_GAINS``) do not converge at the Pioneer's 100 ms SIP
+  cycle: inside the s1 boundary layer the loop rate is (c1_bar/c1) k1 / gamma1 ~ 69 1/s, so one
+  cycle multiplies s1 by 1 - 6.9 (a sampled loop needs rate * dt < 2): s1 limit-cycles at the
+  0.5 m/s output limit and eps1 stays ~4 cm off on the straight line. The shipped constants
+  (``DEFAULT_GAINS``) widen the s1 boundary layer to gamma1 = 0.5 (rate * dt ~ 1.4) and raise
+  lambda1 to 4 so the residual s1 inside the wider layer maps to a smaller eps1 (= s1/lambda1).
+* Output limits |v_r| <= v_max, |w_r| <= w_max (Sec. VI).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
+
+
+@dataclass(frozen=True, slots=True)
+class SmcGains:
+    """Controller constants (Table 2, with x0 in metres: the table's "cm" is a typo)."""
+
+    lambda1: float = 4.0
+    lambda2: float = 1.2
+    k1: float = 5.5
+    k2: float = 2.5
+    gamma1: float = 0.5
+    gamma2: float = 0.1
+    x0_min_m: float = -0.15
+    x0_max_m: float = 0.15
+    x0_hat_m: float = 0.0
+    #: regularisation width of the equivalent control near x0_hat - eps1 = 0, m
+    delta_m: float = 0.05
+    #: relative uncertainty band of c1..c6 used for the switching-gain bounds
+    band: float = 0.25
+    lambda3: float = 1.0
+    v_eps_mps: float = 0.05
+    authority_mps_per_m: float = 0.0
+    v_max_mps: float = 0.5
+    w_max_radps: float = 0.3
+
+
+@dataclass(frozen=True, slots=True)
+class SmcOutput:
+    v_r_mps: float
+    w_r_radps: float
+    eps1_m: float
+    eps2_m: float
+    eps3_rad: float
+    s1: float
+    s2: float
+
+
+def _sat(x: float) -> float:
+    return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+
+
+def _clip(x: float, lim: float) -> float:
+    return lim if x > lim else (-lim if x < -lim else x)
+
+
+def smc_step(
+    x_m: float,
+    y_m: float,
+    theta_rad: float,
+    v_mps: float,
+    w_radps: float,
+    x_d: float,
+    y_d: float,
+    theta_d: float,
+    v_d: float,
+    w_d: float,
+    dv_d: float,
+    dw_d: float,
+    gains: SmcGains,
+    params: DynamicParams = NOMINAL,
+) -> SmcOutput:
+    """One SMC step: pose (x, y, theta) and measured body velocity (v, w) of the robot, the
+    reference point and its derivatives -> commanded (v_r, w_r). Pure; SI units."""
+    g = gains
+    p = params
+    cth, sth = math.cos(theta_rad), math.sin(theta_rad)
+    ex, ey = x_d - x_m, y_d - y_m
+    e3 = math.remainder(theta_d - theta_rad, 2.0 * math.pi)
+    # Eq. 24
+    e1 = cth * ex + sth * ey
+    e2 = -sth * ex + cth * ey
+    c3, s3 = math.cos(e3), math.sin(e3)
+    x0 = g.x0_hat_m
+    d = x0 - e1
+    # Eq. 26
+    de1 = w_radps * e2 + v_d * c3 + w_d * x0 * s3 - v_mps
+    de2 = d * w_radps + v_d * s3 - w_d * x0 * c3
+    # Eq. 27
+    s1 = g.lambda1 * e1 + de1
+    s2 = g.lambda2 * e2 + de2
+    # Eq. 30 drift with the nominal parameters
+    f_v = (p.c3 / p.c1) * w_radps * w_radps - (p.c4 / p.c1) * v_mps
+    f_w = -(p.c5 / p.c2) * v_mps * w_radps - (p.c6 / p.c2) * w_radps
+    dw_err = w_d - w_radps
+    # Eq. 33 (h1) and Eq. 34 split as h2 = a2 + d (f_w + lambda2 w)
+    common1 = v_d * (-dw_err * s3 + g.lambda1 * c3) + dv_d * c3 + dw_d * x0 * s3
+    common1 += w_d * (x0 * dw_err * c3 + g.lambda1 * x0 * s3)
+    h1 = (
+        f_w * e2
+        + w_radps * (-w_radps * e1 + v_d * s3 - w_d * x0 * c3 + w_radps * x0 + g.lambda1 * e2)
+        - g.lambda1 * v_mps
+        - f_v
+        + common1
+    )
+    a2 = (
+        -w_radps * de1
+        + dv_d * s3
+        + dw_err * v_d * c3
+        - dw_d * x0 * c3
+        + dw_err * w_d * x0 * s3
+        + g.lambda2 * (v_d * s3 - w_d * x0 * c3)
+    )
+    # Eq. 37 with the singularity removed (module docstring): rho -> 0 where the s2 manifold
+    # loses its direct authority (d -> 0); there the equivalent control is the one that keeps
+    # the robot on the desired trajectory (w = w_d), c2 (dw_d - f_w(w_d)).
+    dd = d * d
+    rho = dd / (dd + g.delta_m * g.delta_m)
+    inv_d = d / (dd + g.delta_m * g.delta_m)
+    f_wd = -(p.c5 / p.c2) * v_d * w_d - (p.c6 / p.c2) * w_d
+    w_hat = rho * -p.c2 * (f_w + g.lambda2 * w_radps) - p.c2 * a2 * inv_d
+    w_hat += (1.0 - rho) * p.c2 * (dw_d - f_wd + g.lambda3 * dw_err)
+    # Uncertainty bounds of h1, h2 over the band: only the Eq. 30 drift terms depend on c.
+    b = g.band
+    r_lo, r_hi = (1 - b) / (1 + b), (1 + b) / (1 - b)
+    span = r_hi - r_lo
+    fv_bar = 0.5 * span * (abs(p.c3 / p.c1) * w_radps * w_radps + abs(p.c4 / p.c1 * v_mps))
+    fw_bar = 0.5 * span * (abs(p.c5 / p.c2 * v_mps * w_radps) + abs(p.c6 / p.c2 * w_radps))
+    h1_bar = fw_bar * abs(e2) + fv_bar
+    h2_bar = fw_bar * abs(d)
+    c1_bar = p.c1 * (1 + b)
+    c2_bar = p.c2 * (1 + b)
+    # Eq. 43; the direction of the correction follows the sign of the authority of w on s2:
+    # -d/c2 directly and v_d cos(eps3) through the heading (reversing flips it).
+    auth = v_d * c3 - d * g.authority_mps_per_m
+    direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
+    w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
+    w_r = _clip(w_hat + w_bar, g.w_max_radps)
+    # Eq. 38 with the final w_r, and Eq. 44
+    v_hat = p.c1 * (h1 + e2 * w_r / p.c2)
+    v_bar = c1_bar * (h1_bar + g.k1) * _sat(s1 / g.gamma1)
+    v_r = _clip(v_hat + v_bar, g.v_max_mps)
+    return SmcOutput(v_r, w_r, e1, e2, e3, s1, s2)
+
+
+#: The shipped constants: converge to < 1 cm on every manoeuvre at the 100 ms cycle (module doc).
+DEFAULT_GAINS = SmcGains()
+
+#: Table 2 of the paper, exactly (x0 bounds in metres). Kept as the named alternative "paper".
+PAPER_GAINS = SmcGains(lambda1=1.5, gamma1=0.1)
+
+GAIN_SETS: dict[str, SmcGains] = {"ssmr": DEFAULT_GAINS, "paper": PAPER_GAINS}

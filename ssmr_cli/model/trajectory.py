@@ -1,0 +1,140 @@
+"""Desired trajectories: the ideal (no-slip) virtual robot of Eq. 18 driven by v_d(t), w_d(t).
+
+The virtual robot uses x0 = 0 (a unicycle, the controller's nominal x0_hat, Sec. IV-C), so
+Eq. 18 reduces to x' = v cos th, y' = v sin th, th' = w. Constant-velocity manoeuvres are
+integrated in closed form; for time-varying ones theta_d(t) is analytic and x_d, y_d are
+integrated by composite Simpson on a 1 ms grid, then interpolated (cubic Hermite) with the
+analytic velocities.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.integrate import cumulative_simpson
+
+ManoeuvreKind = Literal["straight", "circular", "bow"]
+
+
+@dataclass(frozen=True, slots=True)
+class ReferencePoint:
+    """Desired pose, velocities and their derivatives at one instant (SI units)."""
+
+    x_m: float
+    y_m: float
+    theta_rad: float
+    v_mps: float
+    w_radps: float
+    dv_mps2: float
+    dw_radps2: float
+
+
+@dataclass(frozen=True, slots=True)
+class Manoeuvre:
+    """v_d(t) = v0 + va sin(f t), w_d(t) = w0 + wa cos(f t): covers the paper's three
+    manoeuvres (straight: v0=0.3; circular: v0=0.2, w0=0.2; bow: va=0.2, wa=0.2, f=0.1)."""
+
+    kind: ManoeuvreKind
+    v0_mps: float = 0.0
+    w0_radps: float = 0.0
+    va_mps: float = 0.0
+    wa_radps: float = 0.0
+    freq_radps: float = 0.0
+
+    def velocity(self, t: float) -> tuple[float, float, float, float]:
+        """(v_d, w_d, dv_d/dt, dw_d/dt) at time t."""
+        f = self.freq_radps
+        s, c = math.sin(f * t), math.cos(f * t)
+        return (
+            self.v0_mps + self.va_mps * s,
+            self.w0_radps + self.wa_radps * c,
+            self.va_mps * f * c,
+            -self.wa_radps * f * s,
+        )
+
+    @property
+    def constant(self) -> bool:
+        return self.freq_radps == 0.0 or (self.va_mps == 0.0 and self.wa_radps == 0.0)
+
+
+class DesiredTrajectory:
+    """The virtual robot's trajectory from an initial pose, sampled at any t in [0, duration]."""
+
+    def __init__(
+        self,
+        manoeuvre: Manoeuvre,
+        duration_s: float,
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        step_s: float = 1e-3,
+    ) -> None:
+        self.manoeuvre = manoeuvre
+        self.duration_s = float(duration_s)
+        self.start = start
+        self._step = step_s
+        self._table: np.ndarray | None = None
+        if not manoeuvre.constant:
+            self._table = self._integrate()
+
+    def _integrate(self) -> np.ndarray:
+        # theta(t) is analytic for this family; x, y are integrals of v(t) cos/sin theta(t),
+        # done by composite Simpson on a 1 ms grid (error O(h^4), far below a micrometre).
+        h = self._step
+        n = math.ceil(self.duration_s / h) + 2
+        t = np.arange(n) * h
+        m = self.manoeuvre
+        th = self._theta(t)
+        v = m.v0_mps + m.va_mps * np.sin(m.freq_radps * t)
+        out = np.empty((n, 3))
+        out[:, 0] = self.start[0] + cumulative_simpson(v * np.cos(th), dx=h, initial=0.0)
+        out[:, 1] = self.start[1] + cumulative_simpson(v * np.sin(th), dx=h, initial=0.0)
+        out[:, 2] = th
+        return out
+
+    def _theta(self, t: np.ndarray | float) -> np.ndarray | float:
+        m = self.manoeuvre
+        th0 = self.start[2]
+        if m.freq_radps == 0.0:
+            return th0 + (m.w0_radps + m.wa_radps) * t
+        return th0 + m.w0_radps * t + m.wa_radps / m.freq_radps * np.sin(m.freq_radps * t)
+
+    def at(self, t: float) -> ReferencePoint:
+        v, w, dv, dw = self.manoeuvre.velocity(t)
+        x0, y0, th0 = self.start
+        if self._table is None:
+            th = th0 + w * t
+            if abs(w) < 1e-12:
+                x, y = x0 + v * t * math.cos(th0), y0 + v * t * math.sin(th0)
+            else:
+                x = x0 + v / w * (math.sin(th) - math.sin(th0))
+                y = y0 - v / w * (math.cos(th) - math.cos(th0))
+        else:
+            # Cubic Hermite interpolation between grid nodes with the analytic derivatives.
+            h = self._step
+            tab = self._table
+            i = min(max(int(t / h), 0), len(tab) - 2)
+            tau = (t - i * h) / h
+            ta, tb = i * h, (i + 1) * h
+            va = self.manoeuvre.velocity(ta)[0]
+            vb = self.manoeuvre.velocity(tb)[0]
+            tha, thb = float(tab[i, 2]), float(tab[i + 1, 2])
+            h00 = 2 * tau**3 - 3 * tau**2 + 1
+            h10 = (tau**3 - 2 * tau**2 + tau) * h
+            h01 = -2 * tau**3 + 3 * tau**2
+            h11 = (tau**3 - tau**2) * h
+            x = (
+                h00 * float(tab[i, 0])
+                + h10 * va * math.cos(tha)
+                + h01 * float(tab[i + 1, 0])
+                + h11 * vb * math.cos(thb)
+            )
+            y = (
+                h00 * float(tab[i, 1])
+                + h10 * va * math.sin(tha)
+                + h01 * float(tab[i + 1, 1])
+                + h11 * vb * math.sin(thb)
+            )
+            th = float(self._theta(t))
+        return ReferencePoint(x, y, th, v, w, dv, dw)
