@@ -15,6 +15,19 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", help="Print the version and exit."),
+) -> None:
+    """ssmr: SMC / SMC-SS trajectory tracking for skid-steering robots."""
+    if version:
+        from ssmr_cli import __version__
+
+        typer.echo(__version__)
+        raise typer.Exit()
+
+
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
 COMMANDS: tuple[str, ...] = ("drive", "sim", "train", "evaluate", "stats", "plot")
 

@@ -53,7 +53,7 @@ class SmcGains:
     """Controller constants (Table 2, with x0 in metres: the table's "cm" is a typo)."""
 
     lambda1: float = 4.0
-    lambda2: float = 1.2
+    lambda2: float = 2.0
     k1: float = 5.5
     k2: float = 2.5
     gamma1: float = 0.5
@@ -67,7 +67,10 @@ class SmcGains:
     band: float = 0.25
     lambda3: float = 1.0
     v_eps_mps: float = 0.05
-    authority_mps_per_m: float = 0.0
+    #: weight (1/s) of the direct authority -(x0_robot - eps1) w in the sign of the s2 correction
+    authority_per_s: float = 2.0
+    #: the robot's expected ICR offset of its reference point (profile), for that sign only
+    x0_robot_m: float = -0.135
     v_max_mps: float = 0.5
     w_max_radps: float = 0.3
 
@@ -106,6 +109,7 @@ def smc_step(
     dw_d: float,
     gains: SmcGains,
     params: DynamicParams = NOMINAL,
+    vy_mps: float | None = None,
 ) -> SmcOutput:
     """One SMC step: pose (x, y, theta) and measured body velocity (v, w) of the robot, the
     reference point and its derivatives -> commanded (v_r, w_r). Pure; SI units."""
@@ -120,9 +124,11 @@ def smc_step(
     c3, s3 = math.cos(e3), math.sin(e3)
     x0 = g.x0_hat_m
     d = x0 - e1
-    # Eq. 26
+    # Eq. 26; with a measured lateral velocity, Eq. 25 with it (= Eq. 26 with the robot's
+    # actual x0 = -v_y / w in place of the nominal x0_hat).
+    vy = -x0 * w_radps if vy_mps is None else vy_mps
     de1 = w_radps * e2 + v_d * c3 + w_d * x0 * s3 - v_mps
-    de2 = d * w_radps + v_d * s3 - w_d * x0 * c3
+    de2 = -e1 * w_radps - vy + v_d * s3 - w_d * x0 * c3
     # Eq. 27
     s1 = g.lambda1 * e1 + de1
     s2 = g.lambda2 * e2 + de2
@@ -169,7 +175,7 @@ def smc_step(
     c2_bar = p.c2 * (1 + b)
     # Eq. 43; the direction of the correction follows the sign of the authority of w on s2:
     # -d/c2 directly and v_d cos(eps3) through the heading (reversing flips it).
-    auth = v_d * c3 - d * g.authority_mps_per_m
+    auth = v_d * c3 - (g.x0_robot_m - e1) * g.authority_per_s
     direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
     w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
     w_r = _clip(w_hat + w_bar, g.w_max_radps)
@@ -184,6 +190,6 @@ def smc_step(
 DEFAULT_GAINS = SmcGains()
 
 #: Table 2 of the paper, exactly (x0 bounds in metres). Kept as the named alternative "paper".
-PAPER_GAINS = SmcGains(lambda1=1.5, gamma1=0.1)
+PAPER_GAINS = SmcGains(lambda1=1.5, lambda2=1.2, gamma1=0.1)
 
 GAIN_SETS: dict[str, SmcGains] = {"ssmr": DEFAULT_GAINS, "paper": PAPER_GAINS}

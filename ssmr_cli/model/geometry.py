@@ -19,8 +19,8 @@ class RobotProfile:
     track_m: float
     x0_m: float
     max_wheel_radps: float
-    #: distance from the reference point (COM) to the front axle, m (GPS antenna lever arm)
-    front_axle_m: float = 0.135
+    #: GPS antenna position ahead of the tracked reference point, m (lever arm)
+    gps_lever_m: float = 0.0
 
     @property
     def c_m(self) -> float:
@@ -28,15 +28,18 @@ class RobotProfile:
         return self.track_m / 2.0
 
 
-#: Pioneer 3-AT: wheel radius 0.111 m and track 0.394 m from the manufacturer URDF; the ICR
-#: offset is the magnitude of Table 2's x0 bound (0.15 m); 1.2 m/s top speed -> wheel rad/s.
+#: Pioneer 3-AT: wheel radius 0.111 m and track 0.394 m from the manufacturer URDF; 1.2 m/s top
+#: speed -> wheel rad/s. The tracked reference point is the middle of the front axle, where the
+#: paper's GPS antenna and IMU sit (Sec. V); a skid-steer turns about a point near its geometric
+#: centre, 0.135 m behind the front axle (URDF axles at +0.135 / -0.134 m), so the ICR offset of
+#: the reference point is x0 = -0.135 m (inside Table 2's [-0.15, 0.15] m band).
 PIONEER_3AT = RobotProfile(
     name="pioneer-3at",
     wheel_radius_m=0.111,
     track_m=0.394,
-    x0_m=0.15,
+    x0_m=-0.135,
     max_wheel_radps=1.2 / 0.111,
-    front_axle_m=0.135,
+    gps_lever_m=0.0,
 )
 
 #: Clearpath Warthog (../shared/data/drive-warthog-grass): radius 0.3 m, track 1.08 m.
@@ -44,9 +47,9 @@ WARTHOG = RobotProfile(
     name="warthog",
     wheel_radius_m=0.3,
     track_m=1.08,
-    x0_m=0.15,
+    x0_m=-0.15,
     max_wheel_radps=18.0 / 0.3,
-    front_axle_m=0.0,
+    gps_lever_m=0.0,
 )
 
 PROFILES: dict[str, RobotProfile] = {p.name: p for p in (PIONEER_3AT, WARTHOG)}

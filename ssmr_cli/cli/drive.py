@@ -1,0 +1,100 @@
+"""``ssmr drive CONFIG.yaml``: drive one trajectory with SMC or SMC-SS and log it."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+
+EXAMPLE = """
+Examples:
+
+  ssmr drive trajectories/circular.yaml
+
+  ssmr drive trajectories/bow.yaml --controller smc-ss --estimator oracle \\
+      --robot 'sim://grass?seed=3' --trial 2
+
+  ssmr drive trajectories/straight.yaml --robot /dev/ttyUSB0 --pose-source fusion
+"""
+
+
+def drive_command(
+    config: Annotated[Path, typer.Argument(help="Drive config (YAML), e.g. trajectories/bow.yaml")],
+    controller: Annotated[
+        str | None, typer.Option("--controller", "-c", help="smc | smc-ss (overrides the file)")
+    ] = None,
+    robot: Annotated[
+        str | None,
+        typer.Option("--robot", "-r", help="Robot URL: sim://TERRAIN?seed=N, /dev/ttyUSB0, ..."),
+    ] = None,
+    estimator: Annotated[
+        str | None, typer.Option("--estimator", help="SMC-SS estimates: learned | oracle")
+    ] = None,
+    pose_source: Annotated[
+        str | None, typer.Option("--pose-source", help="truth | fusion | odometry")
+    ] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Simulator seed")] = None,
+    trial: Annotated[int | None, typer.Option("--trial", help="Trial number")] = None,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Folder for run folders (default runs/)")
+    ] = None,
+    name: Annotated[str | None, typer.Option("--name", help="Run folder name")] = None,
+    realtime: Annotated[
+        bool, typer.Option("--realtime", help="Pace the simulator at wall-clock time")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
+) -> None:
+    """Drive a trajectory with SMC or SMC-SS and write runs/<name>/log.csv + run.yaml."""
+    with cli_errors():
+        overrides: dict[str, Any] = {
+            "controller.kind": controller,
+            "controller.estimator.kind": estimator,
+            "robot.url": robot,
+            "robot.pose_source": pose_source,
+            "seed": seed,
+            "trial": trial,
+            "output_dir": str(output) if output is not None else None,
+            "name": name,
+            "realtime": True if realtime else None,
+        }
+        cfg = load_config(config, DriveConfig, overrides)
+        from ssmr_cli.drive.loop import drive
+
+        if quiet:
+            result = drive(cfg)
+        else:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            with Progress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                TextColumn("t = {task.completed:6.1f} / {task.total:.0f} s"),
+                TextColumn("dis = {task.fields[dis]:6.2f} cm"),
+                TimeElapsedColumn(),
+                transient=False,
+            ) as bar:
+                task = bar.add_task(
+                    f"{cfg.manoeuvre.kind} {cfg.controller.kind}",
+                    total=cfg.manoeuvre.duration_s,
+                    dis=0.0,
+                )
+
+                def progress(t: float, total: float, dis: float) -> None:
+                    bar.update(task, completed=t, dis=100.0 * dis)
+
+                result = drive(cfg, progress)
+                bar.update(task, completed=min(cfg.manoeuvre.duration_s, bar.tasks[0].completed))
+        print(f"run: {result.path} ({result.rows} rows, {result.ended})")
+        if result.exit_code != 0:
+            print(f"error: {result.message}", file=sys.stderr)
+            raise typer.Exit(code=result.exit_code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("drive", help=(drive_command.__doc__ or "") + "\n\n" + EXAMPLE)(drive_command)

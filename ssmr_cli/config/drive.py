@@ -1,0 +1,167 @@
+"""The ``ssmr drive`` configuration (YAML), as typed models that reject unknown keys."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.control.compensation import CompensationSettings
+from ssmr_cli.control.smc import GAIN_SETS, SmcGains
+from ssmr_cli.model.geometry import PROFILES
+from ssmr_cli.model.trajectory import Manoeuvre
+
+
+class ManoeuvreConfig(StrictModel):
+    """v_d(t) = v0 + va sin(f t), w_d(t) = w0 + wa cos(f t) (the paper's three manoeuvres)."""
+
+    kind: Literal["straight", "circular", "bow"]
+    duration_s: float = Field(gt=0, le=3600)
+    v0_mps: float = Field(0.0, ge=-1.2, le=1.2)
+    w0_radps: float = Field(0.0, ge=-2.0, le=2.0)
+    va_mps: float = Field(0.0, ge=0.0, le=1.2)
+    wa_radps: float = Field(0.0, ge=0.0, le=2.0)
+    freq_radps: float = Field(0.0, ge=0.0, le=10.0)
+
+    def build(self) -> Manoeuvre:
+        return Manoeuvre(
+            self.kind, self.v0_mps, self.w0_radps, self.va_mps, self.wa_radps, self.freq_radps
+        )
+
+
+class InitialError(StrictModel):
+    """Initial tracking error e = q_d - q at t = 0 (Eq. 60): the robot starts at the origin."""
+
+    e_x_m: float = Field(0.3, ge=-10, le=10)
+    e_y_m: float = Field(0.1, ge=-10, le=10)
+    e_theta_rad: float = Field(0.0, ge=-3.1416, le=3.1416)
+
+
+class GainsConfig(StrictModel):
+    """Controller constants: a named set (``ssmr``: converges at 100 ms; ``paper``: Table 2)
+    with optional per-constant overrides."""
+
+    preset: Literal["ssmr", "paper"] = "ssmr"
+    lambda1: float | None = Field(None, gt=0)
+    lambda2: float | None = Field(None, gt=0)
+    k1: float | None = Field(None, gt=0)
+    k2: float | None = Field(None, gt=0)
+    gamma1: float | None = Field(None, gt=0)
+    gamma2: float | None = Field(None, gt=0)
+    x0_min_m: float | None = Field(None, ge=-1, le=1)
+    x0_max_m: float | None = Field(None, ge=-1, le=1)
+    delta_m: float | None = Field(None, gt=0, le=1)
+    band: float | None = Field(None, ge=0, lt=1)
+
+    def build(self, v_max_mps: float, w_max_radps: float, x0_robot_m: float) -> SmcGains:
+        base = GAIN_SETS[self.preset]
+        over = {k: v for k, v in self.model_dump(exclude={"preset"}).items() if v is not None}
+        xmin = over.get("x0_min_m", base.x0_min_m)
+        xmax = over.get("x0_max_m", base.x0_max_m)
+        over["x0_hat_m"] = 0.5 * (xmin + xmax)  # Eq. 39
+        over["x0_robot_m"] = x0_robot_m
+        from dataclasses import replace
+
+        return replace(base, v_max_mps=v_max_mps, w_max_radps=w_max_radps, **over)
+
+    @model_validator(mode="after")
+    def _bounds(self) -> GainsConfig:
+        base = GAIN_SETS[self.preset]
+        lo = self.x0_min_m if self.x0_min_m is not None else base.x0_min_m
+        hi = self.x0_max_m if self.x0_max_m is not None else base.x0_max_m
+        if lo > hi:
+            raise ValueError(f"x0_min_m ({lo}) must not exceed x0_max_m ({hi})")
+        return self
+
+
+class LimitsConfig(StrictModel):
+    """|v_r| <= v_max, |w_r| <= w_max (Sec. VI) on the SMC output; the command sent after
+    compensation is limited by the command limits (defaults: the same values)."""
+
+    v_max_mps: float = Field(0.5, gt=0, le=1.2)
+    w_max_radps: float = Field(0.3, gt=0, le=5.2)
+    v_cmd_max_mps: float | None = Field(None, gt=0, le=1.2)
+    w_cmd_max_radps: float | None = Field(None, gt=0, le=5.2)
+
+
+class CompensationConfig(StrictModel):
+    x0_m: float | None = Field(None, description="ICR offset for Eq. 54; default: the profile's")
+    s_v_min: float = Field(-0.5, ge=-1.0, le=0.0)
+    s_v_max: float = Field(0.8, ge=0.0, lt=1.0)
+    sigma_max_mps: float = Field(0.2, gt=0, le=1.0)
+
+    @field_validator("x0_m")
+    @classmethod
+    def _nonzero(cls, v: float | None) -> float | None:
+        if v is not None and abs(v) < 1e-3:
+            raise ValueError("must be non-zero (Eq. 54 divides by x0)")
+        return v
+
+    def build(self, default_x0_m: float) -> CompensationSettings:
+        return CompensationSettings(
+            self.x0_m if self.x0_m is not None else default_x0_m,
+            self.s_v_min,
+            self.s_v_max,
+            self.sigma_max_mps,
+        )
+
+
+class EstimatorConfig(StrictModel):
+    """Where SMC-SS gets s_v and sigma_v: the simulator's truth (``oracle``) or the learned
+    models (``learned``, with a checkpoint; default: the one shipped for the simulated
+    Pioneer on grass)."""
+
+    kind: Literal["oracle", "learned"] = "learned"
+    checkpoint: str | None = None
+
+
+class ControllerConfig(StrictModel):
+    kind: Literal["smc", "smc-ss"] = "smc"
+    gains: GainsConfig = GainsConfig()
+    limits: LimitsConfig = LimitsConfig()
+    compensation: CompensationConfig = CompensationConfig()
+    estimator: EstimatorConfig = EstimatorConfig()
+
+
+class LinkConfig(StrictModel):
+    url: str
+    baudrate: int = Field(115200, gt=0)
+    timeout_s: float = Field(0.5, gt=0, le=30)
+
+
+class RobotConfig(StrictModel):
+    """``url``: ``sim://TERRAIN?seed=N`` (built-in simulator) or a serial/TCP port of a robot."""
+
+    url: str = "sim://grass"
+    baudrate: int = Field(9600, gt=0)
+    profile: str = "pioneer-3at"
+    pose_source: Literal["truth", "fusion", "odometry"] = "truth"
+    imu: LinkConfig | None = None
+    gps: LinkConfig | None = None
+
+    @field_validator("profile")
+    @classmethod
+    def _profile(cls, v: str) -> str:
+        if v not in PROFILES:
+            raise ValueError(f"unknown robot profile {v!r}; expected one of {sorted(PROFILES)}")
+        return v
+
+    @field_validator("url")
+    @classmethod
+    def _url(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("must not be empty")
+        return v
+
+
+class DriveConfig(StrictModel):
+    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$")
+    manoeuvre: ManoeuvreConfig
+    initial_error: InitialError = InitialError()
+    controller: ControllerConfig = ControllerConfig()
+    robot: RobotConfig = RobotConfig()
+    trial: int = Field(1, ge=1)
+    seed: int = Field(0, ge=0)
+    output_dir: str = "runs"
+    realtime: bool = False

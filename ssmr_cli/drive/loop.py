@@ -1,0 +1,212 @@
+"""The drive loop: each robot cycle read -> pose -> reference -> SMC -> (SMC-SS) estimates ->
+compensation and limits -> command -> one log row. It knows nothing about where the bytes come
+from (ssmr_cli.robot) and the simulator knows nothing about the controller.
+
+Every exit path (completion, Ctrl-C, a lost link, any exception) commands the robot to stop,
+closes it, and leaves a complete, parseable log plus a run.yaml saying how the run ended.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ssmr_cli import __version__
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.control.compensation import clip, compensate
+from ssmr_cli.control.smc import smc_step
+from ssmr_cli.drive.pose import make_pose_source
+from ssmr_cli.errors import LinkLostError, SsmrError
+from ssmr_cli.estimation.base import SlipSkidEstimator
+from ssmr_cli.model.dynamics import NOMINAL
+from ssmr_cli.model.geometry import PROFILES
+from ssmr_cli.model.kinematics import slip_labels
+from ssmr_cli.model.trajectory import DesiredTrajectory
+from ssmr_cli.robot.base import Robot
+from ssmr_cli.robot.factory import open_robot
+from ssmr_cli.runs.schema import log_columns
+from ssmr_cli.runs.writer import RunWriter, create_run_dir
+
+#: progress callback: (t_s, duration_s, dis_m)
+Progress = Callable[[float, float, float], None]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    path: Path
+    ended: str
+    exit_code: int
+    message: str
+    rows: int
+
+
+def run_name(cfg: DriveConfig, terrain: str, seed: int) -> str:
+    if cfg.name:
+        return cfg.name
+    from datetime import datetime
+
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    c = cfg.controller
+    est = "" if c.kind == "smc" else f"-{c.estimator.kind}"
+    return f"{cfg.manoeuvre.kind}-{c.kind}{est}-{terrain}-s{seed}-t{cfg.trial}-{stamp}"
+
+
+def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
+    c = cfg.controller
+    if c.kind == "smc":
+        return None
+    if c.estimator.kind == "oracle":
+        from ssmr_cli.estimation.oracle import OracleEstimator
+
+        return OracleEstimator(robot)
+    from ssmr_cli.estimation.online import load_learned_estimator
+
+    return load_learned_estimator(c.estimator.checkpoint, robot.profile)
+
+
+def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
+    """Run one drive; returns where the run folder is and how it ended."""
+    profile = PROFILES[cfg.robot.profile]
+    gains = cfg.controller.gains.build(
+        cfg.controller.limits.v_max_mps, cfg.controller.limits.w_max_radps, profile.x0_m
+    )
+    lim = cfg.controller.limits
+    v_cmd_max = lim.v_cmd_max_mps or lim.v_max_mps
+    w_cmd_max = lim.w_cmd_max_radps or lim.w_max_radps
+    comp_cfg = cfg.controller.compensation.build(profile.x0_m)
+    ie = cfg.initial_error
+    # The robot starts at the origin with heading 0; e = q_d - q (Eq. 23) gives the start of the
+    # desired trajectory (Eq. 60).
+    traj = DesiredTrajectory(
+        cfg.manoeuvre.build(), cfg.manoeuvre.duration_s, (ie.e_x_m, ie.e_y_m, ie.e_theta_rad)
+    )
+    robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
+    simulated = hasattr(robot, "actual_slip")
+    spec = getattr(robot, "spec", {})
+    terrain = spec.get("terrain", "field")
+    seed = spec.get("seed", cfg.seed)
+    pose_src = make_pose_source(cfg.robot.pose_source, profile)
+    columns = log_columns(with_truth=simulated)
+    out_root = Path(cfg.output_dir)
+    path = create_run_dir(out_root, run_name(cfg, terrain, seed))
+    try:
+        estimator = make_estimator(cfg, robot)
+    except BaseException:
+        path.rmdir()
+        robot.close()
+        raise
+    meta: dict[str, Any] = {
+        "name": path.name,
+        "manoeuvre": cfg.manoeuvre.kind,
+        "controller": cfg.controller.kind,
+        "trial": cfg.trial,
+        "seed": seed,
+        "terrain": terrain,
+        "robot_url": cfg.robot.url,
+        "pose_source": pose_src.name,
+        "estimator": estimator.describe() if estimator is not None else {"kind": "none"},
+        "package_version": __version__,
+        "gains": {k: getattr(gains, k) for k in gains.__dataclass_fields__},
+        "config": cfg.model_dump(mode="json"),
+    }
+    writer = RunWriter(path, columns, meta)
+    ended, code, message = "completed", 0, ""
+    n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1
+    v_cmd = w_cmd = 0.0
+    r, tw = profile.wheel_radius_m, profile.track_m
+    try:
+        obs = robot.open()
+        t0 = obs.t_s
+        for k in range(n_cycles):
+            t = obs.t_s - t0
+            if t > cfg.manoeuvre.duration_s + 1e-9:
+                break
+            pose = pose_src.update(obs)
+            ref = traj.at(t)
+            out = smc_step(
+                pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps,
+                ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
+                ref.dv_mps2, ref.dw_radps2, gains, NOMINAL, pose.vy_mps,
+            )  # fmt: skip
+            s_hat = sig_hat = math.nan
+            skipped: bool | None = None
+            v_c, w_c = out.v_r_mps, out.w_r_radps
+            if estimator is not None:
+                est = estimator.update(obs, v_cmd, w_cmd)
+                if est is not None:
+                    s_hat, sig_hat = est.s_v, est.sigma_v_mps
+                    comp = compensate(v_c, w_c, s_hat, sig_hat, comp_cfg)
+                    v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
+                else:
+                    skipped = True
+            v_cmd, w_cmd = clip(v_c, v_cmd_max), clip(w_c, w_cmd_max)
+            robot.command(v_cmd, w_cmd)
+            ex, ey = ref.x_m - pose.x_m, ref.y_m - pose.y_m
+            dis = math.hypot(ex, ey)
+            tr = obs.truth
+            if simulated:
+                s_v, sigma_v = robot.actual_slip()  # type: ignore[attr-defined]
+            elif tr is not None:
+                sv_a, sg_a = slip_labels(
+                    np.array([obs.wheel_l_radps]), np.array([obs.wheel_r_radps]),
+                    np.array([tr.vx_mps]), np.array([tr.vy_mps]), r, tw, profile.x0_m,
+                )  # fmt: skip
+                s_v, sigma_v = float(sv_a[0]), float(sg_a[0])
+            else:
+                s_v = sigma_v = math.nan
+            imu = obs.imu
+            row: list[Any] = [
+                t, pose.x_m, pose.y_m, pose.theta_rad,
+                ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
+                ex, ey, out.eps3_rad, dis,
+                out.v_r_mps, out.w_r_radps, v_cmd, w_cmd,
+                s_hat, sig_hat, skipped,
+                s_v, sigma_v,
+                obs.wheel_l_radps, obs.wheel_r_radps,
+            ]  # fmt: skip
+            if imu is not None:
+                row += [
+                    imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
+                    imu.gyro_x_radps, imu.gyro_y_radps, imu.gyro_z_radps,
+                    imu.acc_x_mps2, imu.acc_y_mps2, imu.acc_z_mps2,
+                ]  # fmt: skip
+            else:
+                row += [None] * 9
+            if simulated and tr is not None:
+                row += [tr.x_m, tr.y_m, tr.theta_rad, tr.vx_mps, tr.vy_mps, tr.w_radps]
+            writer.write_row(row)
+            if progress is not None and k % 10 == 0:
+                progress(t, cfg.manoeuvre.duration_s, dis)
+            if k + 1 < n_cycles:
+                obs = robot.step()
+    except KeyboardInterrupt:
+        ended, code, message = "interrupted", 130, "interrupted by the user (Ctrl-C)"
+    except LinkLostError as exc:
+        ended, code, message = "link_lost", exc.exit_code, str(exc)
+    except SsmrError as exc:
+        ended, code, message = "error", exc.exit_code, str(exc)
+    except Exception as exc:
+        ended, code, message = "error", 1, f"{type(exc).__name__}: {exc}"
+    finally:
+        stop_error = ""
+        try:
+            robot.stop()
+        except Exception as exc:  # the link may be gone; the attempt is what counts
+            stop_error = f"stop command failed: {exc}"
+        try:
+            robot.close()
+        except Exception as exc:
+            stop_error = (stop_error + "; " if stop_error else "") + f"close failed: {exc}"
+        if stop_error:
+            message = (message + "; " if message else "") + stop_error
+        try:
+            link_stats = robot.stats()
+        except Exception:
+            link_stats = {}
+        writer.close(ended, code, message, link_stats=link_stats)
+    return RunResult(path, ended, code, message, writer.rows)

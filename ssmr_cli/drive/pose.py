@@ -1,0 +1,128 @@
+"""Pose sources: where the pose (x, y, theta) and body velocity (v, w) the controller uses come
+from. The name of the source goes into run.yaml.
+
+* ``truth``: the simulator's true state (simulated runs only).
+* ``odometry``: the robot's own wheel odometry (SIP x, y, th) and no-slip velocity from the
+  wheel speeds (Eqs. 11, 15) -- for MobileSim/AMRISim-type simulators without IMU or GPS.
+* ``fusion``: RTK-GPS + IMU + wheel odometry, a complementary filter:
+  heading = IMU yaw (aligned to the initial heading at the first sample, so a magnetic or ENU
+  offset does not matter), yaw rate = IMU gyro z; between fixes the position is dead-reckoned
+  with the wheels' no-slip speed v_Ix along the IMU heading; each 5 Hz GPS fix (antenna on the
+  front axle: the lever arm L is removed along the current heading) pulls the position with a
+  gain ``k_gps`` (1 = reset to the fix). Speed v = GPS-corrected dead-reckoning speed: v_Ix
+  scaled by the ratio of GPS-measured to dead-reckoned displacement over the last second,
+  which captures longitudinal slip.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Protocol
+
+from ssmr_cli.errors import ConfigError
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.robot.base import Observation
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    x_m: float
+    y_m: float
+    theta_rad: float
+    v_mps: float
+    w_radps: float
+    #: measured lateral body velocity, m/s (None: not measured; the controller assumes -x0_hat w)
+    vy_mps: float | None = None
+
+
+class PoseSource(Protocol):
+    name: str
+
+    def update(self, obs: Observation) -> Pose: ...
+
+
+class TruthPose:
+    name = "truth"
+
+    def update(self, obs: Observation) -> Pose:
+        tr = obs.truth
+        if tr is None:
+            raise ConfigError("robot.pose_source: 'truth' needs a simulated robot (sim://...)")
+        return Pose(tr.x_m, tr.y_m, tr.theta_rad, tr.vx_mps, tr.w_radps, tr.vy_mps)
+
+
+class OdometryPose:
+    name = "odometry"
+
+    def __init__(self, profile: RobotProfile) -> None:
+        self.profile = profile
+
+    def update(self, obs: Observation) -> Pose:
+        r, c = self.profile.wheel_radius_m, self.profile.c_m
+        v = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
+        w = r * (obs.wheel_r_radps - obs.wheel_l_radps) / (2.0 * c)
+        return Pose(obs.odom_x_m, obs.odom_y_m, obs.odom_theta_rad, v, w)
+
+
+class FusionPose:
+    name = "fusion"
+
+    def __init__(self, profile: RobotProfile, k_gps: float = 0.5, start_theta_rad: float = 0.0):
+        self.profile = profile
+        self.k_gps = k_gps
+        self._yaw0: float | None = None
+        self._theta0 = start_theta_rad
+        self._x = 0.0
+        self._y = 0.0
+        self._t: float | None = None
+        self._origin: tuple[float, float] | None = None
+        self._hist: deque[tuple[float, float, float]] = deque(maxlen=6)
+        self._dr = 0.0  # dead-reckoned path length
+        self._scale = 1.0
+
+    def update(self, obs: Observation) -> Pose:
+        prof = self.profile
+        if obs.imu is None:
+            raise ConfigError("robot.pose_source: 'fusion' needs an IMU (robot.imu or sim://)")
+        if self._yaw0 is None:
+            self._yaw0 = obs.imu.yaw_rad
+        theta = self._theta0 + math.remainder(obs.imu.yaw_rad - self._yaw0, 2 * math.pi)
+        r = prof.wheel_radius_m
+        v_ix = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
+        dt = 0.0 if self._t is None else obs.t_s - self._t
+        self._t = obs.t_s
+        v = v_ix * self._scale
+        self._x += dt * v * math.cos(theta)
+        self._y += dt * v * math.sin(theta)
+        self._dr += dt * abs(v_ix)
+        if obs.gps_new and obs.gps is not None:
+            gx = obs.gps.east_m - prof.gps_lever_m * math.cos(theta)
+            gy = obs.gps.north_m - prof.gps_lever_m * math.sin(theta)
+            if self._origin is None:
+                # the run's frame starts at the robot's first GPS position
+                self._origin = (gx - self._x, gy - self._y)
+            gx -= self._origin[0]
+            gy -= self._origin[1]
+            self._x += self.k_gps * (gx - self._x)
+            self._y += self.k_gps * (gy - self._y)
+            self._hist.append((gx, gy, self._dr))
+            if len(self._hist) == self._hist.maxlen:
+                x0, y0, d0 = self._hist[0]
+                moved = math.hypot(gx - x0, gy - y0)
+                dead = self._dr - d0
+                if dead > 0.05:
+                    self._scale = min(max(moved / dead, 0.0), 1.2)
+        w = obs.imu.gyro_z_radps
+        return Pose(self._x, self._y, theta, v, w)
+
+
+def make_pose_source(name: str, profile: RobotProfile) -> PoseSource:
+    if name == "truth":
+        return TruthPose()
+    if name == "odometry":
+        return OdometryPose(profile)
+    if name == "fusion":
+        return FusionPose(profile)
+    raise ConfigError(f"robot.pose_source: unknown source {name!r}")

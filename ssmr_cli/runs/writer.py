@@ -1,0 +1,92 @@
+"""Run folders: created exclusively (a run never overwrites another), log written row by row
+and flushed, run.yaml written at the start and replaced atomically at the end."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any, TextIO
+
+import yaml
+
+from ssmr_cli.errors import ConfigError
+from ssmr_cli.runs.schema import LOG_FILE, META_FILE
+
+
+def now_iso() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def create_run_dir(root: Path, base: str) -> Path:
+    """Make ``root/base`` (or ``base-2``, ``base-3``, ... if taken); never reuses a folder."""
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"output_dir: cannot create {root}: {exc}") from None
+    for i in range(1, 10000):
+        name = base if i == 1 else f"{base}-{i}"
+        path = root / name
+        try:
+            path.mkdir()
+        except FileExistsError:
+            continue
+        return path
+    raise ConfigError(f"output_dir: {root}: no free run name for {base!r}")
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return ""
+        return repr(v)
+    return str(v)
+
+
+class RunWriter:
+    """Writes ``log.csv`` incrementally and keeps ``run.yaml`` up to date."""
+
+    def __init__(self, path: Path, columns: tuple[str, ...], meta: dict[str, Any]) -> None:
+        self.path = path
+        self.columns = columns
+        self.meta = dict(meta)
+        self.meta.setdefault("start_time", now_iso())
+        self.meta["ended"] = "running"
+        self.rows = 0
+        self._write_meta()
+        self._fh: TextIO | None = open(path / LOG_FILE, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        self._csv = csv.writer(self._fh, lineterminator="\n")
+        self._csv.writerow(columns)
+        self._fh.flush()
+
+    def write_row(self, values: list[Any]) -> None:
+        assert self._fh is not None, "writer is closed"
+        self._csv.writerow([_fmt(v) for v in values])
+        self._fh.flush()
+        self.rows += 1
+
+    def _write_meta(self) -> None:
+        tmp = self.path / (META_FILE + ".tmp")
+        with open(tmp, "w", encoding="utf-8") as fh:
+            yaml.safe_dump(self.meta, fh, sort_keys=False)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path / META_FILE)
+
+    def close(self, ended: str, exit_code: int, message: str = "", **extra: Any) -> None:
+        if self._fh is not None:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+            self._fh.close()
+            self._fh = None
+        self.meta.update(
+            ended=ended, exit_code=exit_code, message=message, rows=self.rows, end_time=now_iso()
+        )
+        self.meta.update(extra)
+        self._write_meta()

@@ -1,0 +1,123 @@
+"""Sensor models shared by the simulator's vehicle models: IMU (100 Hz), RTK-GPS (5 Hz) and
+wheel encoders. Noise levels are those of the paper's sensors: an Xsens MTi-3 (roll/pitch
+~0.5 deg, gyro noise density ~0.007 deg/s/sqrt(Hz) plus a bias, accelerometer ~60 ug/sqrt(Hz))
+and a u-blox C94-M8P in RTK-fixed mode (~1-2 cm horizontal)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssmr_cli.robot.base import GpsFix, ImuSample
+
+GRAVITY_MPS2 = 9.81
+
+
+@dataclass(frozen=True, slots=True)
+class SensorNoise:
+    angle_rad: float = 0.005
+    yaw_rad: float = 0.01
+    gyro_radps: float = 0.004
+    gyro_bias_radps: float = 0.002
+    acc_mps2: float = 0.05
+    gps_m: float = 0.015
+    encoder_radps: float = 0.02
+    imu_rate_hz: float = 100.0
+    gps_rate_hz: float = 5.0
+
+
+class NoiseSource:
+    """Buffered standard normals from a numpy Generator (fast scalar draws, deterministic)."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._buf: list[float] = []
+
+    def __call__(self) -> float:
+        if not self._buf:
+            self._buf = self._rng.standard_normal(8192).tolist()
+        return self._buf.pop()
+
+
+def specific_force(
+    ax_body: float, ay_body: float, roll: float, pitch: float
+) -> tuple[float, float, float]:
+    """Accelerometer reading: body acceleration minus gravity, in the body frame (z up, so a
+    level robot at rest reads +9.81 on z)."""
+    cp = math.cos(pitch)
+    return (
+        ax_body - GRAVITY_MPS2 * math.sin(pitch),
+        ay_body + GRAVITY_MPS2 * math.sin(roll) * cp,
+        GRAVITY_MPS2 * math.cos(roll) * cp,
+    )
+
+
+class ImuModel:
+    def __init__(self, noise: SensorNoise, n: NoiseSource) -> None:
+        self.noise = noise
+        self._n = n
+        self.bias = tuple(noise.gyro_bias_radps * n() for _ in range(3))
+
+    def sample(
+        self,
+        t: float,
+        roll: float,
+        pitch: float,
+        yaw: float,
+        rates: tuple[float, float, float],
+        acc_body: tuple[float, float, float],
+    ) -> ImuSample:
+        nz, n = self.noise, self._n
+        return ImuSample(
+            t,
+            roll + nz.angle_rad * n(),
+            pitch + nz.angle_rad * n(),
+            math.remainder(yaw + nz.yaw_rad * n(), 2 * math.pi),
+            rates[0] + self.bias[0] + nz.gyro_radps * n(),
+            rates[1] + self.bias[1] + nz.gyro_radps * n(),
+            rates[2] + self.bias[2] + nz.gyro_radps * n(),
+            acc_body[0] + nz.acc_mps2 * n(),
+            acc_body[1] + nz.acc_mps2 * n(),
+            acc_body[2] + nz.acc_mps2 * n(),
+        )
+
+
+class GpsModel:
+    """RTK-fixed position of an antenna at ``lever_m`` ahead of the reference point."""
+
+    def __init__(self, noise: SensorNoise, n: NoiseSource, lever_m: float) -> None:
+        self.noise = noise
+        self._n = n
+        self.lever_m = lever_m
+
+    def fix(self, t: float, x: float, y: float, theta: float) -> GpsFix:
+        s = self.noise.gps_m
+        return GpsFix(
+            t,
+            x + self.lever_m * math.cos(theta) + s * self._n(),
+            y + self.lever_m * math.sin(theta) + s * self._n(),
+            "fixed",
+            s,
+        )
+
+
+def average_imu(samples: list[ImuSample]) -> ImuSample | None:
+    """Angles from the newest sample; rates and accelerations averaged over the cycle."""
+    if not samples:
+        return None
+    last = samples[-1]
+    k = 1.0 / len(samples)
+    return ImuSample(
+        last.t_s,
+        last.roll_rad,
+        last.pitch_rad,
+        last.yaw_rad,
+        k * sum(s.gyro_x_radps for s in samples),
+        k * sum(s.gyro_y_radps for s in samples),
+        k * sum(s.gyro_z_radps for s in samples),
+        k * sum(s.acc_x_mps2 for s in samples),
+        k * sum(s.acc_y_mps2 for s in samples),
+        k * sum(s.acc_z_mps2 for s in samples),
+    )

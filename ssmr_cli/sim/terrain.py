@@ -1,0 +1,120 @@
+"""Terrain presets for the vehicle-level simulator: slip s_v and undesired skid sigma_v as
+seeded random processes that depend on speed, acceleration and turning (issue: first version).
+
+The force-based wheel-terrain model is a separate, swappable vehicle model; this one imposes
+the two vehicle-level quantities of Eq. 16 directly, which is what a controller study needs.
+
+Process (per 10 ms step, OU = Ornstein-Uhlenbeck noise with time constant tau):
+  s_v     = base + k_turn |w_I| + k_acc |dv_I/dt| + k_slow * exp(-|v_I| / v_slow) + OU_s
+  sigma_v = k_skid * w_I * |v_I| / v_ref + OU_sigma + bursts  (m/s)
+clamped to [-0.2, 0.95] and [-0.15, 0.15] m/s. Values are chosen so that grass shows the
+magnitudes the paper reports on its field (s_v ~ 20 % cruising, higher when accelerating and
+turning slowly on the spot; sigma_v of the order of 1-3 cm/s with bursts while turning);
+asphalt is practically slip-free.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True)
+class TerrainPreset:
+    name: str
+    slip_base: float
+    slip_turn_per_radps: float
+    slip_acc_per_mps2: float
+    slip_slow: float
+    slip_noise: float
+    slip_tau_s: float
+    skid_turn: float
+    skid_noise_mps: float
+    skid_tau_s: float
+    burst_rate_hz: float
+    burst_mps: float
+    roughness_rad: float
+    slope_rad: float
+
+
+PRESETS: dict[str, TerrainPreset] = {
+    p.name: p
+    for p in (
+        TerrainPreset("asphalt", 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
+        TerrainPreset(
+            "grass", 0.18, 0.25, 0.6, 0.5, 0.05, 1.5, 0.06, 0.012, 1.0, 0.05, 0.03, 0.02, 0.03
+        ),
+        TerrainPreset(
+            "gravel", 0.12, 0.2, 0.4, 0.3, 0.05, 0.8, 0.05, 0.015, 0.5, 0.08, 0.03, 0.03, 0.02
+        ),
+        TerrainPreset(
+            "sand", 0.30, 0.3, 0.8, 0.6, 0.07, 2.0, 0.08, 0.015, 1.5, 0.05, 0.04, 0.015, 0.04
+        ),
+        TerrainPreset(
+            "clay", 0.22, 0.25, 0.7, 0.5, 0.06, 1.5, 0.07, 0.012, 1.0, 0.06, 0.03, 0.02, 0.03
+        ),
+    )
+}
+
+
+def get_preset(name: str) -> TerrainPreset:
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise KeyError(f"unknown terrain {name!r}; expected one of {sorted(PRESETS)}") from None
+
+
+class SlipProcess:
+    """Seeded (s_v, sigma_v) generator; call ``step`` every dt with the no-slip motion."""
+
+    def __init__(self, preset: TerrainPreset, rng: np.random.Generator, dt_s: float) -> None:
+        self.p = preset
+        self.dt = dt_s
+        self._rng = rng
+        self._buf: list[float] = []
+        self._ou_s = 0.0
+        self._ou_k = 0.0
+        self._burst = 0.0
+        self._burst_left = 0.0
+        self._a_s = math.exp(-dt_s / preset.slip_tau_s)
+        self._a_k = math.exp(-dt_s / preset.skid_tau_s)
+        self._q_s = preset.slip_noise * math.sqrt(1 - self._a_s**2)
+        self._q_k = preset.skid_noise_mps * math.sqrt(1 - self._a_k**2)
+        self._v_prev = 0.0
+
+    def _normal(self) -> float:
+        if not self._buf:
+            self._buf = self._rng.standard_normal(4096).tolist()
+        return self._buf.pop()
+
+    def _uniform(self) -> float:
+        return 0.5 * (1.0 + math.erf(self._normal() / math.sqrt(2.0)))
+
+    def step(self, v_i: float, w_i: float) -> tuple[float, float]:
+        p = self.p
+        acc = (v_i - self._v_prev) / self.dt
+        self._v_prev = v_i
+        if p.slip_noise == 0.0 and p.slip_base == 0.0 and p.skid_noise_mps == 0.0:
+            return 0.0, 0.0
+        self._ou_s = self._a_s * self._ou_s + self._q_s * self._normal()
+        self._ou_k = self._a_k * self._ou_k + self._q_k * self._normal()
+        speed = abs(v_i)
+        s = (
+            p.slip_base
+            + p.slip_turn_per_radps * abs(w_i)
+            + p.slip_acc_per_mps2 * min(abs(acc), 1.0)
+            + p.slip_slow * math.exp(-speed / 0.05) * min(abs(w_i) / 0.1, 1.0)
+            + self._ou_s
+        )
+        # Bursts of undesired skid while turning (Figs. 7, 11, 15 show such jumps).
+        if self._burst_left > 0.0:
+            self._burst_left -= self.dt
+        else:
+            self._burst = 0.0
+            if self._uniform() < p.burst_rate_hz * self.dt * min(abs(w_i) / 0.1 + 0.2, 1.5):
+                self._burst = p.burst_mps * (1.0 if self._normal() > 0 else -1.0)
+                self._burst_left = 1.0 + 2.0 * self._uniform()
+        sigma = p.skid_turn * w_i * min(speed / 0.2, 1.0) + self._ou_k + self._burst
+        return min(max(s, -0.2), 0.95), min(max(sigma, -0.15), 0.15)

@@ -1,0 +1,229 @@
+"""Vehicle-level simulated Pioneer 3-AT (first simulator): Eq. 30 for the low-level wheel-speed
+loop, Eq. 16 for slip and undesired skid, Eq. 19 for the motion, on a seeded uneven terrain.
+
+State (world frame; the reference point is the profile's tracked point, on a Pioneer the middle
+of the front axle where the GPS antenna sits): x, y, theta, and the no-slip body velocity
+(v_I, w_I) that the wheels produce. Per 10 ms step:
+  (v_I, w_I)' = Eq. 30 with the "true" c1..c6 (drawn within +/-25 % of nominal per seed),
+  the true ICR offset x0 of the reference point drawn within +/-10 % of the profile's,
+  wheel speeds limited to the motors' maximum,
+  (s_v, sigma_v) from the terrain process (ssmr_cli.sim.terrain),
+  v_x = v_I (1 - s_v), w = w_I + sigma_v / x0 (Eq. 16), v_y = -x0 w (Eq. 18),
+  pose integrated by Eq. 19 (midpoint rule).
+Roll and pitch come from a planar slope plus band-limited roughness along the travelled path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
+from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
+from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
+from ssmr_cli.sim.sensors import (
+    GpsModel,
+    ImuModel,
+    NoiseSource,
+    SensorNoise,
+    specific_force,
+)
+from ssmr_cli.sim.terrain import SlipProcess, TerrainPreset
+
+
+@dataclass(frozen=True, slots=True)
+class TrueParams:
+    """What the simulator's robot really is (drawn per seed)."""
+
+    dynamics: DynamicParams
+    x0_m: float
+    slope_dir_rad: float
+
+
+class VehicleLevelSim:
+    """Deterministic for a given seed; advanced by the caller in multiples of ``dt_s``."""
+
+    dt_s = 0.01
+
+    def __init__(
+        self,
+        terrain: TerrainPreset,
+        seed: int,
+        profile: RobotProfile = PIONEER_3AT,
+        noise: SensorNoise | None = None,
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        param_band: float = 0.25,
+        x0_band: float = 0.1,
+    ) -> None:
+        self.terrain = terrain
+        self.profile = profile
+        self.seed = seed
+        rng = np.random.default_rng(seed)
+        self.true = TrueParams(
+            dynamics=NOMINAL.drawn(rng, param_band),
+            x0_m=float(profile.x0_m * rng.uniform(1 - x0_band, 1 + x0_band)),
+            slope_dir_rad=float(rng.uniform(-math.pi, math.pi)),
+        )
+        self._noise = NoiseSource(np.random.default_rng([seed, 1]))
+        self.slip = SlipProcess(terrain, np.random.default_rng([seed, 2]), self.dt_s)
+        nz = noise or SensorNoise()
+        self.imu = ImuModel(nz, self._noise)
+        self.gps = GpsModel(nz, self._noise, profile.gps_lever_m)
+        self._enc_noise = nz.encoder_radps
+        self._gps_every = round(1.0 / (nz.gps_rate_hz * self.dt_s))
+        self._imu_every = max(1, round(1.0 / (nz.imu_rate_hz * self.dt_s)))
+        self.t_s = 0.0
+        self._k = 0
+        self.x, self.y, self.theta = start
+        self.v_i = 0.0
+        self.w_i = 0.0
+        self.v_x = 0.0
+        self.v_y = 0.0
+        self.w = 0.0
+        self.a_x = 0.0
+        self.a_y = 0.0
+        self.s_v = 0.0
+        self.sigma_v = 0.0
+        self.roll = 0.0
+        self.pitch = 0.0
+        self._rough_r = 0.0
+        self._rough_p = 0.0
+        self._rates = (0.0, 0.0, 0.0)
+        self.v_cmd = 0.0
+        self.w_cmd = 0.0
+        self.odom = [0.0, 0.0, 0.0]
+        self._imu_out: list[ImuSample] = []
+        self._gps_out: list[GpsFix] = []
+
+    # --- commands ------------------------------------------------------------------------
+    def command(self, v_mps: float, w_radps: float) -> None:
+        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
+        self.v_cmd = float(v_mps)
+        self.w_cmd = float(w_radps)
+
+    # --- integration -----------------------------------------------------------------------
+    def advance(self, duration_s: float) -> None:
+        n = round(duration_s / self.dt_s)
+        for _ in range(n):
+            self._step()
+
+    def _step(self) -> None:
+        dt = self.dt_s
+        p = self.true.dynamics
+        prof = self.profile
+        v, w = self.v_i, self.w_i
+        # Eq. 30 (low-level loop), explicit midpoint
+        dv = (p.c3 / p.c1) * w * w - (p.c4 / p.c1) * v + self.v_cmd / p.c1
+        dw = -(p.c5 / p.c2) * v * w - (p.c6 / p.c2) * w + self.w_cmd / p.c2
+        vm, wm = v + 0.5 * dt * dv, w + 0.5 * dt * dw
+        dv = (p.c3 / p.c1) * wm * wm - (p.c4 / p.c1) * vm + self.v_cmd / p.c1
+        dw = -(p.c5 / p.c2) * vm * wm - (p.c6 / p.c2) * wm + self.w_cmd / p.c2
+        v += dt * dv
+        w += dt * dw
+        # wheel-speed saturation of the motors
+        c = prof.c_m
+        r = prof.wheel_radius_m
+        wl, wr = (v - c * w) / r, (v + c * w) / r
+        m = max(abs(wl), abs(wr))
+        if m > prof.max_wheel_radps:
+            k = prof.max_wheel_radps / m
+            v, w = v * k, w * k
+        self.v_i, self.w_i = v, w
+        # Eq. 16 with the terrain's slip and skid
+        s_v, sigma = self.slip.step(v, w)
+        x0 = self.true.x0_m
+        v_x = v * (1.0 - s_v)
+        om = w + sigma / x0
+        v_y = -x0 * om
+        self.a_x = (v_x - self.v_x) / dt - om * v_y
+        self.a_y = (v_y - self.v_y) / dt + om * v_x
+        # Eq. 19, midpoint in heading
+        th_mid = self.theta + 0.5 * dt * om
+        cm, sm = math.cos(th_mid), math.sin(th_mid)
+        self.x += dt * (v_x * cm - v_y * sm)
+        self.y += dt * (v_x * sm + v_y * cm)
+        self.theta += dt * om
+        self.v_x, self.v_y, self.w = v_x, v_y, om
+        self.s_v, self.sigma_v = s_v, sigma
+        # wheel odometry (no-slip dead reckoning, as the robot's firmware does)
+        oth = self.odom[2] + 0.5 * dt * w
+        self.odom[0] += dt * v * math.cos(oth)
+        self.odom[1] += dt * v * math.sin(oth)
+        self.odom[2] += dt * w
+        self._terrain_attitude(dt)
+        self._k += 1
+        self.t_s = self._k * dt
+        if self._k % self._imu_every == 0:
+            self._imu_out.append(
+                self.imu.sample(
+                    self.t_s,
+                    self.roll,
+                    self.pitch,
+                    self.theta,
+                    self._rates,
+                    specific_force(self.a_x, self.a_y, self.roll, self.pitch),
+                )
+            )
+        if self._k % self._gps_every == 0:
+            self._gps_out.append(self.gps.fix(self.t_s, self.x, self.y, self.theta))
+
+    def _terrain_attitude(self, dt: float) -> None:
+        tp = self.terrain
+        # roughness: OU in distance travelled (correlation length 0.5 m)
+        ds = abs(self.v_x) * dt + 1e-4
+        a = math.exp(-ds / 0.5)
+        q = tp.roughness_rad * math.sqrt(1 - a * a)
+        self._rough_r = a * self._rough_r + q * self._noise()
+        self._rough_p = a * self._rough_p + q * self._noise()
+        rel = self.theta - self.true.slope_dir_rad
+        roll = tp.slope_rad * math.sin(rel) + self._rough_r
+        pitch = -tp.slope_rad * math.cos(rel) + self._rough_p
+        droll, dpitch = (roll - self.roll) / dt, (pitch - self.pitch) / dt
+        self.roll, self.pitch = roll, pitch
+        # body rates from Euler-angle rates (small-angle coupling kept to first order)
+        self._rates = (
+            droll - math.sin(pitch) * self.w,
+            dpitch + math.sin(roll) * self.w,
+            math.cos(roll) * math.cos(pitch) * self.w,
+        )
+
+    # --- sensors -----------------------------------------------------------------------------
+    def drain_imu(self) -> list[ImuSample]:
+        out, self._imu_out = self._imu_out, []
+        return out
+
+    def drain_gps(self) -> list[GpsFix]:
+        out, self._gps_out = self._gps_out, []
+        return out
+
+    def wheel_speeds(self) -> tuple[float, float]:
+        """Encoder-measured wheel angular speeds (rad/s)."""
+        c = self.profile.c_m
+        r = self.profile.wheel_radius_m
+        n = self._noise
+        return (
+            (self.v_i - c * self.w_i) / r + self._enc_noise * n(),
+            (self.v_i + c * self.w_i) / r + self._enc_noise * n(),
+        )
+
+    def odometry(self) -> tuple[float, float, float]:
+        return self.odom[0], self.odom[1], self.odom[2]
+
+    def truth(self) -> TruthState:
+        return TruthState(self.x, self.y, self.theta, self.v_x, self.v_y, self.w)
+
+    def actual_slip(self) -> tuple[float, float]:
+        """The s_v and sigma_v that act now (Eqs. 10-15 hold exactly for this model)."""
+        return self.s_v, self.sigma_v
+
+    def describe(self) -> dict[str, object]:
+        d = self.true.dynamics
+        return {
+            "model": "vehicle",
+            "terrain": self.terrain.name,
+            "seed": self.seed,
+            "true_c": [d.c1, d.c2, d.c3, d.c4, d.c5, d.c6],
+            "true_x0_m": self.true.x0_m,
+        }

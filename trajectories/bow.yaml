@@ -1,0 +1,29 @@
+# Bow-shape manoeuvre (paper, Sec. VI-C): v_d = 0.2 sin(0.1 t) m/s, w_d = 0.2 cos(0.1 t) rad/s,
+# 110 s (cusps, where v_d = 0 and the robot turns on the spot, at t = 31.4, 62.8 and 94.2 s).
+# Run: ssmr drive trajectories/bow.yaml [--controller smc-ss] [--robot sim://grass?seed=3]
+manoeuvre:
+  kind: bow
+  duration_s: 110
+  va_mps: 0.2
+  wa_radps: 0.2
+  freq_radps: 0.1
+initial_error:        # Eq. 60: e = (0.3 m, 0.1 m, 0 rad)
+  e_x_m: 0.3
+  e_y_m: 0.1
+  e_theta_rad: 0.0
+controller:
+  kind: smc           # smc | smc-ss
+  gains:
+    preset: ssmr      # ssmr (converges at the 100 ms cycle) | paper (Table 2 exactly)
+  limits:             # Sec. VI: |v_r| <= 0.5 m/s, |w_r| <= 0.3 rad/s
+    v_max_mps: 0.5
+    w_max_radps: 0.3
+  estimator:
+    kind: learned     # used by smc-ss: learned (shipped checkpoints) | oracle (simulator truth)
+robot:
+  url: sim://grass    # the built-in simulated Pioneer 3-AT on grass
+  profile: pioneer-3at
+  pose_source: truth  # truth (simulator) | fusion (GPS+IMU+odometry) | odometry
+trial: 1
+seed: 0
+output_dir: runs

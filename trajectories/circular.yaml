@@ -1,0 +1,27 @@
+# Circular manoeuvre (paper, Sec. VI-B): v_d = 0.2 m/s, w_d = 0.2 rad/s, 45 s.
+# Run: ssmr drive trajectories/circular.yaml [--controller smc-ss] [--robot sim://grass?seed=3]
+manoeuvre:
+  kind: circular
+  duration_s: 45
+  v0_mps: 0.2
+  w0_radps: 0.2
+initial_error:        # Eq. 60: e = (0.3 m, 0.1 m, 0 rad)
+  e_x_m: 0.3
+  e_y_m: 0.1
+  e_theta_rad: 0.0
+controller:
+  kind: smc           # smc | smc-ss
+  gains:
+    preset: ssmr      # ssmr (converges at the 100 ms cycle) | paper (Table 2 exactly)
+  limits:             # Sec. VI: |v_r| <= 0.5 m/s, |w_r| <= 0.3 rad/s
+    v_max_mps: 0.5
+    w_max_radps: 0.3
+  estimator:
+    kind: learned     # used by smc-ss: learned (shipped checkpoints) | oracle (simulator truth)
+robot:
+  url: sim://grass    # the built-in simulated Pioneer 3-AT on grass
+  profile: pioneer-3at
+  pose_source: truth  # truth (simulator) | fusion (GPS+IMU+odometry) | odometry
+trial: 1
+seed: 0
+output_dir: runs
