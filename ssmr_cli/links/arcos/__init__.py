@@ -1,0 +1,1 @@
+"""Pioneer ARCOS link: codec (both directions), units per robot subclass, client."""
