@@ -76,13 +76,16 @@ class GainsConfig(StrictModel):
 
 
 class LimitsConfig(StrictModel):
-    """|v_r| <= v_max, |w_r| <= w_max (Sec. VI) on the SMC output; the command sent after
-    compensation is limited by the command limits (defaults: the same values)."""
+    """|v_r| <= v_max, |w_r| <= w_max (Sec. VI) on the SMC output (Eqs. 35-36). The command
+    sent after compensation (Eqs. 53-54) has its own limits: the paper applies its saturation
+    to v_r and w_r, so the compensated command may exceed them (v_r / (1 - s_v) with
+    s_v = 30 % at 0.5 m/s is 0.71 m/s); defaults 0.7 m/s and 0.6 rad/s, within the
+    Pioneer's 1.2 m/s and 300 deg/s."""
 
     v_max_mps: float = Field(0.5, gt=0, le=1.2)
     w_max_radps: float = Field(0.3, gt=0, le=5.2)
-    v_cmd_max_mps: float | None = Field(None, gt=0, le=1.2)
-    w_cmd_max_radps: float | None = Field(None, gt=0, le=5.2)
+    v_cmd_max_mps: float = Field(0.7, gt=0, le=1.2)
+    w_cmd_max_radps: float = Field(0.6, gt=0, le=5.2)
 
 
 class CompensationConfig(StrictModel):

@@ -76,8 +76,7 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
         cfg.controller.limits.v_max_mps, cfg.controller.limits.w_max_radps, profile.x0_m
     )
     lim = cfg.controller.limits
-    v_cmd_max = lim.v_cmd_max_mps or lim.v_max_mps
-    w_cmd_max = lim.w_cmd_max_radps or lim.w_max_radps
+    v_cmd_max, w_cmd_max = lim.v_cmd_max_mps, lim.w_cmd_max_radps
     comp_cfg = cfg.controller.compensation.build(profile.x0_m)
     ie = cfg.initial_error
     # The robot starts at the origin with heading 0; e = q_d - q (Eq. 23) gives the start of the
