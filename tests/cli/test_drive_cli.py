@@ -1,0 +1,58 @@
+"""``ssmr drive`` as a user runs it."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from ..conftest import TRAJECTORIES
+
+CMD = [sys.executable, "-m", "ssmr_cli.cli.main"]
+
+
+def test_help_lists_subcommands_and_examples() -> None:
+    r = subprocess.run([*CMD, "--help"], capture_output=True, text=True, check=True)
+    assert "drive" in r.stdout
+    r = subprocess.run([*CMD, "drive", "--help"], capture_output=True, text=True, check=True)
+    assert "ssmr drive trajectories/circular.yaml" in r.stdout
+
+
+def test_drive_writes_a_run(tmp_path: Path) -> None:
+    r = subprocess.run(
+        [*CMD, "drive", str(TRAJECTORIES / "circular.yaml"), "-o", str(tmp_path), "-q",
+         "--robot", "sim://asphalt?seed=2", "--trial", "3"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (run,) = list(tmp_path.iterdir())
+    meta = yaml.safe_load((run / "run.yaml").read_text())
+    assert meta["seed"] == 2 and meta["trial"] == 3 and meta["ended"] == "completed"
+    assert len(pd.read_csv(run / "log.csv")) == 451
+
+
+def test_ctrl_c_stops_and_keeps_a_complete_log(tmp_path: Path) -> None:
+    p = subprocess.Popen(
+        [*CMD, "drive", str(TRAJECTORIES / "straight.yaml"), "-o", str(tmp_path), "-q",
+         "--realtime"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        runs = list(tmp_path.iterdir())
+        if runs and (runs[0] / "log.csv").exists() and len((runs[0] / "log.csv").read_text().splitlines()) > 10:
+            break
+        time.sleep(0.1)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=20)
+    assert p.returncode == 130, err
+    (run,) = list(tmp_path.iterdir())
+    log = pd.read_csv(run / "log.csv")
+    meta = yaml.safe_load((run / "run.yaml").read_text())
+    assert meta["ended"] == "interrupted" and meta["rows"] == len(log) >= 10
+    assert log.t_s.iloc[-1] < 45.0

@@ -1,0 +1,74 @@
+"""Bad configs: one clear ``path: dotted.field: message`` error, exit code 2, nothing written."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.errors import ConfigError
+
+from ..conftest import TRAJECTORIES
+
+GOOD = (TRAJECTORIES / "straight.yaml").read_text()
+
+
+@pytest.mark.parametrize("name", ["straight", "circular", "bow"])
+def test_shipped_trajectories_load(name: str) -> None:
+    cfg = load_config(TRAJECTORIES / f"{name}.yaml", DriveConfig)
+    assert cfg.manoeuvre.kind == name
+    assert (cfg.initial_error.e_x_m, cfg.initial_error.e_y_m) == (0.3, 0.1)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("manoeuvre: [1, 2", r"not valid YAML"),
+        ("- a\n- b\n", r"<root>: expected a mapping"),
+        (GOOD.replace("duration_s: 45", "duration_s: -3"), r"manoeuvre\.duration_s: Input should be greater than 0"),
+        (GOOD.replace("lambda1", "lamda1") if "lambda1" in GOOD else GOOD.replace("preset: ssmr", "preset: ssmr\n    lamda1: 2"), r"controller\.gains\.lamda1: unknown key"),
+        (GOOD.replace("preset: ssmr", "preset: ssmr\n    k1: -5.5"), r"controller\.gains\.k1: Input should be greater than 0"),
+        (GOOD.replace("kind: smc ", "kind: pid "), r"controller\.kind: Input should be 'smc' or 'smc-ss'"),
+        (GOOD.replace("trial: 1", "trial: one"), r"trial: Input should be a valid integer"),
+        (GOOD.replace("seed: 0", "seed: 0\nspeed: 3"), r"speed: unknown key"),
+        (GOOD.replace("  duration_s: 45\n", ""), r"manoeuvre\.duration_s: required field is missing"),
+    ],
+)  # fmt: skip
+def test_bad_config_names_file_and_field(tmp_path: Path, text: str, match: str) -> None:
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(ConfigError, match=match) as ei:
+        load_config(p, DriveConfig)
+    assert str(ei.value).startswith(f"{p}: ")
+
+
+def test_missing_file() -> None:
+    with pytest.raises(ConfigError, match=r"nope\.yaml: file not found"):
+        load_config("nope.yaml", DriveConfig)
+
+
+def test_bad_robot_url(tmp_path: Path) -> None:
+    from ssmr_cli.drive.loop import drive
+
+    cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
+                      {"robot.url": "sim://ice?seed=1", "output_dir": str(tmp_path / "out")})  # fmt: skip
+    with pytest.raises(ConfigError, match=r"unknown terrain 'ice'"):
+        drive(cfg)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_cli_bad_config_exit_code_2_and_nothing_written(tmp_path: Path) -> None:
+    p = tmp_path / "bad.yaml"
+    p.write_text(GOOD.replace("seed: 0", "seed: -1"))
+    out = tmp_path / "runs"
+    r = subprocess.run(
+        [sys.executable, "-m", "ssmr_cli.cli.main", "drive", str(p), "-o", str(out), "-q"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert f"{p}: seed: Input should be greater than or equal to 0" in r.stderr
+    assert not out.exists()

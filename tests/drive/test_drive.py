@@ -1,0 +1,148 @@
+"""End-to-end drive tests on the in-process simulator (issue 2, "Done means")."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive import loop
+from ssmr_cli.robot.sim_backend import SimRobot
+from ssmr_cli.runs.schema import BASE_COLUMNS, TRUTH_COLUMNS
+
+from ..conftest import TRAJECTORIES
+
+
+def _cfg(manoeuvre: str, tmp_path: Path, **over: Any) -> DriveConfig:
+    return load_config(TRAJECTORIES / f"{manoeuvre}.yaml", DriveConfig,
+                       {"output_dir": str(tmp_path), **over})  # fmt: skip
+
+
+def _log(result: loop.RunResult) -> pd.DataFrame:
+    return pd.read_csv(result.path / "log.csv")
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "circular"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_smc_converges_on_asphalt(manoeuvre: str, seed: int, tmp_path: Path) -> None:
+    res = loop.drive(_cfg(manoeuvre, tmp_path, **{"robot.url": "sim://asphalt", "seed": seed}))
+    log = _log(res)
+    assert res.ended == "completed"
+    assert not log[list(BASE_COLUMNS[:17])].isna().any().any()
+    last = log[log.t_s > log.t_s.max() - 10.0]
+    assert last.dis_m.mean() < 0.01
+    assert log.v_r_mps.abs().max() <= 0.5 + 1e-12
+    assert log.w_r_radps.abs().max() <= 0.3 + 1e-12
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_smc_bow_on_asphalt(seed: int, tmp_path: Path) -> None:
+    """The bow's last 10 s follow the cusp at 94.2 s; the residual there is seed-dependent
+    (README, "Known limits"): below 3 cm on these seeds, and within 1 cm at the end."""
+    log = _log(loop.drive(_cfg("bow", tmp_path, **{"robot.url": "sim://asphalt", "seed": seed})))
+    last = log[log.t_s > log.t_s.max() - 10.0]
+    assert last.dis_m.mean() < 0.03
+    assert log.dis_m.iloc[-5:].mean() < 0.01
+    assert np.isfinite(log.v_cmd_mps).all()
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])
+def test_smc_ss_oracle_beats_smc_on_grass(manoeuvre: str, tmp_path: Path) -> None:
+    for seed in (0, 1, 2):
+        smc = _log(loop.drive(_cfg(manoeuvre, tmp_path, seed=seed)))
+        ss = _log(loop.drive(_cfg(manoeuvre, tmp_path, seed=seed, **{
+            "controller.kind": "smc-ss", "controller.estimator.kind": "oracle"})))  # fmt: skip
+        assert ss.dis_m.mean() < smc.dis_m.mean(), (manoeuvre, seed)
+        assert ss.s_v_hat.notna().all() and smc.s_v_hat.isna().all()
+
+
+def test_log_schema_and_run_yaml(tmp_path: Path) -> None:
+    res = loop.drive(_cfg("circular", tmp_path, trial=2, seed=5, **{
+        "controller.kind": "smc-ss", "controller.estimator.kind": "oracle"}))  # fmt: skip
+    log = _log(res)
+    assert tuple(log.columns) == BASE_COLUMNS + TRUTH_COLUMNS
+    assert len(log) == 451 and log.t_s.iloc[-1] == pytest.approx(45.0)
+    meta = yaml.safe_load((res.path / "run.yaml").read_text())
+    assert meta["ended"] == "completed" and meta["exit_code"] == 0
+    assert meta["manoeuvre"] == "circular" and meta["controller"] == "smc-ss"
+    assert meta["trial"] == 2 and meta["seed"] == 5 and meta["terrain"] == "grass"
+    assert meta["estimator"]["kind"] == "oracle"
+    assert meta["pose_source"] == "truth" and meta["rows"] == 451
+    assert meta["config"]["manoeuvre"]["duration_s"] == 45
+    assert {"package_version", "start_time", "end_time", "robot_url"} <= set(meta)
+
+
+def test_same_seed_same_log(tmp_path: Path) -> None:
+    a = loop.drive(_cfg("bow", tmp_path, seed=4, name="a"))
+    b = loop.drive(_cfg("bow", tmp_path, seed=4, name="b"))
+    assert (a.path / "log.csv").read_bytes() == (b.path / "log.csv").read_bytes()
+    c = _log(loop.drive(_cfg("bow", tmp_path, seed=5, name="c")))
+    assert not np.allclose(c.x_m, _log(a).x_m)
+
+
+def test_runs_are_never_overwritten(tmp_path: Path) -> None:
+    cfg = _cfg("straight", tmp_path, name="same")
+    first = loop.drive(cfg)
+    second = loop.drive(cfg)
+    assert first.path != second.path and second.path.name == "same-2"
+    assert (first.path / "log.csv").exists() and (second.path / "log.csv").exists()
+
+
+class _FailingRobot(SimRobot):
+    fail_at = 50
+    exc: BaseException = KeyboardInterrupt()
+
+    def __init__(self, *a: Any, **k: Any) -> None:
+        super().__init__(*a, **k)
+        self.steps = 0
+        self.stops = 0
+        self.closed = False
+
+    def step(self):  # type: ignore[no-untyped-def]
+        self.steps += 1
+        if self.steps == self.fail_at:
+            raise self.exc
+        return super().step()
+
+    def stop(self) -> None:
+        self.stops += 1
+        super().stop()
+
+    def close(self) -> None:
+        self.closed = True
+        super().close()
+
+
+@pytest.mark.parametrize(
+    ("exc", "ended", "code"),
+    [(KeyboardInterrupt(), "interrupted", 130), (RuntimeError("boom"), "error", 1)],
+)
+def test_interrupted_run_stops_robot_and_keeps_log(
+    exc: BaseException, ended: str, code: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    made: list[_FailingRobot] = []
+
+    def factory(cfg: Any, seed: int = 0, realtime: bool = False) -> _FailingRobot:
+        from ssmr_cli.model.geometry import PIONEER_3AT
+
+        _FailingRobot.exc = exc
+        r = _FailingRobot(cfg.url, PIONEER_3AT, default_seed=seed)
+        made.append(r)
+        return r
+
+    monkeypatch.setattr(loop, "open_robot", factory)
+    res = loop.drive(_cfg("straight", tmp_path))
+    robot = made[0]
+    assert res.ended == ended and res.exit_code == code
+    assert robot.stops >= 1 and robot.closed
+    assert robot.sim.v_cmd == 0.0 and robot.sim.w_cmd == 0.0
+    log = _log(res)
+    assert len(log) == 50 and log.t_s.is_monotonic_increasing
+    meta = yaml.safe_load((res.path / "run.yaml").read_text())
+    assert meta["ended"] == ended and meta["rows"] == 50 and meta["exit_code"] == code

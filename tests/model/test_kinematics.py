@@ -1,0 +1,69 @@
+import math
+
+import numpy as np
+import pytest
+
+from ssmr_cli.control.compensation import CompensationSettings, compensate
+from ssmr_cli.model.kinematics import (
+    body_velocity_with_slip,
+    no_slip_velocity,
+    slip_labels,
+    undesired_skid,
+    vehicle_slip,
+    wheel_speeds,
+    wrap_angles,
+)
+
+
+def test_wheel_speed_round_trip() -> None:
+    wl, wr = wheel_speeds(0.3, 0.2, 0.111, 0.394)
+    assert no_slip_velocity(wl, wr, 0.111, 0.394) == pytest.approx((0.3, 0.2))
+
+
+def test_slip_ratio_eq10() -> None:
+    assert vehicle_slip(0.25, 0.2) == pytest.approx(0.2)
+    assert math.isnan(vehicle_slip(0.001, 0.0))
+
+
+def test_sign_convention_eqs_13_to_16_agree() -> None:
+    # A robot that obeys Eq. 16 with skid sigma moves laterally by Eq. 18 (v_y = -x0 w);
+    # Eq. 13 with v_Iy = -x0 w_I must give back the same sigma.
+    x0, w_i, sigma = -0.135, 0.2, 0.01
+    v_x, w = body_velocity_with_slip(0.3, w_i, 0.1, sigma, x0)
+    v_y = -x0 * w
+    assert undesired_skid(w_i, v_y, x0) == pytest.approx(sigma)
+    assert v_x == pytest.approx(0.27)
+
+
+def test_eq54_sign_cancels_the_skid() -> None:
+    # Decision: w_c = w_r - sigma/x0. Then w_I = w_c and w = w_I + sigma/x0 = w_r exactly.
+    x0, sigma, s_v = -0.135, 0.012, 0.3
+    comp = compensate(0.2, 0.1, s_v, sigma, CompensationSettings(x0_m=x0))
+    v_x, w = body_velocity_with_slip(comp.v_mps, comp.w_radps, s_v, sigma, x0)
+    assert (v_x, w) == pytest.approx((0.2, 0.1))
+    # The sign as printed (+) would double the disturbance.
+    w_printed = 0.1 + sigma / x0 + sigma / x0
+    assert abs(w_printed - 0.1) > abs(w - 0.1)
+
+
+def test_compensation_guards() -> None:
+    cfg = CompensationSettings(x0_m=-0.135, s_v_max=0.8)
+    assert compensate(0.2, 0.1, 0.999, 0.0, cfg).v_mps == pytest.approx(1.0)  # clamped
+    skipped = compensate(0.2, 0.1, float("nan"), 0.0, cfg)
+    assert skipped.skipped and (skipped.v_mps, skipped.w_radps) == (0.2, 0.1)
+
+
+def test_vectorised_labels() -> None:
+    wl, wr = wheel_speeds(0.25, 0.0, 0.111, 0.394)
+    s, sig = slip_labels(
+        np.array([wl, 0.0]), np.array([wr, 0.0]), np.array([0.2, 0.0]), np.array([0.0, 0.0]),
+        0.111, 0.394, -0.135,
+    )  # fmt: skip
+    assert s[0] == pytest.approx(0.2)
+    assert math.isnan(s[1])
+    np.testing.assert_allclose(sig, [0.0, 0.0], atol=1e-12)
+
+
+def test_wrap_angles() -> None:
+    np.testing.assert_allclose(wrap_angles(np.array([3 * math.pi, -math.pi, 0.5])),
+                               [math.pi, math.pi, 0.5])  # fmt: skip

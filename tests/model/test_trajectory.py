@@ -1,0 +1,38 @@
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from ssmr_cli.model.trajectory import DesiredTrajectory, Manoeuvre
+
+BOW = Manoeuvre("bow", va_mps=0.2, wa_radps=0.2, freq_radps=0.1)
+
+
+@pytest.mark.parametrize("t", [0.0, 12.345, 31.4159, 55.5555, 109.99])
+def test_bow_matches_quadrature(t: float) -> None:
+    traj = DesiredTrajectory(BOW, 110.0, (0.3, 0.1, 0.0))
+    p = traj.at(t)
+
+    def th(s: float) -> float:
+        return 2.0 * math.sin(0.1 * s)
+
+    x = 0.3 + quad(lambda s: 0.2 * math.sin(0.1 * s) * math.cos(th(s)), 0, t, epsabs=1e-13)[0]
+    y = 0.1 + quad(lambda s: 0.2 * math.sin(0.1 * s) * math.sin(th(s)), 0, t, epsabs=1e-13)[0]
+    np.testing.assert_allclose([p.x_m, p.y_m, p.theta_rad], [x, y, th(t)], atol=1e-9)
+    assert p.v_mps == pytest.approx(0.2 * math.sin(0.1 * t))
+    assert p.dw_radps2 == pytest.approx(-0.02 * math.sin(0.1 * t))
+
+
+def test_circle_closes_after_one_period() -> None:
+    traj = DesiredTrajectory(Manoeuvre("circular", 0.2, 0.2), 45.0, (0.3, 0.1, 0.0))
+    p = traj.at(2 * math.pi / 0.2)
+    np.testing.assert_allclose([p.x_m, p.y_m], [0.3, 0.1], atol=1e-12)
+    # radius v/w = 1 m: the point half a period later is 2 m away
+    q = traj.at(math.pi / 0.2)
+    assert math.hypot(q.x_m - 0.3, q.y_m - 0.1) == pytest.approx(2.0)
+
+
+def test_straight_line() -> None:
+    p = DesiredTrajectory(Manoeuvre("straight", 0.3), 45.0, (0.3, 0.1, 0.0)).at(10.0)
+    assert (p.x_m, p.y_m, p.theta_rad) == pytest.approx((3.3, 0.1, 0.0))
