@@ -1,0 +1,224 @@
+"""Reading run folders: ``run.yaml`` (what was run) and ``log.csv`` (one row per control cycle).
+
+Used by evaluation, plotting and training alike, so it checks only what makes a folder a run
+(both files, a mapping in ``run.yaml``, a non-empty log with numeric values in the columns the
+caller requires) and leaves the meaning of the columns to the caller. Every failure is a
+:class:`~ssmr_cli.errors.DataError` whose message starts with the run folder.
+"""
+
+from __future__ import annotations
+
+import glob
+from collections.abc import Collection, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from ssmr_cli.errors import DataError
+from ssmr_cli.runs.schema import LOG_FILE, META_FILE
+
+try:  # libyaml's loader is ~10x faster; run.yaml carries the whole resolved config
+    _YamlLoader: type = yaml.CSafeLoader
+except AttributeError:  # pragma: no cover - PyYAML built without libyaml
+    _YamlLoader = yaml.SafeLoader
+
+_GLOB_CHARS = frozenset("*?[")
+
+
+@dataclass(frozen=True)
+class RunData:
+    """One run: its folder, the ``run.yaml`` mapping and the log as a DataFrame.
+
+    Log columns are named as in :mod:`ssmr_cli.runs.schema` (SI units in the names); empty
+    fields of optional columns are NaN.
+    """
+
+    folder: Path
+    meta: dict[str, Any]
+    log: pd.DataFrame
+
+    @property
+    def name(self) -> str:
+        """The run's name from ``run.yaml``, else the folder name."""
+        name = self.meta.get("name")
+        return str(name) if name not in (None, "") else self.folder.name
+
+    def text(self, key: str) -> str:
+        """A required non-empty text value of ``run.yaml`` (e.g. ``manoeuvre``, ``controller``)."""
+        value = self.meta.get(key)
+        if value is None or (isinstance(value, str) and not value.strip()):
+            raise DataError(f"{self.folder}: {META_FILE}: {key}: required key is missing or empty")
+        if not isinstance(value, str | int | float):
+            raise DataError(
+                f"{self.folder}: {META_FILE}: {key}: expected text, got {type(value).__name__}"
+            )
+        return str(value).strip()
+
+    @property
+    def manoeuvre(self) -> str:
+        return self.text("manoeuvre")
+
+    @property
+    def controller(self) -> str:
+        return self.text("controller")
+
+    @property
+    def trial(self) -> int:
+        value = self.meta.get("trial")
+        if isinstance(value, bool) or not isinstance(value, int | str):
+            raise DataError(
+                f"{self.folder}: {META_FILE}: trial: expected an integer, got {value!r}"
+            )
+        try:
+            return int(value)
+        except ValueError:
+            raise DataError(
+                f"{self.folder}: {META_FILE}: trial: expected an integer, got {value!r}"
+            ) from None
+
+
+def is_run_folder(path: Path) -> bool:
+    """True if ``path`` is a folder holding ``run.yaml`` or ``log.csv`` (a run, maybe broken)."""
+    return path.is_dir() and ((path / META_FILE).is_file() or (path / LOG_FILE).is_file())
+
+
+def read_meta(folder: Path | str) -> dict[str, Any]:
+    """The ``run.yaml`` mapping of a run folder."""
+    folder = Path(folder)
+    path = folder / META_FILE
+    if not folder.is_dir():
+        raise DataError(f"{folder}: not a run folder (no such folder)")
+    if not path.is_file():
+        raise DataError(f"{folder}: not a run folder (no {META_FILE})")
+    try:
+        meta = yaml.load(path.read_text(encoding="utf-8"), Loader=_YamlLoader)
+    except yaml.YAMLError as exc:
+        raise DataError(f"{folder}: {META_FILE}: not valid YAML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{folder}: {META_FILE}: cannot read: {exc}") from None
+    if not isinstance(meta, dict):
+        raise DataError(
+            f"{folder}: {META_FILE}: expected a mapping of keys to values, "
+            f"got {type(meta).__name__}"
+        )
+    return meta
+
+
+def read_log(
+    folder: Path | str,
+    required: Collection[str] = (),
+    columns: Collection[str] | None = None,
+) -> pd.DataFrame:
+    """The ``log.csv`` of a run folder.
+
+    ``required`` columns must be present and numeric with no empty field; ``columns`` (if given)
+    limits what is read to those columns plus the required ones, skipping absent optional ones.
+    """
+    folder = Path(folder)
+    path = folder / LOG_FILE
+    if not path.is_file():
+        raise DataError(f"{folder}: not a run folder (no {LOG_FILE})")
+    try:
+        header = pd.read_csv(path, nrows=0).columns
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise DataError(f"{folder}: {LOG_FILE}: not a CSV log: {exc}") from None
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise DataError(f"{folder}: {LOG_FILE}: missing columns: {', '.join(missing)}")
+    usecols = None
+    if columns is not None:
+        wanted = set(columns) | set(required)
+        usecols = [c for c in header if c in wanted]
+    try:
+        log = pd.read_csv(path, usecols=usecols)
+    except (pd.errors.ParserError, ValueError, UnicodeDecodeError) as exc:
+        raise DataError(f"{folder}: {LOG_FILE}: cannot parse: {exc}") from None
+    if log.empty:
+        raise DataError(f"{folder}: {LOG_FILE}: has a header but no rows")
+    for col in required:
+        series = log[col]
+        if not pd.api.types.is_numeric_dtype(series):
+            numeric = pd.to_numeric(series, errors="coerce")
+            bad = series[numeric.isna() & series.notna()]
+            row = int(bad.index[0]) + 2 if len(bad) else 0  # +2: header line, 1-based
+            raise DataError(
+                f"{folder}: {LOG_FILE}: column {col}: non-numeric value "
+                f"{bad.iloc[0]!r} on line {row}"
+            )
+        n_empty = int(series.isna().sum())
+        if n_empty:
+            row = int(series.index[series.isna()][0]) + 2
+            raise DataError(
+                f"{folder}: {LOG_FILE}: column {col}: {n_empty} empty value(s), "
+                f"first on line {row}"
+            )
+    return log
+
+
+def load_run(
+    folder: Path | str,
+    required: Collection[str] = ("t_s",),
+    columns: Collection[str] | None = None,
+) -> RunData:
+    """Load a run folder (``run.yaml`` + ``log.csv``); see :func:`read_log` for the columns."""
+    folder = Path(folder)
+    meta = read_meta(folder)
+    return RunData(folder=folder, meta=meta, log=read_log(folder, required, columns))
+
+
+def _has_glob(text: str) -> bool:
+    return any(ch in _GLOB_CHARS for ch in text)
+
+
+def find_runs(patterns: Iterable[str | Path], base: Path | str | None = None) -> list[Path]:
+    """Run folders named by ``patterns``: plain paths or globs (``**`` recurses).
+
+    Relative patterns are taken relative to ``base`` (default: the working directory). A plain
+    path is returned as given if it exists, so that loading it can say why it is not a run; a
+    glob keeps only the folders that look like runs (:func:`is_run_folder`), so ``runs/*`` skips
+    ``runs/README.md`` and result folders. A plain path that does not exist, or a glob that
+    matches no run, is a DataError. Order: patterns in order, glob matches sorted, no repeats.
+    """
+    root = Path(base) if base is not None else Path.cwd()
+    found: list[Path] = []
+    seen: set[Path] = set()
+    for pattern in patterns:
+        text = str(pattern)
+        full = Path(text).expanduser()
+        if not full.is_absolute():
+            full = root / full
+        if _has_glob(text):
+            matches = [
+                Path(m) for m in sorted(glob.glob(str(full), recursive=True))
+                if is_run_folder(Path(m))
+            ]
+            if not matches:
+                raise DataError(f"{text}: matches no run folder (looked in {full.parent})")
+        elif full.exists():
+            matches = [full]
+        else:
+            raise DataError(f"{text}: no such run folder ({full})")
+        for match in matches:
+            key = match.resolve()
+            if key not in seen:
+                seen.add(key)
+                found.append(match)
+    return found
+
+
+def load_runs(
+    folders: Sequence[Path], required: Collection[str] = ("t_s",),
+    columns: Collection[str] | None = None,
+) -> tuple[list[RunData], list[DataError]]:
+    """Load every folder; returns the runs that loaded and the errors of those that did not."""
+    runs: list[RunData] = []
+    errors: list[DataError] = []
+    for folder in folders:
+        try:
+            runs.append(load_run(folder, required, columns))
+        except DataError as exc:
+            errors.append(exc)
+    return runs, errors
