@@ -77,6 +77,8 @@ class FusionPose:
         self._x = 0.0
         self._y = 0.0
         self._t: float | None = None
+        self._t0 = 0.0
+        self._theta = start_theta_rad
         self._origin: tuple[float, float] | None = None
         self._hist: deque[tuple[float, float, float]] = deque(maxlen=6)
         self._dr = 0.0  # dead-reckoned path length
@@ -85,12 +87,21 @@ class FusionPose:
     def update(self, obs: Observation) -> Pose:
         prof = self.profile
         if obs.imu is None:
-            raise ConfigError("robot.pose_source: 'fusion' needs an IMU (robot.imu or sim://)")
-        if self._yaw0 is None:
-            self._yaw0 = obs.imu.yaw_rad
-        theta = self._theta0 + math.remainder(obs.imu.yaw_rad - self._yaw0, 2 * math.pi)
+            if self._t is not None and obs.t_s - self._t0 > 1.0:
+                raise ConfigError("robot.pose_source: 'fusion' needs an IMU (robot.imu or sim://)")
+            # before the first IMU sample (the cycle the link opens): hold the last heading
+            theta = self._theta
+            w_imu = 0.0
+        else:
+            if self._yaw0 is None:
+                self._yaw0 = obs.imu.yaw_rad
+            theta = self._theta0 + math.remainder(obs.imu.yaw_rad - self._yaw0, 2 * math.pi)
+            w_imu = obs.imu.gyro_z_radps
+        self._theta = theta
         r = prof.wheel_radius_m
         v_ix = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
+        if self._t is None:
+            self._t0 = obs.t_s
         dt = 0.0 if self._t is None else obs.t_s - self._t
         self._t = obs.t_s
         v = v_ix * self._scale
@@ -114,8 +125,7 @@ class FusionPose:
                 dead = self._dr - d0
                 if dead > 0.05:
                     self._scale = min(max(moved / dead, 0.0), 1.2)
-        w = obs.imu.gyro_z_radps
-        return Pose(self._x, self._y, theta, v, w)
+        return Pose(self._x, self._y, theta, v, w_imu)
 
 
 def make_pose_source(name: str, profile: RobotProfile) -> PoseSource:
