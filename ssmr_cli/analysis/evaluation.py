@@ -1,0 +1,318 @@
+"""From run folders, or per-run metrics CSVs, to one per-run metrics table.
+
+The per-run table (``per_run.csv``) is the interface between ``evaluate``, ``stats`` and
+``plot``: one row per run with :data:`PER_RUN_COLUMNS`. A user can also write it by hand (the
+paper's own trials, a real robot's results) and feed it to the next stage.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ssmr_cli.analysis.metrics import (
+    ESTIMATOR_METRICS,
+    SKID_COLUMNS,
+    SLIP_COLUMNS,
+    TRACKING_METRICS,
+    Convergence,
+    EstimatorSpec,
+    Tally,
+    TimeWindow,
+    estimator_metrics,
+    pooled_estimator_metrics,
+    skid_tally,
+    slip_tally,
+    tracking_metrics,
+)
+from ssmr_cli.analysis.tables import averages, compare_printed, improvements, ordered_manoeuvres
+from ssmr_cli.errors import DataError
+from ssmr_cli.runs.reader import RunData, load_run
+from ssmr_cli.runs.schema import TRACKING_COLUMNS
+
+#: Identity of a run in the per-run table; ``run``..``trial`` are required in a metrics CSV.
+ID_COLUMNS: tuple[str, ...] = ("run", "manoeuvre", "controller", "trial", "terrain")
+REQUIRED_ID_COLUMNS: tuple[str, ...] = ID_COLUMNS[:4]
+#: Where the row came from: estimator kind, how the run ended, rows in the log, its length.
+INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
+PER_RUN_COLUMNS: tuple[str, ...] = ID_COLUMNS + TRACKING_METRICS + INFO_COLUMNS + ESTIMATOR_METRICS
+_TEXT_COLUMNS = frozenset({"run", "manoeuvre", "controller", "terrain", "estimator", "ended"})
+_COUNT_COLUMNS = frozenset({"rows", "slip_n", "skid_n"})  # integers, maybe empty in a CSV
+
+_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Something wrong with one input (a run folder, a CSV row); that input was left out."""
+
+    source: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.source}: {self.message}"
+
+    @classmethod
+    def from_error(cls, source: Path | str, exc: DataError) -> Problem:
+        text = str(exc)
+        prefix = f"{source}: "
+        return cls(str(source), text[len(prefix):] if text.startswith(prefix) else text)
+
+
+@dataclass(frozen=True)
+class EvaluationSettings:
+    """How runs are evaluated. ``manoeuvre``: if set, runs of other manoeuvres are problems.
+    ``include_incomplete``: evaluate runs whose run.yaml says they did not complete."""
+
+    window: TimeWindow = field(default_factory=TimeWindow)
+    convergence: Convergence = field(default_factory=Convergence)
+    estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
+    manoeuvre: str | None = None
+    include_incomplete: bool = False
+
+
+@dataclass
+class Evaluation:
+    """The per-run table, estimator tallies of the runs evaluated from logs (run id ->
+    (slip, skid)), and the inputs that were left out, with why."""
+
+    per_run: pd.DataFrame
+    tallies: dict[str, tuple[Tally, Tally]] = field(default_factory=dict)
+    problems: list[Problem] = field(default_factory=list)
+
+
+def _estimator_kind(meta: dict[str, Any]) -> str:
+    est = meta.get("estimator")
+    if isinstance(est, dict):
+        return str(est.get("kind", "unknown"))
+    return "none" if est in (None, "") else str(est)
+
+
+def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, Any], Tally, Tally]:
+    """The per-run row of one run and its (slip, skid) estimator tallies."""
+    try:
+        tracking = tracking_metrics(run.log, settings.window, settings.convergence)
+    except ValueError as exc:
+        raise DataError(f"{run.folder}: {exc}") from None
+    slip = slip_tally(run.log, settings.estimator)
+    skid = skid_tally(run.log, settings.estimator)
+    t = run.log["t_s"]
+    row: dict[str, Any] = {
+        "run": run.name,
+        "manoeuvre": run.manoeuvre,
+        "controller": run.controller,
+        "trial": run.trial,
+        "terrain": str(run.meta.get("terrain") or ""),
+        **tracking,
+        "estimator": _estimator_kind(run.meta),
+        "ended": str(run.meta.get("ended") or ""),
+        "rows": len(run.log),
+        "duration_s": float(t.iloc[-1] - t.iloc[0]),
+        **estimator_metrics(slip, skid),
+    }
+    return row, slip, skid
+
+
+def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> Evaluation:
+    """Evaluate run folders; a folder that cannot be evaluated becomes a Problem."""
+    rows: list[dict[str, Any]] = []
+    result = Evaluation(per_run=pd.DataFrame())
+    for folder in folders:
+        try:
+            run = load_run(folder, required=TRACKING_COLUMNS, columns=_LOG_COLUMNS)
+            ended = run.meta.get("ended")
+            if ended not in (None, "completed") and not settings.include_incomplete:
+                raise DataError(
+                    f"{folder}: run ended {ended!r}, not 'completed'; left out "
+                    "(set include_incomplete: true to evaluate it)"
+                )
+            row, slip, skid = evaluate_run(run, settings)
+        except DataError as exc:
+            result.problems.append(Problem.from_error(folder, exc))
+            continue
+        rows.append(row)
+        result.tallies[row["run"]] = (slip, skid)
+    result.per_run = per_run_frame(rows)
+    return result
+
+
+def per_run_frame(rows: Sequence[dict[str, Any]] | pd.DataFrame) -> pd.DataFrame:
+    """A per-run table with exactly :data:`PER_RUN_COLUMNS`, in that order."""
+    frame = pd.DataFrame(rows)
+    for col in PER_RUN_COLUMNS:
+        if col not in frame:
+            frame[col] = "" if col in _TEXT_COLUMNS else math.nan
+    frame = frame[list(PER_RUN_COLUMNS)].copy()
+    for col in PER_RUN_COLUMNS:
+        if col in _TEXT_COLUMNS:
+            frame[col] = frame[col].fillna("").astype(str)
+        elif col in _COUNT_COLUMNS:
+            frame[col] = pd.to_numeric(frame[col]).astype("Int64")
+        elif col != "trial":
+            frame[col] = pd.to_numeric(frame[col]).astype(float)
+    frame["trial"] = frame["trial"].astype(int)
+    return frame
+
+
+def read_metrics_csv(path: Path | str) -> tuple[pd.DataFrame, list[Problem]]:
+    """Read a per-run metrics CSV (evaluate's ``per_run.csv`` or one written by hand).
+
+    ``run``, ``manoeuvre``, ``controller`` and ``trial`` are required; other known columns may
+    be left out (they become empty). Unknown columns are ignored and reported as a Problem.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: metrics CSV not found")
+    try:
+        raw = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: not a CSV file: {exc}") from None
+    missing = [c for c in REQUIRED_ID_COLUMNS if c not in raw]
+    if missing:
+        raise DataError(f"{path}: missing columns: {', '.join(missing)}")
+    problems = []
+    unknown = [c for c in raw.columns if c not in PER_RUN_COLUMNS]
+    if unknown:
+        problems.append(Problem(str(path), f"ignored unknown columns: {', '.join(unknown)}"))
+    frame = raw[[c for c in raw.columns if c in PER_RUN_COLUMNS]].copy()
+    for col in frame.columns:
+        values = frame[col].str.strip()
+        if col in _TEXT_COLUMNS:
+            empty = values == ""
+            if col in REQUIRED_ID_COLUMNS and empty.any():
+                line = int(values.index[empty][0]) + 2
+                raise DataError(f"{path}: line {line}: column {col} is empty")
+            frame[col] = values
+            continue
+        numbers = pd.to_numeric(values.where(values != ""), errors="coerce")
+        bad = numbers.isna() & (values != "")
+        if col == "trial":
+            bad |= numbers.isna() | (numbers.round() != numbers)
+        if bad.any():
+            line = int(values.index[bad][0]) + 2
+            want = "an integer" if col == "trial" else "a number or nothing"
+            raise DataError(
+                f"{path}: line {line}: column {col}: expected {want}, "
+                f"got {values[bad].iloc[0]!r}"
+            )
+        frame[col] = numbers
+    return per_run_frame(frame), problems
+
+
+def screen(
+    per_run: pd.DataFrame, expected_manoeuvre: str | None
+) -> tuple[pd.DataFrame, list[Problem]]:
+    """Leave out rows of another manoeuvre than ``expected_manoeuvre`` and repeats of a
+    (manoeuvre, controller, trial) already seen; each becomes a Problem naming the run."""
+    problems: list[Problem] = []
+    keep: list[bool] = []
+    seen: dict[tuple[str, str, int], str] = {}
+    for run, manoeuvre, controller, trial in zip(
+        per_run["run"].astype(str), per_run["manoeuvre"].astype(str),
+        per_run["controller"].astype(str), per_run["trial"].astype(int).tolist(), strict=True
+    ):
+        if expected_manoeuvre is not None and manoeuvre != expected_manoeuvre:
+            problems.append(Problem(run, (
+                f"manoeuvre is {manoeuvre!r} but this evaluation is of "
+                f"{expected_manoeuvre!r}; left out")))
+            keep.append(False)
+            continue
+        key = (manoeuvre, controller, trial)
+        if key in seen:
+            problems.append(Problem(run, (
+                f"same manoeuvre, controller and trial ({manoeuvre}, {controller}, trial "
+                f"{trial}) as run {seen[key]!r}; left out")))
+            keep.append(False)
+            continue
+        seen[key] = run
+        keep.append(True)
+    return per_run[keep].reset_index(drop=True), problems
+
+
+def estimator_summary(
+    per_run: pd.DataFrame, tallies: dict[str, tuple[Tally, Tally]]
+) -> pd.DataFrame:
+    """Estimator metrics pooled over all rows of all runs (Tables 9-10), per estimator kind:
+    one row per manoeuvre and one ``all`` row. Only runs evaluated from logs (with tallies)
+    that logged estimates count."""
+    with_estimates = {
+        run: t for run, t in tallies.items() if (t[0].n or t[1].n) and run in set(per_run["run"])
+    }
+    info = per_run.set_index("run")
+    rows = []
+    for kind in sorted({str(info.at[run, "estimator"]) for run in with_estimates}):
+        runs = [run for run in with_estimates if info.at[run, "estimator"] == kind]
+        manoeuvres = ordered_manoeuvres(info.loc[runs, "manoeuvre"])
+        for manoeuvre in [*manoeuvres, "all"]:
+            group = [r for r in runs if manoeuvre == "all" or info.at[r, "manoeuvre"] == manoeuvre]
+            metrics = pooled_estimator_metrics({r: with_estimates[r] for r in group})
+            rows.append({"estimator": kind, "manoeuvre": manoeuvre, "runs": len(group), **metrics})
+    columns = ["estimator", "manoeuvre", "runs", *ESTIMATOR_METRICS]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def evaluate_inputs(
+    folders: Iterable[Path], metrics_csvs: Iterable[Path], settings: EvaluationSettings
+) -> Evaluation:
+    """Evaluate run folders, add the rows of per-run metrics CSVs, then :func:`screen` the
+    whole (expected manoeuvre, repeated trials). Problems of every step are collected."""
+    result = evaluate_folders(folders, settings)
+    frames = [result.per_run] if len(result.per_run) else []
+    for path in metrics_csvs:
+        frame, problems = read_metrics_csv(path)
+        result.problems.extend(problems)
+        if len(frame):
+            frames.append(frame)
+    combined = per_run_frame(pd.concat(frames, ignore_index=True) if frames else [])
+    result.per_run, problems = screen(combined, settings.manoeuvre)
+    result.problems.extend(problems)
+    return result
+
+
+@dataclass
+class EvaluationReport:
+    """Everything ``ssmr evaluate`` writes, as frames (file stem -> frame)."""
+
+    per_run: pd.DataFrame
+    averages: pd.DataFrame
+    improvements: pd.DataFrame | None
+    estimators: pd.DataFrame
+    comparison: pd.DataFrame | None
+    problems: pd.DataFrame
+
+    def frames(self) -> dict[str, pd.DataFrame]:
+        out = {"per_run": self.per_run, "averages": self.averages}
+        if self.improvements is not None:
+            out["improvements"] = self.improvements
+        if len(self.estimators):
+            out["estimators"] = self.estimators
+        if self.comparison is not None:
+            out["printed_comparison"] = self.comparison
+        out["problems"] = self.problems
+        return out
+
+
+def build_report(
+    evaluation: Evaluation, baseline: str | None, printed: pd.DataFrame | None = None,
+    average_decimals: int = 2,
+) -> EvaluationReport:
+    """Averages per manoeuvre and controller, improvements over ``baseline`` (None if it has
+    no runs), pooled estimator metrics and, given ``printed`` values, their comparison."""
+    per_run = evaluation.per_run
+    avg = averages(per_run, TRACKING_METRICS)
+    has_base = baseline is not None and baseline in set(per_run["controller"])
+    impr = improvements(avg, baseline, TRACKING_METRICS) if has_base and baseline else None
+    comparison = None
+    if printed is not None:
+        if not has_base or baseline is None:
+            raise DataError(f"printed improvements need runs of the baseline {baseline!r}")
+        comparison = compare_printed(per_run, printed, baseline, average_decimals)
+    problems = pd.DataFrame([{"source": p.source, "problem": p.message}
+                             for p in evaluation.problems], columns=["source", "problem"])
+    return EvaluationReport(per_run, avg, impr,
+                            estimator_summary(per_run, evaluation.tallies), comparison, problems)

@@ -1,0 +1,181 @@
+"""From run folders and metrics CSVs to the per-run table: problems named per run, pooled
+estimator metrics, the report's frames."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from ssmr_cli.analysis.evaluation import (
+    PER_RUN_COLUMNS,
+    EvaluationSettings,
+    build_report,
+    evaluate_folders,
+    evaluate_inputs,
+    read_metrics_csv,
+)
+from ssmr_cli.analysis.metrics import Convergence, TimeWindow, rms
+from ssmr_cli.analysis.synthetic import write_synthetic_run
+from ssmr_cli.errors import DataError
+
+
+@pytest.fixture
+def runs(tmp_path: Path) -> list[Path]:
+    root = tmp_path / "runs"
+    return [write_synthetic_run(root, m, c, t, duration_s=20.0)
+            for m in ("straight", "bow") for c in ("smc", "smc-ss") for t in (1, 2)]
+
+
+def _meta(folder: Path, **changes: object) -> None:
+    path = folder / "run.yaml"
+    meta = yaml.safe_load(path.read_text())
+    meta.update(changes)
+    path.write_text(yaml.safe_dump(meta))
+
+
+def test_per_run_rows_from_logs(runs: list[Path]) -> None:
+    result = evaluate_folders(runs, EvaluationSettings())
+    assert result.problems == []
+    per_run = result.per_run
+    assert list(per_run.columns) == list(PER_RUN_COLUMNS)
+    assert len(per_run) == 8
+    row = per_run.iloc[0]
+    log = pd.read_csv(runs[0] / "log.csv")
+    assert (row["run"], row["manoeuvre"], row["controller"], row["trial"]) == (
+        "straight-smc-1", "straight", "smc", 1)
+    assert row["mean_dis_cm"] == pytest.approx(100 * log["dis_m"].mean(), rel=1e-12)
+    assert row["rms_e_x_cm"] == pytest.approx(100 * rms(log["e_x_m"]), rel=1e-12)
+    assert row["rows"] == len(log) and row["duration_s"] == pytest.approx(20.0)
+    assert row["estimator"] == "none" and row["slip_n"] == 0 and math.isnan(row["slip_mae_pct"])
+    ss = per_run[per_run["controller"] == "smc-ss"].iloc[0]
+    assert ss["estimator"] == "learned" and ss["slip_n"] == len(log)
+
+
+def test_settings_reach_the_metrics(runs: list[Path]) -> None:
+    settings = EvaluationSettings(window=TimeWindow(start_s=10.0),
+                                  convergence=Convergence(band_m=1.0, hold_s=1.0))
+    row = evaluate_folders(runs[:1], settings).per_run.iloc[0]
+    log = pd.read_csv(runs[0] / "log.csv")
+    late = log["dis_m"][log["t_s"] >= 10.0 - 1e-9]
+    assert row["mean_dis_cm"] == pytest.approx(100 * late.mean(), rel=1e-12)
+    assert row["convergence_time_s"] == 0.0  # everything is inside a 1 m band
+
+
+def test_bad_folders_are_problems_and_the_rest_is_evaluated(runs: list[Path],
+                                                           tmp_path: Path) -> None:
+    not_a_run = tmp_path / "notes"
+    not_a_run.mkdir()
+    log = runs[1] / "log.csv"
+    frame = pd.read_csv(log).drop(columns=["e_theta_rad"])
+    frame.to_csv(log, index=False)
+    _meta(runs[2], ended="interrupted")
+    _meta(runs[3], trial="first")
+    result = evaluate_folders([*runs, not_a_run], EvaluationSettings())
+    assert len(result.per_run) == 5  # 8 runs, 3 of them broken
+    messages = {Path(p.source).name: p.message for p in result.problems}
+    assert messages == {
+        "straight-smc-2": "log.csv: missing columns: e_theta_rad",
+        "straight-smc-ss-1": "run ended 'interrupted', not 'completed'; left out "
+                             "(set include_incomplete: true to evaluate it)",
+        "straight-smc-ss-2": "run.yaml: trial: expected an integer, got 'first'",
+        "notes": "not a run folder (no run.yaml)",
+    }
+    assert str(result.problems[0]).startswith(str(runs[1]) + ": log.csv")
+    with_incomplete = evaluate_folders([runs[2]], EvaluationSettings(include_incomplete=True))
+    assert len(with_incomplete.per_run) == 1 and not with_incomplete.problems
+
+
+def test_expected_manoeuvre_and_repeated_trials(runs: list[Path], tmp_path: Path) -> None:
+    again = write_synthetic_run(tmp_path / "more", "bow", "smc", 1, duration_s=5.0)
+    result = evaluate_inputs([*runs, again], [], EvaluationSettings(manoeuvre="bow"))
+    assert sorted(result.per_run["run"]) == ["bow-smc-1", "bow-smc-2", "bow-smc-ss-1",
+                                             "bow-smc-ss-2"]
+    messages = [str(p) for p in result.problems]
+    assert sum("manoeuvre is 'straight' but this evaluation is of 'bow'" in m
+               for m in messages) == 4
+    assert ("bow-smc-1: same manoeuvre, controller and trial (bow, smc, trial 1) as run "
+            "'bow-smc-1'; left out") in messages
+
+
+def test_window_past_the_end_is_a_problem(runs: list[Path]) -> None:
+    result = evaluate_folders(runs[:1], EvaluationSettings(window=TimeWindow(start_s=100.0)))
+    assert result.per_run.empty
+    assert "holds no rows; the log spans 20 s" in result.problems[0].message
+
+
+def test_pooled_estimator_metrics_equal_one_pass_over_all_rows(runs: list[Path]) -> None:
+    result = evaluate_folders(runs, EvaluationSettings())
+    report = build_report(result, "smc")
+    est = report.estimators.set_index("manoeuvre")
+    assert list(est.index) == ["straight", "bow", "all"]
+    assert (est["estimator"] == "learned").all() and est.loc["all", "runs"] == 4
+    logs = pd.concat([pd.read_csv(r / "log.csv") for r in runs if "smc-ss" in r.name])
+    a, f = logs["s_v"].to_numpy(), logs["s_v_hat"].to_numpy()
+    assert est.loc["all", "slip_n"] == len(logs)
+    assert est.loc["all", "slip_mae_pct"] == pytest.approx(100 * np.mean(np.abs(f - a)),
+                                                           rel=1e-12)
+    smape = np.mean(np.abs(f - a) / ((np.abs(a) + np.abs(f)) / 2))
+    assert est.loc["all", "slip_smape_pct"] == pytest.approx(100 * smape, rel=1e-12)
+    hi_a, hi_f = a >= 0.2, f >= 0.2
+    tp = np.sum(hi_a & hi_f)
+    f1 = 2 * tp / (2 * tp + np.sum(hi_f & ~hi_a) + np.sum(hi_a & ~hi_f))
+    assert est.loc["all", "slip_f1_pct"] == pytest.approx(100 * f1, rel=1e-12)
+    s, s_hat = logs["sigma_v_mps"].to_numpy(), logs["sigma_v_hat_mps"].to_numpy()
+    assert est.loc["all", "skid_acc_pct"] == pytest.approx(
+        100 * np.mean((s >= 0) == (s_hat >= 0)), rel=1e-12)
+    assert est.loc["all", "skid_mae_mmps"] == pytest.approx(
+        1000 * np.mean(np.abs(s_hat - s)), rel=1e-12)
+
+
+def test_report_frames(runs: list[Path]) -> None:
+    report = build_report(evaluate_folders(runs, EvaluationSettings()), "smc")
+    assert list(report.frames()) == ["per_run", "averages", "improvements", "estimators",
+                                     "problems"]
+    assert list(report.improvements["controller"]) == ["smc-ss", "smc-ss"]
+    no_base = build_report(evaluate_folders(runs, EvaluationSettings()), "pid")
+    assert no_base.improvements is None
+    with pytest.raises(DataError, match=r"printed improvements need runs of the baseline 'pid'"):
+        build_report(evaluate_folders(runs, EvaluationSettings()), "pid",
+                     printed=pd.DataFrame())
+
+
+def test_metrics_csv_round_trip(runs: list[Path], tmp_path: Path) -> None:
+    per_run = evaluate_folders(runs, EvaluationSettings()).per_run
+    path = tmp_path / "per_run.csv"
+    per_run.to_csv(path, index=False)
+    back, problems = read_metrics_csv(path)
+    assert problems == []
+    pd.testing.assert_frame_equal(back, per_run, check_exact=False, rtol=1e-12)
+
+
+def test_metrics_csv_may_leave_columns_out(tmp_path: Path) -> None:
+    path = tmp_path / "mine.csv"
+    path.write_text("run,manoeuvre,controller,trial,mean_dis_cm,note\nr1,bow,smc,1,9.5,hi\n")
+    frame, problems = read_metrics_csv(path)
+    assert frame.loc[0, "mean_dis_cm"] == 9.5 and math.isnan(frame.loc[0, "rms_dis_cm"])
+    assert frame.loc[0, "terrain"] == ""
+    assert [p.message for p in problems] == ["ignored unknown columns: note"]
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("run,manoeuvre,trial\nr,bow,1\n", r"missing columns: controller"),
+    ("run,manoeuvre,controller,trial\nr,bow,smc,1.5\n",
+     r"line 2: column trial: expected an integer, got '1.5'"),
+    ("run,manoeuvre,controller,trial\nr,bow,smc,\n",
+     r"line 2: column trial: expected an integer, got ''"),
+    ("run,manoeuvre,controller,trial,mean_dis_cm\nr,bow,smc,1,1\nq,bow,smc,2,n/a\n",
+     r"line 3: column mean_dis_cm: expected a number or nothing, got 'n/a'"),
+    ("run,manoeuvre,controller,trial\nr,,smc,1\n", r"line 2: column manoeuvre is empty"),
+])
+def test_bad_metrics_csv(tmp_path: Path, text: str, match: str) -> None:
+    path = tmp_path / "m.csv"
+    path.write_text(text)
+    with pytest.raises(DataError, match=match):
+        read_metrics_csv(path)
+    with pytest.raises(DataError, match=r"metrics CSV not found"):
+        read_metrics_csv(tmp_path / "absent.csv")
