@@ -1,0 +1,511 @@
+"""Force-level simulated Pioneer 3-AT: a planar 4-wheel skid-steer rigid body on a seeded uneven
+ground (Kozlowski & Pazderski, "Modeling and control of a 4-wheel skid-steering mobile robot",
+Int. J. Appl. Math. Comput. Sci. 14(4), 2004), with the same public interface as
+:class:`ssmr_cli.sim.vehicle.VehicleLevelSim` (``sim://grass?model=physics``).
+
+Body. State at the centre of mass (the geometric centre of the 626 x 505 mm box): world X, Y,
+yaw psi; body-frame u (forward), v (left), r (yaw rate). Mass 26 kg (18.6 kg body + 3 x 2.4 kg
+batteries, URDF), yaw inertia of the uniform box m (a^2 + b^2) / 12. Wheels at the URDF axles
+x = +0.135 / -0.134 m and contact lines y = +/-0.197 m. The reference point reported by
+``truth()`` is the profile's tracked point, -x0 = 0.135 m ahead of the centre (front-axle middle);
+its velocity is the rigid-body velocity of that point (v_y = v + r * 0.135).
+
+Wheel-terrain force. For wheel i with contact-point velocity (u_i, v_i) = (u - r y_i, v + r x_i)
+and rolling speed V_r = R omega_side, the slip vector is (V_r - u_i, -v_i) / D with
+D = max(|V_r|, |u_i|, v_eps): its x part is the longitudinal slip ratio s_i and its y part
+tan(alpha_i), the slip angle, of Eq. 2. The force points along the slip vector and its size is
+the thrust of a uniformly loaded contact patch of length L whose shear stress follows the
+Janosi-Hanamoto law tau = tau_max (1 - exp(-j / K)) (Wong, "Theory of Ground Vehicles",
+Ch. 2, thrust-slip relation of a track/wheel on soil):
+    F = mu N (1 - (K / (k L)) (1 - exp(-k L / K))),  k = |slip vector|.
+Why this law and not a Pacejka magic formula: the paper's robot runs on grass and soil, where
+the slip at a given traction is set by the soil's shear deformation modulus K (published per
+soil type) rather than by tyre-carcass stiffness (Pacejka's B, C, D, E, fitted to road tyres
+and not published for a Pioneer's knobby 0.222 m wheel). The law saturates monotonically at
+mu N (friction circle, no fitted peak), needs one exp per wheel, and on hard ground (small K/L)
+it reduces to a stiff brush-like curve. Rolling resistance f_rr N acts on the body at each
+contact against the contact's forward velocity (compaction and bulldozing resistance; it is
+what the thrust must overcome, so it sets the cruising slip). Normal loads: weight on the local
+tangent plane distributed by the static geometry plus longitudinal and lateral load transfer
+from the specific force (CoM height h), gravity components along and across the robot from the
+ground's roll and pitch (ssmr_cli.sim.ground).
+
+Drive train. The command (v, omega) is rate-limited by the firmware's default accelerations
+(ARCOS TransAccel 300 mm/s^2, RotAccel 100 deg/s^2), mapped to side wheel speeds by Eq. 9
+(Eq. 20 with s_L = s_R = 0) and clamped to the motors' maximum; per side a PI wheel-speed loop
+drives the torque of two coupled DC motors, limited by a linear torque-speed line (stall torque,
+no-load speed). Wheel dynamics J domega/dt = tau - R sum F_x - friction (Remark 2: both wheels
+of a side turn together).
+
+Integration. The contact forces are stiff (at low speed their slope dF/dslip-velocity is
+~mu N / (2 (K/L) v_eps)), so each 2 ms substep (5 per 10 ms ``dt_s``) is a linearly implicit
+Euler step in (omega_L, omega_R, u, v, r): every contact contributes its secant stiffness
+c_i = F_i / |slip velocity| (an upper bound of the tangent stiffness of a concave law, so the
+step is unconditionally stable for the contact dynamics and exact at steady state); the 5 x 5
+system is reduced by eliminating the two wheel speeds and solved in closed form. Positions use
+the new velocities (symplectic Euler). Pure-Python floats throughout.
+
+Sensors (ssmr_cli.sim.sensors): IMU at the reference point from the true motion (specific
+force = kinematic acceleration minus gravity in the body frame, angular rates from the Euler
+rates, roll/pitch/yaw) at 100 Hz; RTK GPS at 5 Hz; encoders from the true wheel speeds.
+``actual_slip()`` evaluates Eqs. 10-15 on the true reference-point velocity and true wheel
+speeds with the profile's x0 (ssmr_cli.model.kinematics), so, unlike the vehicle-level model,
+s_v and sigma_v are outputs of the physics, not inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
+from ssmr_cli.model.kinematics import (
+    no_slip_velocity,
+    undesired_skid,
+    vehicle_slip,
+    wheel_speeds,
+)
+from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
+from ssmr_cli.sim.ground import GroundField
+from ssmr_cli.sim.sensors import (
+    GRAVITY_MPS2,
+    GpsModel,
+    ImuModel,
+    NoiseSource,
+    SensorNoise,
+    specific_force,
+)
+from ssmr_cli.sim.terrain import TerrainPreset
+
+
+@dataclass(frozen=True, slots=True)
+class PhysicsTerrain:
+    """Wheel-terrain parameters of one preset.
+
+    mu: friction (peak adhesion) coefficient; shear_k_m: Janosi-Hanamoto shear deformation
+    modulus K; contact_len_m: contact-patch length L of the 0.222 m wheel (sinkage-dependent);
+    rolling_coeff: rolling-resistance coefficient f_rr; bump_m: amplitude of the longest
+    undulation of the height field; patch_rel: +/- relative friction variation over patches.
+    """
+
+    name: str
+    mu: float
+    shear_k_m: float
+    contact_len_m: float
+    rolling_coeff: float
+    bump_m: float
+    patch_rel: float
+
+
+#: Sources. mu: peak adhesion coefficients of J. Y. Wong, "Theory of Ground Vehicles" (4th ed.,
+#: Wiley 2008), Ch. 1 table of average adhesion (asphalt/concrete dry 0.8-0.9, gravel ~0.6,
+#: earth road dry ~0.68 / wet ~0.55), sand from tan(phi) with phi ~ 25-30 deg for dry sand
+#: (Wong, Ch. 2 soil values); grass ~0.5-0.6 for a knobby tyre on turf. K: Wong, Ch. 2 tables of
+#: Janosi-Hanamoto K (dry sand ~1 cm, sandy loam ~2.5 cm, clayey soils ~0.6-1 cm; turf taken as
+#: sandy loam); on asphalt the "K" is the tyre tread's own shear compliance (brush model
+#: behaviour, peak traction near 10 % slip). Rolling resistance: Wong, Ch. 1, and T. D.
+#: Gillespie, "Fundamentals of Vehicle Dynamics" (SAE 1992), Ch. 4 (concrete/asphalt
+#: 0.013-0.015, medium-hard soil ~0.08, sand 0.15-0.30); grass ~0.1 for a small wheel on uncut
+#: turf (order of medium-hard soil), chosen within that band so that cruising slip on grass is
+#: ~20 % as the paper measures (Sec. VI-A). L: sqrt(2 R z) for sinkage z of a few mm (hard) to
+#: ~2 cm (sand). bump_m and patch_rel: choices (the paper gives no ground profile) that give
+#: the paper's roll/pitch of a few degrees on its "uneven grass".
+PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
+    t.name: t
+    for t in (
+        PhysicsTerrain("asphalt", 0.80, 0.0006, 0.03, 0.015, 0.0, 0.0),
+        PhysicsTerrain("grass", 0.55, 0.025, 0.06, 0.10, 0.04, 0.15),
+        PhysicsTerrain("gravel", 0.60, 0.008, 0.04, 0.04, 0.03, 0.15),
+        PhysicsTerrain("sand", 0.50, 0.010, 0.08, 0.20, 0.03, 0.10),
+        PhysicsTerrain("clay", 0.45, 0.008, 0.07, 0.08, 0.03, 0.15),
+    )
+}
+
+
+@dataclass(frozen=True, slots=True)
+class BodyParams:
+    """Pioneer 3-AT rigid body and drive train (SI units)."""
+
+    mass_kg: float = 18.6 + 3 * 2.4  # URDF body + three batteries
+    length_m: float = 0.626
+    width_m: float = 0.505
+    cog_height_m: float = 0.17  # body 0.277 m tall on 0.111 m wheels; batteries low
+    x_front_m: float = 0.135  # URDF axles
+    x_rear_m: float = -0.134
+    y_contact_m: float = 0.197  # URDF contact lines
+    #: per side: two wheels (~0.005 kg m^2 each) plus two gear-reflected rotors (~0.05 each)
+    side_inertia_kgm2: float = 0.11
+    side_viscous_nms: float = 0.05
+    side_coulomb_nm: float = 0.3
+    #: per side (two motors), at the wheel: stall torque and no-load speed of the torque line
+    side_stall_torque_nm: float = 12.0
+    no_load_radps: float = 15.0
+    kp_nms: float = 4.0  # wheel-speed PI, N m per rad/s
+    ki_nm: float = 40.0  # N m per rad
+    trans_accel_mps2: float = 0.3  # ARCOS default TransAccel 300 mm/s^2
+    rot_accel_radps2: float = math.radians(100.0)  # ARCOS default RotAccel 100 deg/s^2
+    v_eps_mps: float = 0.05  # slip-ratio denominator floor
+    v_rr_mps: float = 0.02  # rolling resistance regularisation near standstill
+
+    @property
+    def yaw_inertia_kgm2(self) -> float:
+        return self.mass_kg * (self.length_m**2 + self.width_m**2) / 12.0
+
+
+@dataclass(frozen=True, slots=True)
+class PhysicsTrue:
+    """What the simulated robot and ground really are for this seed."""
+
+    mu: float
+    rolling_coeff: float
+    slope_dir_rad: float
+
+
+def patch_thrust(k: float, kc: float) -> float:
+    """F / F_max of the Janosi-Hanamoto contact patch at slip k >= 0, with kc = K / L."""
+    return k * _secant(k, kc)
+
+
+def _secant(k: float, kc: float) -> float:
+    """(F / F_max) / k, finite at k = 0 (series below x = 1e-3)."""
+    x = k / kc
+    if x < 1e-3:
+        return (0.5 - x / 6.0) / kc
+    return (1.0 - (1.0 - math.exp(-x)) / x) / k
+
+
+class PhysicsSim:
+    """Deterministic for a given seed; advanced by the caller in multiples of ``dt_s``."""
+
+    dt_s = 0.01
+    substeps = 2
+
+    def __init__(
+        self,
+        terrain: TerrainPreset,
+        seed: int,
+        profile: RobotProfile = PIONEER_3AT,
+        noise: SensorNoise | None = None,
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        param_band: float = 0.1,
+        body: BodyParams | None = None,
+        ground: PhysicsTerrain | None = None,
+        slope_rad: float | None = None,
+        slope_dir_rad: float | None = None,
+    ) -> None:
+        self.terrain = terrain
+        self.profile = profile
+        self.seed = seed
+        self.body = b = body or BodyParams()
+        self.ground_params = gp = ground or PHYSICS_TERRAIN[terrain.name]
+        rng = np.random.default_rng([seed, 10])
+        slope = terrain.slope_rad if slope_rad is None else slope_rad
+        self.ground = GroundField(rng, slope, gp.bump_m, gp.patch_rel, slope_dir_rad=slope_dir_rad)
+        self.true = PhysicsTrue(
+            mu=gp.mu * float(rng.uniform(1 - param_band, 1 + param_band)),
+            rolling_coeff=gp.rolling_coeff * float(rng.uniform(1 - param_band, 1 + param_band)),
+            slope_dir_rad=self.ground.slope_dir_rad,
+        )
+        self._noise = NoiseSource(np.random.default_rng([seed, 1]))
+        nz = noise or SensorNoise()
+        self.imu = ImuModel(nz, self._noise)
+        self.gps = GpsModel(nz, self._noise, profile.gps_lever_m)
+        self._enc_noise = nz.encoder_radps
+        self._gps_every = round(1.0 / (nz.gps_rate_hz * self.dt_s))
+        self._imu_every = max(1, round(1.0 / (nz.imu_rate_hz * self.dt_s)))
+        # geometry: wheels FL, RL (left side), FR, RR (right side)
+        self._ref_m = -profile.x0_m  # reference point ahead of the centre
+        self._wheels = (
+            (b.x_front_m, b.y_contact_m, 0),
+            (b.x_rear_m, b.y_contact_m, 0),
+            (b.x_front_m, -b.y_contact_m, 1),
+            (b.x_rear_m, -b.y_contact_m, 1),
+        )
+        wb = b.x_front_m - b.x_rear_m
+        self._static = (-b.x_rear_m / wb / 2.0, b.x_front_m / wb / 2.0)
+        self._wb = wb
+        self._iz = b.yaw_inertia_kgm2
+        self._kc = gp.shear_k_m / gp.contact_len_m
+        self.t_s = 0.0
+        self._k = 0
+        # state at the centre of mass; the reference point is derived
+        c0, s0 = math.cos(start[2]), math.sin(start[2])
+        self.x = start[0] - self._ref_m * c0
+        self.y = start[1] - self._ref_m * s0
+        self.psi = start[2]
+        self.u = 0.0
+        self.v = 0.0
+        self.r = 0.0
+        self.w_side = [0.0, 0.0]
+        self._integ = [0.0, 0.0]
+        self._du = 0.0
+        self._dv = 0.0
+        self._dr = 0.0
+        self.v_cmd = 0.0
+        self.w_cmd = 0.0
+        self._v_sp = 0.0
+        self._w_sp = 0.0
+        self.roll, self.pitch = self.ground.attitude(self.x, self.y, self.psi)
+        self._mu_side = [self.true.mu, self.true.mu]
+        self._update_ground()
+        self._spec = (0.0, 0.0, GRAVITY_MPS2)
+        self._rates = (0.0, 0.0, 0.0)
+        self.odom = [0.0, 0.0, 0.0]
+        self._imu_out: list[ImuSample] = []
+        self._gps_out: list[GpsFix] = []
+
+    # --- commands ------------------------------------------------------------------------
+    def command(self, v_mps: float, w_radps: float) -> None:
+        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
+        self.v_cmd = float(v_mps)
+        self.w_cmd = float(w_radps)
+
+    # --- integration -----------------------------------------------------------------------
+    def advance(self, duration_s: float) -> None:
+        n = round(duration_s / self.dt_s)
+        for _ in range(n):
+            self._step()
+
+    def _update_ground(self) -> None:
+        roll, pitch = self.ground.attitude(self.x, self.y, self.psi)
+        self.roll, self.pitch = roll, pitch
+        c, s = math.cos(self.psi), math.sin(self.psi)
+        yc = self.body.y_contact_m
+        g = self.ground
+        mu = self.true.mu
+        self._mu_side[0] = mu * g.friction_factor(self.x - yc * s, self.y + yc * c)
+        self._mu_side[1] = mu * g.friction_factor(self.x + yc * s, self.y - yc * c)
+
+    def _step(self) -> None:
+        dt = self.dt_s
+        b = self.body
+        prof = self.profile
+        # firmware acceleration limits on the set-point, then Eq. 9 to side wheel speeds
+        dv_max = b.trans_accel_mps2 * dt
+        dw_max = b.rot_accel_radps2 * dt
+        self._v_sp += min(max(self.v_cmd - self._v_sp, -dv_max), dv_max)
+        self._w_sp += min(max(self.w_cmd - self._w_sp, -dw_max), dw_max)
+        wl_sp, wr_sp = wheel_speeds(self._v_sp, self._w_sp, prof.wheel_radius_m, prof.track_m)
+        m_sp = max(abs(wl_sp), abs(wr_sp))
+        if m_sp > prof.max_wheel_radps:
+            k = prof.max_wheel_radps / m_sp
+            wl_sp, wr_sp = wl_sp * k, wr_sp * k
+        roll0, pitch0, r0 = self.roll, self.pitch, self.r
+        u0, v0 = self.u, self.v
+        h = dt / self.substeps
+        for _ in range(self.substeps):
+            self._substep(h, wl_sp, wr_sp)
+        self._update_ground()
+        # IMU at the reference point: kinematic acceleration of that point in the body frame
+        d = self._ref_m
+        r = self.r
+        dr = (r - r0) / dt
+        a_x = (self.u - u0) / dt - r * self.v - r * r * d
+        a_y = (self.v - v0) / dt + r * self.u + dr * d
+        self._spec = specific_force(a_x, a_y, self.roll, self.pitch)
+        droll, dpitch = (self.roll - roll0) / dt, (self.pitch - pitch0) / dt
+        self._rates = (
+            droll - math.sin(self.pitch) * r,
+            dpitch + math.sin(self.roll) * r,
+            math.cos(self.roll) * math.cos(self.pitch) * r,
+        )
+        # wheel odometry (no-slip dead reckoning, as the robot's firmware does)
+        v_i, w_i = no_slip_velocity(
+            self.w_side[0], self.w_side[1], prof.wheel_radius_m, prof.track_m
+        )
+        oth = self.odom[2] + 0.5 * dt * w_i
+        self.odom[0] += dt * v_i * math.cos(oth)
+        self.odom[1] += dt * v_i * math.sin(oth)
+        self.odom[2] += dt * w_i
+        self._k += 1
+        self.t_s = self._k * dt
+        if self._k % self._imu_every == 0:
+            xr, yr, th = self._ref_pose()
+            self._imu_out.append(
+                self.imu.sample(self.t_s, self.roll, self.pitch, th, self._rates, self._spec)
+            )
+        if self._k % self._gps_every == 0:
+            xr, yr, th = self._ref_pose()
+            self._gps_out.append(self.gps.fix(self.t_s, xr, yr, th))
+
+    def _substep(self, h: float, wl_sp: float, wr_sp: float) -> None:
+        b = self.body
+        m = b.mass_kg
+        iz = self._iz
+        rad = self.profile.wheel_radius_m
+        u, v, r = self.u, self.v, self.r
+        wl, wr = self.w_side
+        kc = self._kc
+        v_eps = b.v_eps_mps
+        f_rr = self.true.rolling_coeff
+        v_rr = b.v_rr_mps
+        # normal loads: static distribution on the tangent plane + load transfer from the
+        # specific force of the last substep (moment balance about the contact lines)
+        sr, cr = math.sin(self.roll), math.cos(self.roll)
+        sp, cp = math.sin(self.pitch), math.cos(self.pitch)
+        g = GRAVITY_MPS2
+        f_x = self._du - r * v - g * sp
+        f_y = self._dv + r * u + g * sr * cp
+        f_z = g * cr * cp
+        hcg = b.cog_height_m
+        lon = m * hcg * f_x / self._wb / 2.0
+        lat = m * hcg * f_y / (4.0 * b.y_contact_m)
+        st_f, st_r = self._static
+        mu_l, mu_r = self._mu_side
+        fx_sum = fy_sum = mz = 0.0
+        t_side = [0.0, 0.0]
+        c_side = [0.0, 0.0]
+        cy_side = [0.0, 0.0]
+        c_tot = cx_tot = cy_tot = q_tot = 0.0
+        w_side = (wl, wr)
+        for xi, yi, side in self._wheels:
+            n_i = m * f_z * (st_f if xi > 0 else st_r)
+            n_i += -lon if xi > 0 else lon
+            n_i += -lat if yi > 0 else lat
+            if n_i < 0.0:
+                n_i = 0.0
+            ux = u - r * yi
+            uy = v + r * xi
+            vr = rad * w_side[side]
+            sx = vr - ux
+            sy = -uy
+            den = max(abs(vr), abs(ux), v_eps)
+            k = math.hypot(sx, sy) / den
+            fmax = (mu_l if side == 0 else mu_r) * n_i
+            c = fmax * _secant(k, kc) / den  # secant stiffness, N per m/s of slip velocity
+            fx = c * sx
+            fy = c * sy
+            # rolling resistance on the body, against the contact's forward velocity
+            q = ux / v_rr
+            frr = -f_rr * n_i * (q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0))
+            fx_sum += fx + frr
+            fy_sum += fy
+            mz += xi * fy - yi * (fx + frr)
+            t_side[side] += rad * fx
+            c_side[side] += c
+            cy_side[side] += c * yi
+            c_tot += c
+            cx_tot += c * xi
+            cy_tot += c * yi
+            q_tot += c * (xi * xi + yi * yi)
+        # gravity along / across the robot on the tangent plane
+        gx = g * sp
+        gy = -g * sr * cp
+        f_u = fx_sum + m * (r * v + gx)
+        f_v = fy_sum + m * (-r * u + gy)
+        f_r = mz
+        # motors: PI on wheel speed, torque-speed line, conditional anti-windup
+        jw = b.side_inertia_kgm2
+        a_s = [0.0, 0.0]
+        f_w = [0.0, 0.0]
+        sps = (wl_sp, wr_sp)
+        for s in (0, 1):
+            w = w_side[s]
+            e = sps[s] - w
+            tau = b.kp_nms * e + b.ki_nm * self._integ[s]
+            hi = min(b.side_stall_torque_nm * (1.0 - w / b.no_load_radps), b.side_stall_torque_nm)
+            lo = max(-b.side_stall_torque_nm * (1.0 + w / b.no_load_radps), -b.side_stall_torque_nm)
+            if tau > hi:
+                tau = hi
+                dtau = b.side_stall_torque_nm / b.no_load_radps
+            elif tau < lo:
+                tau = lo
+                dtau = b.side_stall_torque_nm / b.no_load_radps
+            else:
+                self._integ[s] += e * h
+                dtau = b.kp_nms
+            q = w / 0.5
+            fric = b.side_viscous_nms * w + b.side_coulomb_nm * (
+                q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0)
+            )
+            f_w[s] = tau - t_side[s] - fric
+            a_s[s] = jw + h * (dtau + b.side_viscous_nms + rad * rad * c_side[s])
+        # linearly implicit Euler: eliminate the wheel speeds, solve the 3x3 in (u, v, r)
+        hr = h * rad
+        a11 = m + h * c_tot
+        a13 = -h * cy_tot
+        a33 = iz + h * q_tot
+        b1 = h * f_u
+        b3 = h * f_r
+        for s in (0, 1):
+            cs, ys, a = c_side[s], cy_side[s], a_s[s]
+            a11 -= hr * hr * cs * cs / a
+            a13 += hr * hr * cs * ys / a
+            a33 -= hr * hr * ys * ys / a
+            b1 += hr * cs * h * f_w[s] / a
+            b3 -= hr * ys * h * f_w[s] / a
+        a22 = m + h * c_tot
+        a23 = h * cx_tot
+        b2 = h * f_v
+        d_r = (b3 - a13 * b1 / a11 - a23 * b2 / a22) / (a33 - a13 * a13 / a11 - a23 * a23 / a22)
+        d_u = (b1 - a13 * d_r) / a11
+        d_v = (b2 - a23 * d_r) / a22
+        for s in (0, 1):
+            d_w = (h * f_w[s] + hr * c_side[s] * d_u - hr * cy_side[s] * d_r) / a_s[s]
+            self.w_side[s] += d_w
+        self.u = u + d_u
+        self.v = v + d_v
+        self.r = r + d_r
+        self._du = d_u / h
+        self._dv = d_v / h
+        self._dr = d_r / h
+        cpsi, spsi = math.cos(self.psi), math.sin(self.psi)
+        self.x += h * (self.u * cpsi - self.v * spsi)
+        self.y += h * (self.u * spsi + self.v * cpsi)
+        self.psi += h * self.r
+
+    def _ref_pose(self) -> tuple[float, float, float]:
+        d = self._ref_m
+        return self.x + d * math.cos(self.psi), self.y + d * math.sin(self.psi), self.psi
+
+    # --- sensors -----------------------------------------------------------------------------
+    def drain_imu(self) -> list[ImuSample]:
+        out, self._imu_out = self._imu_out, []
+        return out
+
+    def drain_gps(self) -> list[GpsFix]:
+        out, self._gps_out = self._gps_out, []
+        return out
+
+    def wheel_speeds(self) -> tuple[float, float]:
+        """Encoder-measured wheel angular speeds (rad/s)."""
+        n = self._noise
+        return (
+            self.w_side[0] + self._enc_noise * n(),
+            self.w_side[1] + self._enc_noise * n(),
+        )
+
+    def odometry(self) -> tuple[float, float, float]:
+        return self.odom[0], self.odom[1], self.odom[2]
+
+    def truth(self) -> TruthState:
+        """The reference point (front-axle middle): pose and rigid-body velocity, body frame."""
+        xr, yr, th = self._ref_pose()
+        return TruthState(xr, yr, th, self.u, self.v + self.r * self._ref_m, self.r)
+
+    def actual_slip(self) -> tuple[float, float]:
+        """s_v (Eqs. 10-12; NaN when the no-slip speed is below 2 cm/s) and sigma_v (Eqs.
+        13-15, m/s) from the true reference-point velocity and the true wheel speeds."""
+        prof = self.profile
+        v_ix, w_i = no_slip_velocity(
+            self.w_side[0], self.w_side[1], prof.wheel_radius_m, prof.track_m
+        )
+        vy_ref = self.v + self.r * self._ref_m
+        return vehicle_slip(v_ix, self.u), undesired_skid(w_i, vy_ref, prof.x0_m)
+
+    def describe(self) -> dict[str, object]:
+        gp = self.ground_params
+        return {
+            "model": "physics",
+            "terrain": self.terrain.name,
+            "seed": self.seed,
+            "true_mu": self.true.mu,
+            "true_rolling_coeff": self.true.rolling_coeff,
+            "shear_k_m": gp.shear_k_m,
+            "contact_len_m": gp.contact_len_m,
+            "slope_dir_rad": self.true.slope_dir_rad,
+            "mass_kg": self.body.mass_kg,
+            "yaw_inertia_kgm2": self._iz,
+        }

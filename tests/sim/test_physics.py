@@ -1,0 +1,169 @@
+"""The force-level vehicle model (ssmr_cli.sim.physics): slip physics, symmetry, determinism,
+the shared vehicle-model interface, and SMC convergence on asphalt."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive.loop import drive
+from ssmr_cli.robot.sim_backend import SimRobot, parse_sim_url
+from ssmr_cli.sim import MODELS
+from ssmr_cli.sim.physics import PHYSICS_TERRAIN, PhysicsSim, PhysicsTerrain, patch_thrust
+from ssmr_cli.sim.sensors import GRAVITY_MPS2
+from ssmr_cli.sim.terrain import PRESETS
+
+TRAJ = Path(__file__).resolve().parents[2] / "trajectories"
+
+
+def smooth(name: str) -> PhysicsTerrain:
+    """The preset's wheel-terrain parameters on a perfectly even, uniform ground."""
+    return dataclasses.replace(PHYSICS_TERRAIN[name], bump_m=0.0, patch_rel=0.0)
+
+
+def hold(
+    sim: PhysicsSim, v: float, w: float, until_s: float, from_s: float
+) -> tuple[list[float], list[float]]:
+    """Command (v, w) until ``until_s``; the (s_v, sigma_v) samples after ``from_s``."""
+    sim.command(v, w)
+    s_v: list[float] = []
+    sigma: list[float] = []
+    while sim.t_s < until_s - 1e-9:
+        sim.advance(0.1)
+        if sim.t_s > from_s:
+            a, b = sim.actual_slip()
+            s_v.append(a)
+            sigma.append(b)
+    return s_v, sigma
+
+
+def test_registered_and_selectable_by_url() -> None:
+    assert MODELS["physics"] is PhysicsSim
+    assert parse_sim_url("sim://grass?model=physics&seed=4")["model"] == "physics"
+    from ssmr_cli.model.geometry import PIONEER_3AT
+
+    robot = SimRobot("sim://clay?model=physics&seed=2", PIONEER_3AT)
+    obs = robot.open()
+    assert robot.stats()["model"] == "physics"
+    assert obs.truth is not None and obs.truth.x_m == 0.0
+
+
+def test_patch_law_saturates_at_friction_limit() -> None:
+    # Janosi-Hanamoto patch thrust: slope 1/(2 K/L) at zero slip, monotone, -> 1
+    kc = 0.4
+    np.testing.assert_allclose(patch_thrust(1e-6, kc) / 1e-6, 1 / (2 * kc), rtol=1e-4)
+    values = [patch_thrust(k, kc) for k in np.linspace(0, 20, 200)]
+    assert all(b > a for a, b in itertools.pairwise(values))
+    assert 0.97 < values[-1] < 1.0
+
+
+def test_flat_asphalt_straight_slip_below_3_percent() -> None:
+    sim = PhysicsSim(PRESETS["asphalt"], 0, slope_rad=0.0)
+    s_v, sigma = hold(sim, 0.3, 0.0, until_s=8.0, from_s=3.0)
+    assert max(abs(s) for s in s_v) < 0.03
+    assert max(abs(s) for s in sigma) < 1e-3
+    np.testing.assert_allclose(sim.truth().vx_mps, 0.3, atol=0.01)
+
+
+def test_uphill_increases_slip_and_downhill_decreases_it() -> None:
+    def mean_slip(slope: float, uphill_dir: float) -> float:
+        sim = PhysicsSim(
+            PRESETS["grass"], 1, ground=smooth("grass"), slope_rad=slope, slope_dir_rad=uphill_dir
+        )
+        s_v, _ = hold(sim, 0.3, 0.0, until_s=8.0, from_s=3.0)
+        return float(np.mean(s_v))
+
+    flat = mean_slip(0.0, 0.0)
+    up = mean_slip(0.1, 0.0)  # robot heads along +x, the slope rises along +x
+    down = mean_slip(0.1, math.pi)
+    assert up > flat + 0.1
+    assert down < flat - 0.1
+    # cruising slip on even grass: the paper's ~20 % (Sec. VI-A) within a band
+    assert 0.08 < flat < 0.3
+
+
+def test_turning_on_the_spot_on_grass_gives_large_undesired_skid() -> None:
+    sim = PhysicsSim(PRESETS["grass"], 0)
+    s_v, sigma = hold(sim, 0.0, 0.3, until_s=8.0, from_s=3.0)
+    # the body turns slower than the no-slip yaw rate: sigma_v = x0 (w - w_I) > 0 here
+    assert float(np.mean(np.abs(sigma))) > 0.01
+    assert all(math.isnan(s) for s in s_v)  # no-slip speed ~0: s_v undefined (Eq. 10)
+    w_i = 0.111 * (sim.w_side[1] - sim.w_side[0]) / 0.394
+    assert 0.2 < sim.truth().w_radps / w_i < 0.9
+
+
+@pytest.mark.parametrize("terrain", ["asphalt", "grass", "sand"])
+def test_mirrored_commands_give_mirrored_motion(terrain: str) -> None:
+    runs = []
+    for sign in (1.0, -1.0):
+        sim = PhysicsSim(PRESETS[terrain], 3, ground=smooth(terrain), slope_rad=0.0)
+        for k in range(40):
+            sim.command(0.25 + 0.1 * math.sin(0.3 * k), sign * (0.2 + 0.1 * math.cos(0.2 * k)))
+            sim.advance(0.1)
+        runs.append((sim.truth(), sim.w_side, sim.actual_slip()))
+    (a, wa, sa), (b, wb, sb) = runs
+    np.testing.assert_allclose(
+        [a.x_m, a.y_m, a.theta_rad, a.vx_mps, a.vy_mps, a.w_radps],
+        [b.x_m, -b.y_m, -b.theta_rad, b.vx_mps, -b.vy_mps, -b.w_radps],
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(wa, wb[::-1], atol=1e-9)
+    np.testing.assert_allclose([sa[0], sa[1]], [sb[0], -sb[1]], atol=1e-9)
+    assert a.y_m > 0.1  # it did turn (left)
+
+
+def test_same_seed_is_bit_identical_and_seeds_differ() -> None:
+    def run(seed: int) -> tuple[object, ...]:
+        sim = PhysicsSim(PRESETS["grass"], seed)
+        for k in range(30):
+            sim.command(0.3, 0.2 * math.sin(0.5 * k))
+            sim.advance(0.1)
+        return (sim.truth(), sim.wheel_speeds(), sim.actual_slip(), sim.drain_imu()[-1])
+
+    assert run(7) == run(7)
+    assert run(7) != run(8)
+
+
+def test_sensors_rates_and_gravity_at_rest() -> None:
+    sim = PhysicsSim(PRESETS["asphalt"], 0, slope_rad=0.0)
+    sim.advance(1.0)
+    imu, gps = sim.drain_imu(), sim.drain_gps()
+    assert len(imu) == 100 and len(gps) == 5  # 100 Hz IMU, 5 Hz GPS
+    np.testing.assert_allclose(np.mean([s.acc_z_mps2 for s in imu]), GRAVITY_MPS2, atol=0.02)
+    np.testing.assert_allclose(np.mean([s.acc_x_mps2 for s in imu]), 0.0, atol=0.02)
+    assert sim.drain_imu() == []
+    assert sim.describe()["model"] == "physics"
+
+
+def test_truth_is_the_front_axle_point_of_the_rigid_body() -> None:
+    sim = PhysicsSim(PRESETS["asphalt"], 0, slope_rad=0.0, start=(1.0, 2.0, 0.5))
+    tr = sim.truth()
+    np.testing.assert_allclose([tr.x_m, tr.y_m, tr.theta_rad], [1.0, 2.0, 0.5])
+    sim.command(0.0, 0.3)
+    sim.advance(3.0)
+    tr = sim.truth()
+    # v_y of a point 0.135 m ahead of the turning centre: v_cm + r * 0.135
+    np.testing.assert_allclose(tr.vy_mps, sim.v + 0.135 * sim.r, rtol=1e-12)
+    assert tr.vy_mps > 0.01
+
+
+def test_smc_converges_on_asphalt_with_the_physics_model(tmp_path: Path) -> None:
+    cfg = load_config(
+        TRAJ / "straight.yaml",
+        DriveConfig,
+        {"robot.url": "sim://asphalt?model=physics&seed=0", "output_dir": str(tmp_path)},
+    )
+    result = drive(cfg)
+    assert result.ended == "completed"
+    with (result.path / "log.csv").open() as f:
+        dis = [float(row["dis_m"]) for row in csv.DictReader(f)]
+    assert dis[0] > 0.3
+    assert max(dis[-50:]) < 0.02  # last 5 s
