@@ -39,8 +39,11 @@ def bench_bow(url: str, repeats: int) -> float:
     factors = []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
-            cfg = load_config(REPO / "trajectories" / "bow.yaml", DriveConfig,
-                              {"output_dir": tmp, "name": f"b{i}", "robot.url": url})  # fmt: skip
+            cfg = load_config(
+                REPO / "trajectories" / "bow.yaml",
+                DriveConfig,
+                {"output_dir": tmp, "name": f"b{i}", "robot.url": url},
+            )
             t0 = time.perf_counter()
             drive(cfg)
             factors.append(cfg.manoeuvre.duration_s / (time.perf_counter() - t0))
@@ -52,8 +55,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--robot", default="sim://grass")
     a = ap.parse_args()
-    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
-                if ln.startswith("model name")), platform.processor())  # fmt: skip
+    cpu = next(
+        (
+            ln.split(":", 1)[1].strip()
+            for ln in Path("/proc/cpuinfo").read_text().splitlines()
+            if ln.startswith("model name")
+        ),
+        platform.processor(),
+    )
     print(f"machine: {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}")
     print(f"SMC step: median {bench_step():.2f} us")
     print(f"bow run with SMC on {a.robot}: {bench_bow(a.robot, a.repeats):.0f}x real time")

@@ -25,10 +25,22 @@ def test_help_lists_subcommands_and_examples() -> None:
 
 def test_drive_writes_a_run(tmp_path: Path) -> None:
     r = subprocess.run(
-        [*CMD, "drive", str(TRAJECTORIES / "circular.yaml"), "-o", str(tmp_path), "-q",
-         "--robot", "sim://asphalt?seed=2", "--trial", "3"],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
+        [
+            *CMD,
+            "drive",
+            str(TRAJECTORIES / "circular.yaml"),
+            "-o",
+            str(tmp_path),
+            "-q",
+            "--robot",
+            "sim://asphalt?seed=2",
+            "--trial",
+            "3",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 0, r.stderr
     (run,) = list(tmp_path.iterdir())
     meta = yaml.safe_load((run / "run.yaml").read_text())
@@ -38,14 +50,27 @@ def test_drive_writes_a_run(tmp_path: Path) -> None:
 
 def test_ctrl_c_stops_and_keeps_a_complete_log(tmp_path: Path) -> None:
     p = subprocess.Popen(
-        [*CMD, "drive", str(TRAJECTORIES / "straight.yaml"), "-o", str(tmp_path), "-q",
-         "--realtime"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            *CMD,
+            "drive",
+            str(TRAJECTORIES / "straight.yaml"),
+            "-o",
+            str(tmp_path),
+            "-q",
+            "--realtime",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         runs = list(tmp_path.iterdir())
-        if runs and (runs[0] / "log.csv").exists() and len((runs[0] / "log.csv").read_text().splitlines()) > 10:
+        if (
+            runs
+            and (runs[0] / "log.csv").exists()
+            and len((runs[0] / "log.csv").read_text().splitlines()) > 10
+        ):
             break
         time.sleep(0.1)
     p.send_signal(signal.SIGINT)

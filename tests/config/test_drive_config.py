@@ -29,15 +29,30 @@ def test_shipped_trajectories_load(name: str) -> None:
     [
         ("manoeuvre: [1, 2", r"not valid YAML"),
         ("- a\n- b\n", r"<root>: expected a mapping"),
-        (GOOD.replace("duration_s: 45", "duration_s: -3"), r"manoeuvre\.duration_s: Input should be greater than 0"),
-        (GOOD.replace("lambda1", "lamda1") if "lambda1" in GOOD else GOOD.replace("preset: ssmr", "preset: ssmr\n    lamda1: 2"), r"controller\.gains\.lamda1: unknown key"),
-        (GOOD.replace("preset: ssmr", "preset: ssmr\n    k1: -5.5"), r"controller\.gains\.k1: Input should be greater than 0"),
-        (GOOD.replace("kind: smc ", "kind: pid "), r"controller\.kind: Input should be 'smc' or 'smc-ss'"),
+        (
+            GOOD.replace("duration_s: 45", "duration_s: -3"),
+            r"manoeuvre\.duration_s: Input should be greater than 0",
+        ),
+        (
+            GOOD.replace("preset: ssmr", "preset: ssmr\n    lamda1: 2"),
+            r"controller\.gains\.lamda1: unknown key",
+        ),
+        (
+            GOOD.replace("preset: ssmr", "preset: ssmr\n    k1: -5.5"),
+            r"controller\.gains\.k1: Input should be greater than 0",
+        ),
+        (
+            GOOD.replace("kind: smc ", "kind: pid "),
+            r"controller\.kind: Input should be 'smc' or 'smc-ss'",
+        ),
         (GOOD.replace("trial: 1", "trial: one"), r"trial: Input should be a valid integer"),
         (GOOD.replace("seed: 0", "seed: 0\nspeed: 3"), r"speed: unknown key"),
-        (GOOD.replace("  duration_s: 45\n", ""), r"manoeuvre\.duration_s: required field is missing"),
+        (
+            GOOD.replace("  duration_s: 45\n", ""),
+            r"manoeuvre\.duration_s: required field is missing",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_config_names_file_and_field(tmp_path: Path, text: str, match: str) -> None:
     p = tmp_path / "bad.yaml"
     p.write_text(text)
@@ -54,8 +69,11 @@ def test_missing_file() -> None:
 def test_bad_robot_url(tmp_path: Path) -> None:
     from ssmr_cli.drive.loop import drive
 
-    cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
-                      {"robot.url": "sim://ice?seed=1", "output_dir": str(tmp_path / "out")})  # fmt: skip
+    cfg = load_config(
+        TRAJECTORIES / "straight.yaml",
+        DriveConfig,
+        {"robot.url": "sim://ice?seed=1", "output_dir": str(tmp_path / "out")},
+    )
     with pytest.raises(ConfigError, match=r"unknown terrain 'ice'"):
         drive(cfg)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
@@ -67,8 +85,10 @@ def test_cli_bad_config_exit_code_2_and_nothing_written(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     r = subprocess.run(
         [sys.executable, "-m", "ssmr_cli.cli.main", "drive", str(p), "-o", str(out), "-q"],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 2
     assert f"{p}: seed: Input should be greater than or equal to 0" in r.stderr
     assert not out.exists()

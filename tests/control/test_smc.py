@@ -13,8 +13,23 @@ from ssmr_cli.model.trajectory import DesiredTrajectory, Manoeuvre
 
 def _surfaces(state, ref_pt, g: SmcGains):
     x, y, th, v, w = state
-    out = smc_step(x, y, th, v, w, ref_pt.x_m, ref_pt.y_m, ref_pt.theta_rad, ref_pt.v_mps,
-                   ref_pt.w_radps, ref_pt.dv_mps2, ref_pt.dw_radps2, g, NOMINAL, vy_mps=0.0)  # fmt: skip
+    out = smc_step(
+        x,
+        y,
+        th,
+        v,
+        w,
+        ref_pt.x_m,
+        ref_pt.y_m,
+        ref_pt.theta_rad,
+        ref_pt.v_mps,
+        ref_pt.w_radps,
+        ref_pt.dv_mps2,
+        ref_pt.dw_radps2,
+        g,
+        NOMINAL,
+        vy_mps=0.0,
+    )
     return out
 
 
@@ -40,8 +55,13 @@ def test_equivalent_control_holds_the_sliding_surfaces(eps1_sign: float) -> None
     h = 1e-5
     x, y, th, v, w = state
     dv, dw = mu_dot(v, w, out0.v_r_mps, out0.w_r_radps, NOMINAL)
-    state1 = [x + h * v * math.cos(th), y + h * v * math.sin(th), th + h * w, v + h * dv,
-              w + h * dw]  # fmt: skip
+    state1 = [
+        x + h * v * math.cos(th),
+        y + h * v * math.sin(th),
+        th + h * w,
+        v + h * dv,
+        w + h * dw,
+    ]
     out1 = _surfaces(state1, traj.at(t0 + h), g)
     ds1 = (out1.s1 - out0.s1) / h
     ds2 = (out1.s2 - out0.s2) / h
@@ -90,8 +110,21 @@ def _closed_loop_unicycle(gains: SmcGains, man: Manoeuvre, duration: float) -> f
     dis = []
     for k in range(int(duration / 0.1)):
         r = traj.at(0.1 * k)
-        o = smc_step(x, y, th, v, w, r.x_m, r.y_m, r.theta_rad, r.v_mps, r.w_radps,
-                     r.dv_mps2, r.dw_radps2, gains)  # fmt: skip
+        o = smc_step(
+            x,
+            y,
+            th,
+            v,
+            w,
+            r.x_m,
+            r.y_m,
+            r.theta_rad,
+            r.v_mps,
+            r.w_radps,
+            r.dv_mps2,
+            r.dw_radps2,
+            gains,
+        )
         dis.append(math.hypot(r.x_m - x, r.y_m - y))
         for _ in range(10):
             dv, dw = mu_dot(v, w, o.v_r_mps, o.w_r_radps, NOMINAL)

@@ -20,8 +20,9 @@ from ..conftest import TRAJECTORIES
 
 
 def _cfg(manoeuvre: str, tmp_path: Path, **over: Any) -> DriveConfig:
-    return load_config(TRAJECTORIES / f"{manoeuvre}.yaml", DriveConfig,
-                       {"output_dir": str(tmp_path), **over})  # fmt: skip
+    return load_config(
+        TRAJECTORIES / f"{manoeuvre}.yaml", DriveConfig, {"output_dir": str(tmp_path), **over}
+    )
 
 
 def _log(result: loop.RunResult) -> pd.DataFrame:
@@ -56,15 +57,30 @@ def test_smc_bow_on_asphalt(seed: int, tmp_path: Path) -> None:
 def test_smc_ss_oracle_beats_smc_on_grass(manoeuvre: str, tmp_path: Path) -> None:
     for seed in (0, 1, 2):
         smc = _log(loop.drive(_cfg(manoeuvre, tmp_path, seed=seed)))
-        ss = _log(loop.drive(_cfg(manoeuvre, tmp_path, seed=seed, **{
-            "controller.kind": "smc-ss", "controller.estimator.kind": "oracle"})))  # fmt: skip
+        ss = _log(
+            loop.drive(
+                _cfg(
+                    manoeuvre,
+                    tmp_path,
+                    seed=seed,
+                    **{"controller.kind": "smc-ss", "controller.estimator.kind": "oracle"},
+                )
+            )
+        )
         assert ss.dis_m.mean() < smc.dis_m.mean(), (manoeuvre, seed)
         assert ss.s_v_hat.notna().all() and smc.s_v_hat.isna().all()
 
 
 def test_log_schema_and_run_yaml(tmp_path: Path) -> None:
-    res = loop.drive(_cfg("circular", tmp_path, trial=2, seed=5, **{
-        "controller.kind": "smc-ss", "controller.estimator.kind": "oracle"}))  # fmt: skip
+    res = loop.drive(
+        _cfg(
+            "circular",
+            tmp_path,
+            trial=2,
+            seed=5,
+            **{"controller.kind": "smc-ss", "controller.estimator.kind": "oracle"},
+        )
+    )
     log = _log(res)
     assert tuple(log.columns) == BASE_COLUMNS + TRUTH_COLUMNS
     assert len(log) == 451 and log.t_s.iloc[-1] == pytest.approx(45.0)

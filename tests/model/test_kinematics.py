@@ -56,14 +56,20 @@ def test_compensation_guards() -> None:
 def test_vectorised_labels() -> None:
     wl, wr = wheel_speeds(0.25, 0.0, 0.111, 0.394)
     s, sig = slip_labels(
-        np.array([wl, 0.0]), np.array([wr, 0.0]), np.array([0.2, 0.0]), np.array([0.0, 0.0]),
-        0.111, 0.394, -0.135,
-    )  # fmt: skip
+        np.array([wl, 0.0]),
+        np.array([wr, 0.0]),
+        np.array([0.2, 0.0]),
+        np.array([0.0, 0.0]),
+        0.111,
+        0.394,
+        -0.135,
+    )
     assert s[0] == pytest.approx(0.2)
     assert math.isnan(s[1])
     np.testing.assert_allclose(sig, [0.0, 0.0], atol=1e-12)
 
 
 def test_wrap_angles() -> None:
-    np.testing.assert_allclose(wrap_angles(np.array([3 * math.pi, -math.pi, 0.5])),
-                               [math.pi, math.pi, 0.5])  # fmt: skip
+    np.testing.assert_allclose(
+        wrap_angles(np.array([3 * math.pi, -math.pi, 0.5])), [math.pi, math.pi, 0.5]
+    )
