@@ -1,0 +1,80 @@
+"""``ssmr train CONFIG.yaml``: train the slip and undesired-skid estimators from run folders."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+)
+
+from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.estimation.train import ProgressEvent, load_train_config, run_training
+
+HELP = """Train the slip (CNN-LSTM-AE) and undesired-skid (CNN-LSTM) estimators from run folders.
+
+Reads the runs the config names (split by run into train, validation and test), trains \
+both models with early stopping and fixed seeds, and writes a checkpoint (weights, \
+features, scaler, window, rate, package version, hash of the training data) and a metrics \
+CSV (MAE, SMAPE, F1 for slip, direction accuracy for skid).
+
+Example, the real Warthog runs on grass, from the repository root: \
+ssmr train configs/train/warthog.yaml
+"""
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("train", help=HELP)
+    def train(
+        config: Annotated[Path, typer.Argument(help="Training config (YAML), e.g. "
+                                               "configs/train/warthog.yaml.")],
+        epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
+        checkpoint: Annotated[Path | None, typer.Option(
+            help="Override out.checkpoint (where the .pt file goes).")] = None,
+        metrics_csv: Annotated[Path | None, typer.Option(
+            help="Override out.metrics_csv.")] = None,
+        quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    ) -> None:
+        with cli_errors():
+            cfg = load_train_config(config)
+            if epochs is not None:
+                cfg.epochs = epochs
+            if checkpoint is not None:
+                cfg.out.checkpoint = str(checkpoint)
+            if metrics_csv is not None:
+                cfg.out.metrics_csv = str(metrics_csv)
+            if quiet:
+                result = run_training(cfg)
+            else:
+                with Progress(TextColumn("{task.description}"), BarColumn(),
+                              MofNCompleteColumn(), TextColumn("{task.fields[loss]}"),
+                              TimeElapsedColumn()) as bar:
+                    tasks: dict[str, TaskID] = {}
+
+                    def on_progress(ev: ProgressEvent) -> None:
+                        if ev.model not in tasks:
+                            tasks[ev.model] = bar.add_task(
+                                f"{ev.model} epoch 1/{ev.epochs}", total=ev.batches, loss="")
+                        task = tasks[ev.model]
+                        loss = f"train {ev.train_loss:.4f}"
+                        if ev.val_loss is not None:
+                            loss += f" val {ev.val_loss:.4f}"
+                        bar.update(task, completed=ev.batch, loss=loss,
+                                   description=f"{ev.model} epoch {ev.epoch}/{ev.epochs}")
+
+                    result = run_training(cfg, on_progress)
+            for name, rep in result.reports.items():
+                typer.echo(f"{name}: {rep.epochs_run} epochs, best {rep.best_epoch} "
+                           f"(val loss {rep.best_val_loss:.4f}), "
+                           f"{rep.seconds_per_epoch:.2f} s/epoch")
+            typer.echo(result.metrics.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+            typer.echo(f"checkpoint: {result.checkpoint_path} "
+                       f"(sha256 {result.checkpoint.file_sha256})")
+            typer.echo(f"metrics: {result.metrics_path}")

@@ -1,0 +1,171 @@
+"""Checkpoints: both models' weights with everything needed to use them online.
+
+One ``.pt`` file (``torch.save`` of plain containers and tensors, loaded with
+``weights_only=True``) holding, per model, the architecture, the feature names, the scaler and
+the weights; and, shared, the sample rate, window length, estimator period, the robot geometry
+the labels were computed with, the package version, the SHA-256 of the training data and the
+training configuration and metrics.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from ssmr_cli import __version__
+from ssmr_cli.errors import ModelError
+from ssmr_cli.estimation.dataset import Scaler
+from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
+from ssmr_cli.estimation.networks import (
+    SkidArch,
+    SkidNet,
+    SlipArch,
+    SlipNet,
+    skid_arch_from_dict,
+    slip_arch_from_dict,
+)
+from ssmr_cli.model.geometry import RobotProfile
+
+FORMAT = "ssmr-slip-skid-estimators/1"
+
+#: Robot geometry a checkpoint records (labels depend on it, Eqs. 11, 14, 15).
+GEOMETRY_KEYS: tuple[str, ...] = ("name", "wheel_radius_m", "track_m", "x0_m")
+
+
+def robot_geometry(profile: RobotProfile) -> dict[str, Any]:
+    return {k: getattr(profile, k) for k in GEOMETRY_KEYS}
+
+
+@dataclass
+class Checkpoint:
+    """Both trained estimators and their context; see the module docstring."""
+
+    slip: SlipNet
+    skid: SkidNet
+    slip_scaler: Scaler
+    skid_scaler: Scaler
+    robot: dict[str, Any]
+    rate_hz: float
+    window: int
+    period_samples: int
+    data_sha256: str
+    package_version: str = __version__
+    slip_features: tuple[str, ...] = SLIP_FEATURES
+    skid_features: tuple[str, ...] = SKID_FEATURES
+    extra: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+    file_sha256: str | None = None
+
+    def to_payload(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "package_version": self.package_version,
+            "torch_version": str(torch.__version__),
+            "robot": dict(self.robot),
+            "rate_hz": float(self.rate_hz),
+            "window": int(self.window),
+            "period_samples": int(self.period_samples),
+            "data_sha256": self.data_sha256,
+            "slip": {"arch": self.slip.arch.as_dict(), "features": list(self.slip_features),
+                     "scaler": self.slip_scaler.as_dict(), "state_dict": self.slip.state_dict()},
+            "skid": {"arch": self.skid.arch.as_dict(), "features": list(self.skid_features),
+                     "scaler": self.skid_scaler.as_dict(), "state_dict": self.skid.state_dict()},
+            "extra": self.extra,
+        }
+
+    def save(self, path: Path | str) -> str:
+        """Write the checkpoint; returns the file's SHA-256."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()
+        torch.save(self.to_payload(), buf)
+        data = buf.getvalue()
+        p.write_bytes(data)
+        self.path = p
+        self.file_sha256 = hashlib.sha256(data).hexdigest()
+        return self.file_sha256
+
+
+def _section(payload: dict[str, Any], key: str, where: str) -> Any:
+    if key not in payload:
+        raise ModelError(f"{where}: not an ssmr estimator checkpoint (no {key!r})")
+    return payload[key]
+
+
+def load_checkpoint(path: Path | str) -> Checkpoint:
+    """Read a checkpoint written by :meth:`Checkpoint.save`; a file that is not one, or whose
+    weights do not fit its architecture, is a ModelError naming the file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ModelError(f"{p}: checkpoint not found")
+    data = p.read_bytes()
+    try:
+        payload = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many kinds (pickle, zip, runtime)
+        raise ModelError(f"{p}: not a readable torch checkpoint: {exc}") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        fmt = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise ModelError(f"{p}: not an ssmr estimator checkpoint (format {fmt!r}, "
+                         f"expected {FORMAT!r})")
+    slip_d = _section(payload, "slip", str(p))
+    skid_d = _section(payload, "skid", str(p))
+    try:
+        slip_arch: SlipArch = slip_arch_from_dict(dict(slip_d["arch"]))
+        skid_arch: SkidArch = skid_arch_from_dict(dict(skid_d["arch"]))
+        slip, skid = SlipNet(slip_arch), SkidNet(skid_arch)
+        slip.load_state_dict(slip_d["state_dict"])
+        skid.load_state_dict(skid_d["state_dict"])
+    except (KeyError, TypeError, RuntimeError) as exc:
+        raise ModelError(f"{p}: weights do not fit the architecture: {exc}") from None
+    slip.eval()
+    skid.eval()
+    return Checkpoint(
+        slip=slip,
+        skid=skid,
+        slip_scaler=Scaler.from_dict(slip_d["scaler"]),
+        skid_scaler=Scaler.from_dict(skid_d["scaler"]),
+        robot=dict(_section(payload, "robot", str(p))),
+        rate_hz=float(_section(payload, "rate_hz", str(p))),
+        window=int(_section(payload, "window", str(p))),
+        period_samples=int(_section(payload, "period_samples", str(p))),
+        data_sha256=str(_section(payload, "data_sha256", str(p))),
+        package_version=str(payload.get("package_version", "unknown")),
+        slip_features=tuple(slip_d.get("features", ())),
+        skid_features=tuple(skid_d.get("features", ())),
+        extra=dict(payload.get("extra", {})),
+        path=p,
+        file_sha256=hashlib.sha256(data).hexdigest(),
+    )
+
+
+def check_compatible(ckpt: Checkpoint, profile: RobotProfile) -> None:
+    """ModelError unless the checkpoint's features are this package's and its robot geometry is
+    ``profile``'s (the labels, and so the estimates, depend on r, 2c and x0)."""
+    where = str(ckpt.path) if ckpt.path else "checkpoint"
+    if ckpt.slip_features != SLIP_FEATURES or ckpt.skid_features != SKID_FEATURES:
+        raise ModelError(
+            f"{where}: features do not match: checkpoint has slip {list(ckpt.slip_features)} and "
+            f"skid {list(ckpt.skid_features)}, this package computes slip {list(SLIP_FEATURES)} "
+            f"and skid {list(SKID_FEATURES)}"
+        )
+    if ckpt.slip.arch.n_features != len(SLIP_FEATURES) or (
+        ckpt.skid.arch.n_features != len(SKID_FEATURES)
+    ):
+        raise ModelError(f"{where}: model input sizes do not match the feature lists")
+    mine = robot_geometry(profile)
+    diff = []
+    for key in GEOMETRY_KEYS:
+        theirs = ckpt.robot.get(key)
+        if key == "name" or not isinstance(theirs, int | float):
+            same = theirs == mine[key]
+        else:
+            same = abs(float(theirs) - float(mine[key])) <= 1e-9
+        if not same:
+            diff.append(f"{key}: checkpoint {theirs!r}, robot {mine[key]!r}")
+    if diff:
+        raise ModelError(f"{where}: trained for another robot ({'; '.join(diff)})")

@@ -1,0 +1,233 @@
+"""Windows of feature rows with their labels, built per run, and the scaler stored with a model.
+
+A window is ``window`` consecutive feature rows of one run at the model's sample rate, with no
+gap inside; its label is the slip (or skid) at its last row. Windows are built from each run
+(or each piece of a run, see :func:`split_run_rows`) on its own, so a window never mixes two
+runs and never crosses a train/validation cut.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from ssmr_cli.errors import DataError, ModelError
+from ssmr_cli.estimation.features import (
+    FEATURE_SOURCE_COLUMNS,
+    TRAINING_COLUMNS,
+    WHEEL_COLUMNS,
+    log_features,
+    log_labels,
+    moving_mask,
+)
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.runs.reader import load_run
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+#: A time step longer than this many sample periods is a gap (windows do not cross it).
+GAP_FACTOR = 1.5
+#: The log's median time step may differ from 1/rate_hz by this fraction.
+RATE_TOLERANCE = 0.05
+
+
+@dataclass
+class RunRows:
+    """The per-row features and labels of one run (or one piece of a run)."""
+
+    name: str
+    t_s: FloatArray
+    features: FloatArray  # (n, 11), SKID_FEATURES order; NaN rows have no features
+    s_v: FloatArray  # NaN: no slip label for the row
+    sigma_v_mps: FloatArray  # NaN: no skid label for the row
+    label_source: str = "log"
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+
+def rows_from_log(
+    log: pd.DataFrame, name: str, profile: RobotProfile, rate_hz: float,
+    min_wheel_speed_mps: float, max_abs_slip: float,
+) -> RunRows:
+    """Features and labels of a log; checks its sample rate against ``rate_hz``.
+
+    Rows where the robot is at rest (:func:`~ssmr_cli.estimation.features.moving_mask`) get no
+    labels, and slip labels with ``|s_v| > max_abs_slip`` are dropped (near-zero no-slip speeds
+    make Eq. 10 explode); the number dropped is kept in ``meta``.
+    """
+    missing = [c for c in (*FEATURE_SOURCE_COLUMNS, *WHEEL_COLUMNS) if c not in log.columns]
+    if missing:
+        raise DataError(f"{name}: log lacks columns the estimators need: {', '.join(missing)}")
+    t = log["t_s"].to_numpy(dtype=float)
+    if len(t) >= 2:
+        dt = float(np.median(np.diff(t)))
+        if not abs(dt * rate_hz - 1.0) <= RATE_TOLERANCE:
+            raise DataError(
+                f"{name}: log is sampled every {dt:.4g} s ({1 / dt if dt > 0 else float('inf'):.4g}"
+                f" Hz) but the model's rate_hz is {rate_hz:g}: resample the log or set rate_hz"
+            )
+    feats = log_features(log)
+    s_v, sigma_v, source = log_labels(log, profile)
+    moving = moving_mask(log, profile, min_wheel_speed_mps)
+    s_v = np.where(moving, s_v, np.nan)
+    sigma_v = np.where(moving, sigma_v, np.nan)
+    too_big = np.abs(s_v) > max_abs_slip
+    s_v = np.where(too_big, np.nan, s_v)
+    return RunRows(name, t, feats, s_v, sigma_v, source,
+                   {"rows": len(t), "slip_dropped_over_max": int(too_big.sum())})
+
+
+def load_run_rows(
+    folder: Path, profile: RobotProfile, rate_hz: float, min_wheel_speed_mps: float,
+    max_abs_slip: float,
+) -> RunRows:
+    """Read a run folder's log (only the columns training needs) into :class:`RunRows`."""
+    run = load_run(folder, required=(*FEATURE_SOURCE_COLUMNS, *WHEEL_COLUMNS),
+                   columns=TRAINING_COLUMNS)
+    return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
+                         max_abs_slip)
+
+
+def split_run_rows(rows: RunRows, tail_fraction: float) -> tuple[RunRows, RunRows]:
+    """Cut a run in time: the first ``1 - tail_fraction`` of its rows and the rest. Windows are
+    built on each piece separately, so none crosses the cut."""
+    n = len(rows)
+    cut = round(n * (1.0 - tail_fraction))
+
+    def piece(sl: slice, suffix: str) -> RunRows:
+        return RunRows(f"{rows.name}{suffix}", rows.t_s[sl], rows.features[sl], rows.s_v[sl],
+                       rows.sigma_v_mps[sl], rows.label_source, dict(rows.meta))
+
+    return piece(slice(0, cut), "[head]"), piece(slice(cut, n), "[tail]")
+
+
+def window_ends(t_s: FloatArray, valid: npt.NDArray[np.bool_], window: int, rate_hz: float,
+                stride: int = 1) -> IntArray:
+    """Row indices where a window of ``window`` rows ends: all its rows ``valid`` and no time
+    step longer than GAP_FACTOR sample periods inside. With ``stride`` > 1 only every
+    ``stride``-th end of each unbroken stretch is kept (as the online estimator emits them)."""
+    n = t_s.shape[0]
+    if n < window:
+        return np.zeros(0, dtype=np.int64)
+    ok = valid.copy()
+    if n >= 2:
+        gap = np.diff(t_s) > GAP_FACTOR / rate_hz
+        # a gap before row i breaks the stretch: row i starts a new one
+        breaks = np.concatenate([[True], gap])
+    else:
+        breaks = np.array([True])
+    # length of the current stretch of valid, unbroken rows ending at each row
+    run_len = np.zeros(n, dtype=np.int64)
+    current = 0
+    for i in range(n):
+        if not ok[i]:
+            current = 0
+        elif breaks[i]:
+            current = 1
+        else:
+            current += 1
+        run_len[i] = current
+    ends = np.flatnonzero(run_len >= window)
+    if stride > 1:
+        ends = ends[(run_len[ends] - window) % stride == 0]
+    return ends.astype(np.int64)
+
+
+@dataclass
+class WindowSet:
+    """Windows (N, window, F) in float32, their labels (N,) and where they came from."""
+
+    x: npt.NDArray[np.float32]
+    y: npt.NDArray[np.float32]
+    run: list[str]
+    end_row: IntArray
+
+    def __len__(self) -> int:
+        return int(self.y.shape[0])
+
+
+def build_windows(
+    pieces: list[RunRows], target: str, n_features: int, window: int, rate_hz: float,
+    stride: int = 1,
+) -> WindowSet:
+    """Windows of the first ``n_features`` feature columns labelled with ``target``
+    (``"s_v"`` or ``"sigma_v_mps"``), each run piece on its own."""
+    xs: list[npt.NDArray[np.float32]] = []
+    ys: list[npt.NDArray[np.float32]] = []
+    runs: list[str] = []
+    ends_all: list[IntArray] = []
+    for p in pieces:
+        feats = p.features[:, :n_features]
+        valid = np.asarray(np.isfinite(feats).all(axis=1), dtype=bool)
+        ends = window_ends(p.t_s, valid, window, rate_hz, stride)
+        labels = getattr(p, target)
+        ends = ends[np.isfinite(labels[ends])]
+        if ends.size == 0:
+            continue
+        idx = ends[:, None] + np.arange(-window + 1, 1)[None, :]
+        xs.append(feats[idx].astype(np.float32))
+        ys.append(labels[ends].astype(np.float32))
+        runs.extend([p.name] * int(ends.size))
+        ends_all.append(ends)
+    if not xs:
+        return WindowSet(np.zeros((0, window, n_features), np.float32), np.zeros(0, np.float32),
+                         [], np.zeros(0, np.int64))
+    return WindowSet(np.concatenate(xs), np.concatenate(ys), runs, np.concatenate(ends_all))
+
+
+@dataclass(frozen=True)
+class Scaler:
+    """Standardisation of the model inputs (per feature) and of the label, stored with the
+    model. A feature that does not vary in the training data gets std 1 (it is then only
+    centred), so that it cannot blow up at run time."""
+
+    x_mean: tuple[float, ...]
+    x_std: tuple[float, ...]
+    y_mean: float
+    y_std: float
+
+    @classmethod
+    def fit(cls, windows: WindowSet) -> Scaler:
+        if len(windows) == 0:
+            raise DataError("no training windows to fit the scaler on")
+        flat = windows.x.reshape(-1, windows.x.shape[-1]).astype(np.float64)
+        std = flat.std(axis=0)
+        std = np.where(std < 1e-6, 1.0, std)
+        y = windows.y.astype(np.float64)
+        y_std = float(y.std()) if float(y.std()) >= 1e-9 else 1.0
+        return cls(tuple(map(float, flat.mean(axis=0))), tuple(map(float, std)),
+                   float(y.mean()), y_std)
+
+    def transform_x(self, x: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
+        mean = np.asarray(self.x_mean, dtype=np.float32)
+        std = np.asarray(self.x_std, dtype=np.float32)
+        if x.shape[-1] != mean.shape[0]:
+            raise ModelError(f"scaler expects {mean.shape[0]} features, got {x.shape[-1]}")
+        return ((x - mean) / std).astype(np.float32)
+
+    def transform_y(self, y: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
+        return ((y - self.y_mean) / self.y_std).astype(np.float32)
+
+    def inverse_y(self, y: npt.NDArray[Any]) -> FloatArray:
+        return np.asarray(y, dtype=np.float64) * self.y_std + self.y_mean
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"x_mean": [float(v) for v in self.x_mean],
+                "x_std": [float(v) for v in self.x_std],
+                "y_mean": float(self.y_mean), "y_std": float(self.y_std)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Scaler:
+        try:
+            return cls(tuple(float(v) for v in d["x_mean"]), tuple(float(v) for v in d["x_std"]),
+                       float(d["y_mean"]), float(d["y_std"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelError(f"checkpoint scaler is malformed: {exc}") from None

@@ -1,0 +1,220 @@
+"""Importing a real robot's logs into run folders (``log.csv`` + ``run.yaml``) for training.
+
+:func:`import_drive_csv` reads the CSV layout of the DRIVE data sets (norlab-ulaval/DRIVE, as in
+``shared/data/drive-warthog-grass``: rows at ~20 Hz in which each sensor refreshes at its own
+rate and repeats its last value in between) and resamples it onto the estimator's grid:
+
+- grid: every 1/rate_hz s from the first to the last row, one log row per grid time t_k, as if
+  it were a control cycle (t_{k-1}, t_k];
+- IMU angular rates and specific forces (20 Hz): averaged over the cycle's rows, like the
+  cycle-averaged IMU of an Observation (a cycle without a row, a logging hiccup of up to
+  0.3 s in these files, takes the last row's values);
+- commands: the command last sent at or before t_k (commands are held by the robot);
+- wheel speeds (~2.5 Hz per wheel, the two sides refreshing at different rows): each wheel's
+  refresh points are the rows where its value changes, plus one point every ``max_hold_s`` while
+  it stays the same (a wheel at rest really is constant); the value at t_k is the linear
+  interpolation between refresh points -- holding it instead would lag the wheels by up to
+  0.4 s behind the pose;
+- ground-truth pose (lidar ICP, ~10 Hz): the refresh points are the rows where ``icp_index``
+  increments; position and unwrapped roll/pitch/yaw are interpolated linearly to t_k; the
+  map-frame velocity is the central difference of the interpolated position over
+  +-``velocity_half_window_s`` (0.2 s: ICP jitter is a few mm, which differentiated over one
+  0.1 s step would be ~0.05 m/s of noise, i.e. 5 % of slip at 1 m/s), rotated into the body frame
+  with the pose's orientation; roll, pitch and yaw come from the ICP orientation too, standing
+  in for the AHRS orientation that the robot's IMU would give (the CSV has none);
+- labels: s_v and sigma_v by Eqs. 10-15 (:func:`~ssmr_cli.model.kinematics.slip_labels`) from
+  the interpolated wheel speeds and body velocity with the profile's geometry.
+
+Grid times outside the span of pose or wheel refresh points are dropped. Columns without a
+meaning for a log that has no controller (desired trajectory, tracking errors, SMC output,
+compensation) are left empty.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+import yaml
+
+from ssmr_cli import __version__
+from ssmr_cli.errors import DataError
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.model.kinematics import slip_labels
+from ssmr_cli.runs.schema import BASE_COLUMNS, LOG_FILE, META_FILE
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Columns of a DRIVE CSV the importer reads.
+DRIVE_COLUMNS: tuple[str, ...] = (
+    "t_s", "icp_index", "meas_left_vel", "meas_right_vel", "cmd_vel_x", "cmd_vel_omega",
+    "icp_pos_x", "icp_pos_y", "icp_pos_z", "icp_quat_x", "icp_quat_y", "icp_quat_z",
+    "icp_quat_w", "imu_x", "imu_y", "imu_z",
+    "imu_acceleration_x", "imu_acceleration_y", "imu_acceleration_z",
+)
+
+
+def quat_to_euler(qx: FloatArray, qy: FloatArray, qz: FloatArray,
+                  qw: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Roll, pitch, yaw (Z-Y'-X'', rad) of unit quaternions (x, y, z, w)."""
+    n = np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
+    roll = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+    pitch = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0))
+    yaw = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    return roll, pitch, yaw
+
+
+def body_from_world(roll: FloatArray, pitch: FloatArray, yaw: FloatArray,
+                    v_world: FloatArray) -> FloatArray:
+    """Rotate world-frame vectors (n, 3) into the body frame: R(roll, pitch, yaw)^T v."""
+    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))
+    # rows of R^T = columns of R = R_z(yaw) R_y(pitch) R_x(roll)
+    r = np.empty((len(roll), 3, 3))
+    r[:, 0] = np.stack([cy * cp, sy * cp, -sp], axis=1)
+    r[:, 1] = np.stack([cy * sp * sr - sy * cr, sy * sp * sr + cy * cr, cp * sr], axis=1)
+    r[:, 2] = np.stack([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr], axis=1)
+    return np.einsum("nij,nj->ni", r, v_world)
+
+
+def refresh_points(t: FloatArray, value: FloatArray, max_hold_s: float) -> npt.NDArray[np.intp]:
+    """Rows where a repeating sensor value refreshed: where it changes, the first row, and
+    every ``max_hold_s`` of an unchanged stretch (a signal that really is constant)."""
+    change = np.concatenate([[True], np.diff(value) != 0])
+    keep = np.zeros(len(t), dtype=bool)
+    last = -np.inf
+    for i in range(len(t)):
+        if change[i] or t[i] - last >= max_hold_s:
+            keep[i] = True
+            last = t[i]
+    return np.flatnonzero(keep)
+
+
+def _interp(t_new: FloatArray, t: FloatArray, v: FloatArray) -> FloatArray:
+    return np.interp(t_new, t, v, left=np.nan, right=np.nan)
+
+
+def resample_drive(
+    raw: pd.DataFrame, profile: RobotProfile, rate_hz: float = 10.0,
+    velocity_half_window_s: float = 0.2, max_hold_s: float = 1.0, source: str = "csv",
+) -> pd.DataFrame:
+    """A DRIVE-layout frame resampled to a run log (BASE_COLUMNS), see the module docstring."""
+    missing = [c for c in DRIVE_COLUMNS if c not in raw.columns]
+    if missing:
+        raise DataError(f"{source}: not a DRIVE CSV, missing columns: {', '.join(missing)}")
+    raw = raw.sort_values("t_s", kind="stable").reset_index(drop=True)
+    t = raw["t_s"].to_numpy(float)
+    period = 1.0 / rate_hz
+    if len(t) < 2 or t[-1] - t[0] < 3 * period:
+        raise DataError(f"{source}: {len(t)} rows over {t[-1] - t[0] if len(t) else 0:.3g} s "
+                        "is too short to resample")
+    grid = t[0] + period * np.arange(1, int(np.floor((t[-1] - t[0]) / period)) + 1)
+
+    # pose: ICP refresh points, then linear interpolation
+    icp = np.flatnonzero(np.concatenate([[True], np.diff(raw["icp_index"].to_numpy()) != 0]))
+    ti = t[icp]
+    roll, pitch, yaw = quat_to_euler(*(raw[f"icp_quat_{a}"].to_numpy(float)[icp]
+                                       for a in "xyzw"))
+    pos = np.column_stack([_interp(grid, ti, raw[f"icp_pos_{a}"].to_numpy(float)[icp])
+                           for a in "xyz"])
+    roll_g = _interp(grid, ti, roll)
+    pitch_g = _interp(grid, ti, pitch)
+    yaw_g = _interp(grid, ti, np.unwrap(yaw))
+    h = max(1, round(velocity_half_window_s * rate_hz))
+    v_world = np.full_like(pos, np.nan)
+    v_world[h:-h] = (pos[2 * h:] - pos[:-2 * h]) / (2 * h * period)
+    v_body = body_from_world(roll_g, pitch_g, yaw_g, v_world)
+
+    # wheels: per-wheel refresh points, linear interpolation
+    wheels = []
+    for col in ("meas_left_vel", "meas_right_vel"):
+        v = raw[col].to_numpy(float)
+        idx = refresh_points(t, v, max_hold_s)
+        wheels.append(_interp(grid, t[idx], v[idx]))
+
+    # IMU: average over each cycle (t_{k-1}, t_k]; commands: last sent at or before t_k
+    cycle = np.searchsorted(grid, t, side="left")  # row i belongs to the cycle ending at grid[c]
+    inside = cycle < len(grid)
+    imu_cols = ("imu_x", "imu_y", "imu_z",
+                "imu_acceleration_x", "imu_acceleration_y", "imu_acceleration_z")
+    imu = np.full((len(grid), 6), np.nan)
+    counts = np.bincount(cycle[inside], minlength=len(grid)).astype(float)
+    for j, col in enumerate(imu_cols):
+        sums = np.bincount(cycle[inside], weights=raw[col].to_numpy(float)[inside],
+                           minlength=len(grid))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            imu[:, j] = sums / counts
+    last_row = np.searchsorted(t, grid, side="right") - 1
+    empty = counts == 0  # a cycle without an IMU row (logging hiccup): the last row's values
+    imu[empty] = raw[list(imu_cols)].to_numpy(float)[last_row[empty]]
+    v_cmd = raw["cmd_vel_x"].to_numpy(float)[last_row]
+    w_cmd = raw["cmd_vel_omega"].to_numpy(float)[last_row]
+
+    s_v, sigma_v = slip_labels(wheels[0], wheels[1], v_body[:, 0], v_body[:, 1],
+                               profile.wheel_radius_m, profile.track_m, profile.x0_m)
+    log = pd.DataFrame({c: np.full(len(grid), np.nan) for c in BASE_COLUMNS})
+    log["t_s"] = grid - t[0]
+    log["x_m"], log["y_m"], log["theta_rad"] = pos[:, 0], pos[:, 1], np.angle(np.exp(1j * yaw_g))
+    log["v_cmd_mps"], log["w_cmd_radps"] = v_cmd, w_cmd
+    log["s_v"], log["sigma_v_mps"] = s_v, sigma_v
+    log["wheel_l_radps"], log["wheel_r_radps"] = wheels
+    log["roll_rad"], log["pitch_rad"], log["yaw_rad"] = roll_g, pitch_g, log["theta_rad"]
+    for j, col in enumerate(("gyro_x_radps", "gyro_y_radps", "gyro_z_radps",
+                             "acc_x_mps2", "acc_y_mps2", "acc_z_mps2")):
+        log[col] = imu[:, j]
+    needed = ["x_m", "roll_rad", "wheel_l_radps", "wheel_r_radps", "gyro_x_radps"]
+    ok = log[needed].notna().all(axis=1).to_numpy()
+    if not ok.any():
+        raise DataError(f"{source}: no time where pose, wheels and IMU all have values")
+    first, last = np.flatnonzero(ok)[[0, -1]]
+    log = log.iloc[first:last + 1].reset_index(drop=True)
+    if bool(log[needed].isna().any().any()):
+        raise DataError(f"{source}: a sensor has no data inside the run (check the CSV)")
+    return log
+
+
+def import_drive_csv(
+    csv_path: Path | str, out_folder: Path | str, profile: RobotProfile, rate_hz: float = 10.0,
+    terrain: str = "grass",
+) -> Path:
+    """Write a run folder (log.csv + run.yaml) from a DRIVE-layout CSV; returns the folder."""
+    src = Path(csv_path)
+    if not src.is_file():
+        raise DataError(f"{src}: no such CSV file")
+    data = src.read_bytes()
+    try:
+        raw = pd.read_csv(src)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise DataError(f"{src}: cannot parse as CSV: {exc}") from None
+    log = resample_drive(raw, profile, rate_hz, source=str(src))
+    out = Path(out_folder)
+    out.mkdir(parents=True, exist_ok=True)
+    log.to_csv(out / LOG_FILE, index=False, float_format="%.9g")
+    meta: dict[str, Any] = {
+        "name": out.name,
+        "manoeuvre": "imported",
+        "controller": "none",
+        "trial": 0,
+        "seed": None,
+        "terrain": terrain,
+        "robot_url": f"import:{src.name}",
+        "pose_source": "icp",
+        "estimator": None,
+        "package_version": __version__,
+        "start_time": None,
+        "end_time": None,
+        "ended": "completed",
+        "exit_code": 0,
+        "message": f"imported from {src.name} (DRIVE layout), resampled to {rate_hz:g} Hz",
+        "rows": len(log),
+        "config": {"importer": "drive", "robot": profile.name, "rate_hz": rate_hz,
+                   "source_csv": str(src), "source_sha256": hashlib.sha256(data).hexdigest()},
+        "link_stats": {},
+    }
+    (out / META_FILE).write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    return out

@@ -1,0 +1,194 @@
+"""The learned estimator SMC-SS uses online: both models fed from the live Observation stream.
+
+The drive loop builds it from a checkpoint path::
+
+    est = load_learned_estimator(path, robot.profile, cycle_s=robot.cycle_s)
+    ...
+    estimate = est.update(obs, v_cmd_prev, w_cmd_prev)   # once per control cycle
+
+Each cycle gives one feature row (:func:`~ssmr_cli.estimation.features.feature_rows`, the code
+training uses); once ``window`` rows are in, both models run every ``period`` (the checkpoint's
+estimator period, 0.2 s by default), and the newest estimate is returned until the next one.
+``update`` returns None until the first full window, and again after a reset: a missing IMU
+sample or a time step longer than 1.5 cycles (a gap the models never saw in training) empties
+the window.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+import numpy as np
+import numpy.typing as npt
+import torch
+
+from ssmr_cli.errors import ModelError
+from ssmr_cli.estimation.base import Estimate
+from ssmr_cli.estimation.checkpoint import Checkpoint, check_compatible, load_checkpoint
+from ssmr_cli.estimation.dataset import GAP_FACTOR
+from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.robot.base import Observation
+
+Backend = Literal["fast", "torch"]
+#: cycle_s may differ from 1/rate_hz by this fraction.
+CYCLE_TOLERANCE = 0.02
+
+
+class WindowEngine(Protocol):
+    """Turns a stream of feature rows into (s_v, sigma_v) every period, None in between."""
+
+    def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None: ...
+
+    def reset(self) -> None: ...
+
+
+class TorchEngine:
+    """Reference engine: keeps the last ``window`` rows and runs both torch models on them."""
+
+    def __init__(self, ckpt: Checkpoint) -> None:
+        self.ckpt = ckpt
+        self.window = ckpt.window
+        self.period = ckpt.period_samples
+        self.n_slip = len(SLIP_FEATURES)
+        self._rows = np.zeros((self.window, len(ckpt.skid_features)), dtype=np.float64)
+        self._count = 0
+
+    def reset(self) -> None:
+        self._count = 0
+
+    def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
+        self._rows[:-1] = self._rows[1:]
+        self._rows[-1] = row
+        self._count += 1
+        if self._count < self.window or (self._count - self.window) % self.period:
+            return None
+        ck = self.ckpt
+        with torch.inference_mode():
+            xs = torch.from_numpy(ck.slip_scaler.transform_x(self._rows[None, :, :self.n_slip]))
+            xk = torch.from_numpy(ck.skid_scaler.transform_x(self._rows[None]))
+            ys = float(ck.slip(xs)[0])
+            yk = float(ck.skid(xk)[0])
+        return (ys * ck.slip_scaler.y_std + ck.slip_scaler.y_mean,
+                yk * ck.skid_scaler.y_std + ck.skid_scaler.y_mean)
+
+
+def make_engine(ckpt: Checkpoint, backend: Backend) -> WindowEngine:
+    if backend == "torch":
+        return TorchEngine(ckpt)
+    if backend == "fast":
+        from ssmr_cli.estimation.fast import StreamingEngine
+
+        return StreamingEngine(ckpt)
+    raise ModelError(f"unknown estimator backend {backend!r}; expected 'fast' or 'torch'")
+
+
+class LearnedEstimator:
+    """:class:`~ssmr_cli.estimation.base.SlipSkidEstimator` running the trained CNN-LSTM-AE
+    (slip) and CNN-LSTM (undesired skid) online. ``backend="fast"`` (default) is the streaming
+    numpy implementation of :mod:`ssmr_cli.estimation.fast`, equal to the torch models to 1e-5;
+    ``"torch"`` runs the torch models on each window."""
+
+    kind = "learned"
+
+    def __init__(self, ckpt: Checkpoint, profile: RobotProfile, cycle_s: float,
+                 backend: Backend = "fast") -> None:
+        check_compatible(ckpt, profile)
+        where = str(ckpt.path) if ckpt.path else "checkpoint"
+        if not (cycle_s > 0 and abs(cycle_s * ckpt.rate_hz - 1.0) <= CYCLE_TOLERANCE):
+            raise ModelError(
+                f"{where}: trained at {ckpt.rate_hz:g} Hz (one sample every "
+                f"{1 / ckpt.rate_hz:g} s) but the robot cycle is {cycle_s:g} s"
+            )
+        self.ckpt = ckpt
+        self.profile = profile
+        self.cycle_s = float(cycle_s)
+        self.backend: Backend = backend
+        self._engine = make_engine(ckpt, backend)
+        self._prev_t: float | None = None
+        self._prev_yaw: float | None = None
+        self._last: Estimate | None = None
+        self.resets = 0
+
+    @classmethod
+    def from_checkpoint(cls, path: Path | str, profile: RobotProfile, cycle_s: float,
+                        backend: Backend = "fast") -> LearnedEstimator:
+        return cls(load_checkpoint(path), profile, cycle_s, backend)
+
+    def reset(self) -> None:
+        """Forget the window (the next estimate needs a full new one)."""
+        self._engine.reset()
+        self._prev_t = None
+        self._prev_yaw = None
+        self._last = None
+
+    def update(self, obs: Observation, v_cmd_mps: float, w_cmd_radps: float) -> Estimate | None:
+        imu = obs.imu
+        if imu is None:
+            if self._prev_t is not None:
+                self.resets += 1
+            self.reset()
+            return None
+        if self._prev_t is not None:
+            dt = obs.t_s - self._prev_t
+            if not (0.0 < dt <= GAP_FACTOR * self.cycle_s):
+                self.resets += 1
+                self.reset()
+        if self._prev_yaw is None:
+            self._prev_t, self._prev_yaw = obs.t_s, imu.yaw_rad
+            return None
+        row = feature_rows(
+            v_cmd_mps, w_cmd_radps, imu.roll_rad, imu.pitch_rad,
+            (imu.gyro_x_radps, imu.gyro_y_radps, imu.gyro_z_radps),
+            (imu.acc_x_mps2, imu.acc_y_mps2, imu.acc_z_mps2),
+            imu.yaw_rad, self._prev_yaw,
+        )[0]
+        self._prev_t, self._prev_yaw = obs.t_s, imu.yaw_rad
+        if not np.isfinite(row).all():
+            self.resets += 1
+            self.reset()
+            return None
+        out = self._engine.push(row)
+        if out is not None:
+            self._last = Estimate(s_v=out[0], sigma_v_mps=out[1])
+        return self._last
+
+    def describe(self) -> dict[str, Any]:
+        ck = self.ckpt
+        return {
+            "kind": self.kind,
+            "checkpoint": str(ck.path) if ck.path else None,
+            "checkpoint_sha256": ck.file_sha256,
+            "data_sha256": ck.data_sha256,
+            "trained_with": ck.package_version,
+            "robot": ck.robot.get("name"),
+            "rate_hz": ck.rate_hz,
+            "window": ck.window,
+            "period_s": ck.period_samples / ck.rate_hz,
+            "backend": self.backend,
+            "resets": self.resets,
+        }
+
+
+
+#: Where checkpoints shipped with the package live: ``<profile name>.pt``.
+SHIPPED_CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
+
+
+def load_learned_estimator(
+    checkpoint: Path | str | None, profile: RobotProfile, cycle_s: float = 0.1,
+    backend: Backend = "fast",
+) -> LearnedEstimator:
+    """The learned estimator for ``profile`` from ``checkpoint``; None means the checkpoint
+    shipped for this robot (``ssmr_cli/estimation/checkpoints/<profile>.pt``), which must
+    exist. ``cycle_s`` is the robot's cycle (100 ms on a Pioneer)."""
+    if checkpoint is None:
+        path = SHIPPED_CHECKPOINTS / f"{profile.name}.pt"
+        if not path.is_file():
+            raise ModelError(
+                f"no checkpoint given and none shipped for robot {profile.name!r} ({path}): "
+                "train one with `ssmr train` and set controller.estimator.checkpoint"
+            )
+        checkpoint = path
+    return LearnedEstimator.from_checkpoint(checkpoint, profile, cycle_s, backend)

@@ -1,0 +1,449 @@
+"""Training both estimators from run folders: config, datasets split by run, early stopping,
+metrics (Tables 9-10) and the checkpoint.
+
+From Python, with a list of run folders::
+
+    from ssmr_cli.estimation.train import DataConfig, OutputConfig, TrainConfig, run_training
+    cfg = TrainConfig(robot="pioneer-3at",
+                      data=DataConfig(train=["runs/grass-*"], test=["runs/test-*"]),
+                      out=OutputConfig(checkpoint="models/grass.pt",
+                                       metrics_csv="models/grass-metrics.csv"))
+    result = run_training(cfg)
+
+``ssmr train CONFIG.yaml`` does the same from YAML (see configs/train/).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import random
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import torch
+from pydantic import Field, model_validator
+from torch import nn
+
+from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.errors import ConfigError, DataError
+from ssmr_cli.estimation.checkpoint import Checkpoint, robot_geometry
+from ssmr_cli.estimation.dataset import (
+    RunRows,
+    Scaler,
+    WindowSet,
+    build_windows,
+    load_run_rows,
+    split_run_rows,
+)
+from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
+from ssmr_cli.estimation.metrics import SLIP_F1_THRESHOLD, skid_metrics, slip_metrics
+from ssmr_cli.estimation.networks import (
+    SkidArch,
+    SkidNet,
+    SlipArch,
+    SlipNet,
+    min_window,
+    trainable_parameters,
+)
+from ssmr_cli.model.geometry import PROFILES, RobotProfile
+from ssmr_cli.runs.reader import find_runs
+from ssmr_cli.runs.schema import LOG_FILE
+
+# ----------------------------------------------------------------------------- configuration
+
+
+class ImportConfig(StrictModel):
+    """A raw CSV to import into a run folder before training (see importers)."""
+
+    csv: str
+    out: str
+    format: Literal["drive"] = "drive"
+
+
+class SplitConfig(StrictModel):
+    """Divide the runs listed in ``data.train`` by run: a seeded shuffle, then these shares go
+    to validation and test (at least one run each when the share is > 0)."""
+
+    val: float = Field(0.15, ge=0.0, lt=1.0)
+    test: float = Field(0.15, ge=0.0, lt=1.0)
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _leaves_training(self) -> SplitConfig:
+        if self.val + self.test >= 1.0:
+            raise ValueError("val + test must leave runs for training (sum < 1)")
+        return self
+
+
+class DataConfig(StrictModel):
+    """Run folders (paths or globs, relative to the working directory). Validation: ``val``
+    runs if given; else ``split``; else the last ``val_tail_fraction`` of each training run
+    (cut in time, no window crosses the cut)."""
+
+    train: list[str] = Field(min_length=1)
+    val: list[str] = Field(default_factory=list)
+    test: list[str] = Field(default_factory=list)
+    split: SplitConfig | None = None
+    val_tail_fraction: float = Field(0.2, gt=0.0, lt=1.0)
+    imports: list[ImportConfig] = Field(default_factory=list)
+
+
+class OutputConfig(StrictModel):
+    checkpoint: str
+    metrics_csv: str
+
+
+class TrainConfig(StrictModel):
+    """``ssmr train`` configuration. Defaults: Table 1 batch sizes; 50-sample windows at 10 Hz
+    (one sample per 100 ms control cycle, 5 s of history) and an estimate every 0.2 s (5 Hz,
+    as in Fig. 16)."""
+
+    robot: str = "pioneer-3at"
+    data: DataConfig
+    out: OutputConfig
+    window: int = Field(50, ge=2)
+    rate_hz: float = Field(10.0, gt=0.0)
+    period_s: float = Field(0.2, gt=0.0)
+    min_wheel_speed_mps: float = Field(0.05, ge=0.0)
+    max_abs_slip: float = Field(1.0, gt=0.0)
+    slip_f1_threshold: float = SLIP_F1_THRESHOLD
+    epochs: int = Field(30, ge=1)
+    patience: int = Field(5, ge=1)
+    learning_rate: float = Field(1e-3, gt=0.0)
+    slip_batch_size: int = Field(SlipArch().batch_size, ge=1)
+    skid_batch_size: int = Field(SkidArch().batch_size, ge=1)
+    max_train_windows: int | None = Field(None, ge=1)
+    seed: int = 0
+    threads: int = Field(1, ge=1)
+
+    @model_validator(mode="after")
+    def _check(self) -> TrainConfig:
+        if self.robot not in PROFILES:
+            raise ValueError(f"unknown robot {self.robot!r}; known: {', '.join(sorted(PROFILES))}")
+        need = max(min_window(SlipArch()), min_window(SkidArch()))
+        if self.window < need:
+            raise ValueError(f"window must be at least {need} samples (the convolutions' span)")
+        k = self.period_s * self.rate_hz
+        if abs(k - round(k)) > 1e-6 or round(k) < 1:
+            raise ValueError("period_s * rate_hz must be a whole number of samples >= 1")
+        return self
+
+    @property
+    def period_samples(self) -> int:
+        return round(self.period_s * self.rate_hz)
+
+    @property
+    def profile(self) -> RobotProfile:
+        return PROFILES[self.robot]
+
+
+def load_train_config(path: Path | str) -> TrainConfig:
+    return load_config(path, TrainConfig)
+
+
+# ----------------------------------------------------------------------------- progress
+
+
+@dataclass(frozen=True)
+class ProgressEvent:
+    """Reported after each batch (``val_loss`` None) and after each epoch."""
+
+    model: str
+    epoch: int
+    epochs: int
+    batch: int
+    batches: int
+    train_loss: float
+    val_loss: float | None = None
+
+
+ProgressFn = Callable[[ProgressEvent], None]
+
+
+@dataclass
+class FitReport:
+    epochs_run: int
+    best_epoch: int
+    best_val_loss: float
+    history: list[dict[str, float]] = field(default_factory=list)
+
+    @property
+    def seconds_per_epoch(self) -> float:
+        return float(np.mean([h["seconds"] for h in self.history])) if self.history else math.nan
+
+
+@dataclass
+class TrainResult:
+    checkpoint: Checkpoint
+    checkpoint_path: Path
+    metrics_path: Path
+    metrics: pd.DataFrame
+    reports: dict[str, FitReport]
+    windows: dict[str, dict[str, int]]
+
+
+# ----------------------------------------------------------------------------- data
+
+
+def _resolve_runs(patterns: list[str], what: str) -> list[Path]:
+    try:
+        return find_runs(patterns)
+    except DataError as exc:
+        raise DataError(f"data.{what}: {exc}") from None
+
+
+def assign_runs(data: DataConfig) -> tuple[list[Path], list[Path], list[Path]]:
+    """(train, val, test) run folders; a run in two of them is a ConfigError (leakage)."""
+    train = _resolve_runs(data.train, "train")
+    val = _resolve_runs(data.val, "val") if data.val else []
+    test = _resolve_runs(data.test, "test") if data.test else []
+    if data.split is not None:
+        if val:
+            raise ConfigError("data: give either data.val or data.split, not both")
+        order = list(train)
+        random.Random(data.split.seed).shuffle(order)
+        n = len(order)
+        n_val = max(1, round(n * data.split.val)) if data.split.val > 0 else 0
+        n_test = max(1, round(n * data.split.test)) if data.split.test > 0 else 0
+        if n - n_val - n_test < 1:
+            raise ConfigError(f"data.split: {n} run(s) are too few for a train/val/test split")
+        val, test_extra = order[:n_val], order[n_val:n_val + n_test]
+        train = order[n_val + n_test:]
+        test = test + test_extra
+    keys = {name: {p.resolve() for p in runs}
+            for name, runs in (("train", train), ("val", val), ("test", test))}
+    for a, b in (("train", "val"), ("train", "test"), ("val", "test")):
+        both = keys[a] & keys[b]
+        if both:
+            raise ConfigError(f"data: run(s) in both {a} and {b}: "
+                              f"{', '.join(sorted(map(str, both)))}")
+    return train, val, test
+
+
+def data_sha256(folders: list[Path]) -> str:
+    """SHA-256 over the training logs (sorted by path): identifies the data a model saw."""
+    h = hashlib.sha256()
+    for folder in sorted(folders, key=lambda p: str(p.resolve())):
+        h.update(hashlib.sha256((folder / LOG_FILE).read_bytes()).digest())
+    return h.hexdigest()
+
+
+def _load(folders: list[Path], cfg: TrainConfig) -> list[RunRows]:
+    rows = []
+    for f in folders:
+        r = load_run_rows(f, cfg.profile, cfg.rate_hz, cfg.min_wheel_speed_mps, cfg.max_abs_slip)
+        if len(r) < cfg.window + 1:
+            raise DataError(
+                f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "
+                "previous row for the command and the change of yaw)"
+            )
+        rows.append(r)
+    return rows
+
+
+# ----------------------------------------------------------------------------- fitting
+
+
+def predict(model: nn.Module, scaler: Scaler, x: np.ndarray, batch: int = 1024) -> np.ndarray:
+    """Estimates in label units for raw (unscaled) windows."""
+    model.eval()
+    out = []
+    with torch.inference_mode():
+        for i in range(0, len(x), batch):
+            xb = torch.from_numpy(scaler.transform_x(x[i:i + batch]))
+            out.append(model(xb).numpy())
+    if not out:
+        return np.zeros(0)
+    return scaler.inverse_y(np.concatenate(out))
+
+
+def fit_model(
+    name: str, model: nn.Module, train: WindowSet, val: WindowSet, scaler: Scaler,
+    batch_size: int, epochs: int, patience: int, learning_rate: float, seed: int,
+    progress: ProgressFn | None = None,
+) -> FitReport:
+    """Adam on the MSE of standardised labels; stops after ``patience`` epochs without a better
+    validation loss and restores the best weights."""
+    x = torch.from_numpy(scaler.transform_x(train.x))
+    y = torch.from_numpy(scaler.transform_y(train.y))
+    xv = torch.from_numpy(scaler.transform_x(val.x))
+    yv = torch.from_numpy(scaler.transform_y(val.y))
+    params = [p for p in model.parameters() if p.requires_grad]
+    opt = torch.optim.Adam(params, lr=learning_rate)
+    gen = torch.Generator().manual_seed(seed)
+    n = x.shape[0]
+    batches = max(1, math.ceil(n / batch_size))
+    best, best_epoch, bad = math.inf, 0, 0
+    best_state = {k: v.clone() for k, v in model.state_dict().items()}
+    report = FitReport(0, 0, math.inf)
+    for epoch in range(1, epochs + 1):
+        t0 = time.perf_counter()
+        model.train()
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for b in range(batches):
+            idx = perm[b * batch_size:(b + 1) * batch_size]
+            opt.zero_grad()
+            loss = torch.mean((model(x[idx]) - y[idx]) ** 2)
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(idx)
+            if progress is not None:
+                seen = min(n, (b + 1) * batch_size)
+                progress(ProgressEvent(name, epoch, epochs, b + 1, batches, total / seen))
+        model.eval()
+        with torch.inference_mode():
+            val_loss = float(sum(
+                float(torch.sum((model(xv[i:i + 1024]) - yv[i:i + 1024]) ** 2))
+                for i in range(0, xv.shape[0], 1024)
+            ) / max(1, xv.shape[0]))
+        train_loss = total / n
+        report.history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss,
+                               "seconds": time.perf_counter() - t0})
+        report.epochs_run = epoch
+        if progress is not None:
+            progress(ProgressEvent(name, epoch, epochs, batches, batches, train_loss, val_loss))
+        if val_loss < best:
+            best, best_epoch, bad = val_loss, epoch, 0
+            best_state = {k: v.clone() for k, v in model.state_dict().items()}
+        else:
+            bad += 1
+            if bad >= patience:
+                break
+    model.load_state_dict(best_state)
+    model.eval()
+    report.best_epoch, report.best_val_loss = best_epoch, best
+    return report
+
+
+def _subsample(ws: WindowSet, limit: int | None, seed: int) -> WindowSet:
+    if limit is None or len(ws) <= limit:
+        return ws
+    idx = np.sort(np.random.default_rng(seed).choice(len(ws), size=limit, replace=False))
+    return WindowSet(ws.x[idx], ws.y[idx], [ws.run[i] for i in idx], ws.end_row[idx])
+
+
+def metrics_rows(split: str, slip_y: np.ndarray, slip_hat: np.ndarray, skid_y: np.ndarray,
+                 skid_hat: np.ndarray, threshold: float) -> list[dict[str, Any]]:
+    """Two rows (slip, skid) of the metrics CSV for one split."""
+    s = slip_metrics(slip_y, slip_hat, threshold)
+    k = skid_metrics(skid_y, skid_hat)
+    return [
+        {"split": split, "model": "slip", "n_windows": len(slip_y), "mae": s["mae"],
+         "mae_unit": "pct", "smape_pct": s["smape_pct"], "f1_pct": s["f1_pct"],
+         "accuracy_pct": math.nan, "f1_threshold": threshold},
+        {"split": split, "model": "skid", "n_windows": len(skid_y), "mae": k["mae"],
+         "mae_unit": "mm/s", "smape_pct": k["smape_pct"], "f1_pct": math.nan,
+         "accuracy_pct": k["accuracy_pct"], "f1_threshold": math.nan},
+    ]
+
+
+def train_estimators(
+    cfg: TrainConfig,
+    train_rows: list[RunRows],
+    val_rows: list[RunRows],
+    test_rows: list[RunRows],
+    data_hash: str,
+    progress: ProgressFn | None = None,
+) -> tuple[Checkpoint, pd.DataFrame, dict[str, FitReport], dict[str, dict[str, int]]]:
+    """Fit both models on already-loaded rows; returns the checkpoint (not yet saved), the
+    metrics table, the fit reports and the window counts."""
+    stride = cfg.period_samples
+    sets: dict[str, dict[str, WindowSet]] = {}
+    for target, model_name, n_feat in (("s_v", "slip", len(SLIP_FEATURES)),
+                                       ("sigma_v_mps", "skid", len(SKID_FEATURES))):
+        sets[model_name] = {
+            "train": _subsample(build_windows(train_rows, target, n_feat, cfg.window, cfg.rate_hz),
+                                cfg.max_train_windows, cfg.seed),
+            "val": build_windows(val_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
+            "test": build_windows(test_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
+        }
+        for split in ("train", "val"):
+            if len(sets[model_name][split]) == 0:
+                raise DataError(
+                    f"no {split} windows for the {model_name} model: the {split} runs have no "
+                    f"{cfg.window}-sample stretch with features and a {target} label (robot "
+                    "moving, no gap)"
+                )
+    counts = {m: {k: len(v) for k, v in s.items()} for m, s in sets.items()}
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(cfg.threads)
+    try:
+        torch.manual_seed(cfg.seed)
+        slip = SlipNet()
+        torch.manual_seed(cfg.seed + 1)
+        skid = SkidNet()
+        scalers = {m: Scaler.fit(sets[m]["train"]) for m in sets}
+        reports = {
+            "slip": fit_model("slip", slip, sets["slip"]["train"], sets["slip"]["val"],
+                              scalers["slip"], cfg.slip_batch_size, cfg.epochs, cfg.patience,
+                              cfg.learning_rate, cfg.seed, progress),
+            "skid": fit_model("skid", skid, sets["skid"]["train"], sets["skid"]["val"],
+                              scalers["skid"], cfg.skid_batch_size, cfg.epochs, cfg.patience,
+                              cfg.learning_rate, cfg.seed, progress),
+        }
+        rows: list[dict[str, Any]] = []
+        for split in ("val", "test"):
+            sl, sk = sets["slip"][split], sets["skid"][split]
+            if len(sl) == 0 and len(sk) == 0:
+                continue
+            rows += metrics_rows(split, sl.y, predict(slip, scalers["slip"], sl.x),
+                                 sk.y, predict(skid, scalers["skid"], sk.x),
+                                 cfg.slip_f1_threshold)
+    finally:
+        torch.set_num_threads(old_threads)
+    metrics = pd.DataFrame(rows)
+    ckpt = Checkpoint(
+        slip=slip, skid=skid, slip_scaler=scalers["slip"], skid_scaler=scalers["skid"],
+        robot=robot_geometry(cfg.profile), rate_hz=cfg.rate_hz, window=cfg.window,
+        period_samples=stride, data_sha256=data_hash,
+        extra={
+            "train_config": cfg.model_dump(mode="json"),
+            "windows": counts,
+            "runs": {"train": [r.name for r in train_rows], "val": [r.name for r in val_rows],
+                     "test": [r.name for r in test_rows]},
+            "label_sources": sorted({r.label_source for r in train_rows + val_rows}),
+            "trainable_parameters": {"slip": trainable_parameters(slip),
+                                     "skid": trainable_parameters(skid)},
+            "fit": {m: {"epochs_run": r.epochs_run, "best_epoch": r.best_epoch,
+                        "best_val_loss": r.best_val_loss,
+                        "seconds_per_epoch": r.seconds_per_epoch}
+                    for m, r in reports.items()},
+            "metrics": rows,
+        },
+    )
+    return ckpt, metrics, reports, counts
+
+
+def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainResult:
+    """Import raw CSVs (``data.imports``), load and split the runs, train, write the checkpoint
+    and the metrics CSV."""
+    if cfg.data.imports:
+        from ssmr_cli.estimation.importers import import_drive_csv
+
+        for imp in cfg.data.imports:
+            import_drive_csv(imp.csv, imp.out, cfg.profile, cfg.rate_hz)
+    train_f, val_f, test_f = assign_runs(cfg.data)
+    train_rows = _load(train_f, cfg)
+    if val_f:
+        val_rows = _load(val_f, cfg)
+    else:
+        pieces = [split_run_rows(r, cfg.data.val_tail_fraction) for r in train_rows]
+        train_rows = [p[0] for p in pieces]
+        val_rows = [p[1] for p in pieces]
+    test_rows = _load(test_f, cfg) if test_f else []
+    ckpt, metrics, reports, counts = train_estimators(
+        cfg, train_rows, val_rows, test_rows, data_sha256(train_f + val_f), progress
+    )
+    ckpt_path = Path(cfg.out.checkpoint)
+    metrics_path = Path(cfg.out.metrics_csv)
+    ckpt.save(ckpt_path)
+    metrics_path.parent.mkdir(parents=True, exist_ok=True)
+    metrics.to_csv(metrics_path, index=False, float_format="%.4f")
+    return TrainResult(ckpt, ckpt_path, metrics_path, metrics, reports, counts)

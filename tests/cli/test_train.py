@@ -1,0 +1,53 @@
+"""``ssmr train``: a tiny end-to-end run and the exit codes of bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+import yaml
+from typer.testing import CliRunner
+
+from ssmr_cli.cli.main import app
+from tests.estimation.synth import synth_log, write_run
+
+torch.set_num_threads(1)
+runner = CliRunner()
+
+
+def _config(tmp_path: Path, **extra: object) -> Path:
+    cfg = {"robot": "pioneer-3at", "window": 20, "epochs": 1, "max_train_windows": 64,
+           "data": {"train": [str(tmp_path / "run-0")], "test": [str(tmp_path / "run-1")]},
+           "out": {"checkpoint": str(tmp_path / "out" / "m.pt"),
+                   "metrics_csv": str(tmp_path / "out" / "m.csv")}, **extra}
+    path = tmp_path / "train.yaml"
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    return path
+
+
+def test_train_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
+    for i in range(2):
+        write_run(tmp_path / f"run-{i}", synth_log(150, seed=i))
+    res = runner.invoke(app, ["train", str(_config(tmp_path)), "-q"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "m.pt").is_file()
+    assert (tmp_path / "out" / "m.csv").read_text().startswith("split,model,n_windows,mae")
+    assert "checkpoint:" in res.output and "test  slip" in res.output
+
+
+def test_unknown_key_is_exit_2_naming_the_field(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["train", str(_config(tmp_path, epochz=3))])
+    assert res.exit_code == 2
+    assert "train.yaml: epochz: unknown key" in res.output
+
+
+def test_missing_run_is_exit_3(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["train", str(_config(tmp_path))])
+    assert res.exit_code == 3
+    assert "data.train:" in res.output and "no such run folder" in res.output
+
+
+def test_help_has_an_example() -> None:
+    res = runner.invoke(app, ["train", "--help"])
+    assert res.exit_code == 0
+    assert "configs/train/warthog.yaml" in res.output

@@ -1,0 +1,65 @@
+"""Checkpoint save/load round trip and the checks against the configured robot."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from ssmr_cli.errors import ModelError
+from ssmr_cli.estimation.checkpoint import Checkpoint, check_compatible, load_checkpoint
+from ssmr_cli.model.geometry import PIONEER_3AT, WARTHOG
+
+
+def test_round_trip_keeps_weights_scalers_and_context(checkpoint: Checkpoint,
+                                                      tmp_path: Path) -> None:
+    sha = checkpoint.save(tmp_path / "m.pt")
+    back = load_checkpoint(tmp_path / "m.pt")
+    assert back.file_sha256 == sha
+    assert (back.rate_hz, back.window, back.period_samples) == (10.0, 50, 2)
+    assert back.slip_scaler == checkpoint.slip_scaler
+    assert back.skid_scaler == checkpoint.skid_scaler
+    assert back.robot == checkpoint.robot
+    assert back.data_sha256 == "0" * 64
+    assert back.package_version == checkpoint.package_version
+    x = torch.randn(4, 50, 11)
+    with torch.inference_mode():
+        np.testing.assert_array_equal(back.slip(x[..., :10]).numpy(),
+                                      checkpoint.slip(x[..., :10]).numpy())
+        np.testing.assert_array_equal(back.skid(x).numpy(), checkpoint.skid(x).numpy())
+    check_compatible(back, PIONEER_3AT)
+
+
+def test_missing_or_foreign_file_is_a_model_error(tmp_path: Path) -> None:
+    with pytest.raises(ModelError, match="checkpoint not found"):
+        load_checkpoint(tmp_path / "none.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a torch file")
+    with pytest.raises(ModelError, match=r"junk\.pt: not a readable torch checkpoint"):
+        load_checkpoint(tmp_path / "junk.pt")
+    torch.save({"format": "something-else"}, tmp_path / "other.pt")
+    with pytest.raises(ModelError, match="not an ssmr estimator checkpoint"):
+        load_checkpoint(tmp_path / "other.pt")
+
+
+def test_weights_that_do_not_fit_are_a_model_error(checkpoint: Checkpoint,
+                                                   tmp_path: Path) -> None:
+    payload = checkpoint.to_payload()
+    payload["slip"]["arch"]["lstm_units"] = [40, 50]
+    torch.save(payload, tmp_path / "bad.pt")
+    with pytest.raises(ModelError, match="weights do not fit the architecture"):
+        load_checkpoint(tmp_path / "bad.pt")
+
+
+def test_checkpoint_for_another_robot_is_refused(checkpoint: Checkpoint) -> None:
+    with pytest.raises(ModelError, match=r"trained for another robot \(name: checkpoint "
+                                         r"'pioneer-3at', robot 'warthog'; wheel_radius_m"):
+        check_compatible(checkpoint, WARTHOG)
+
+
+def test_checkpoint_with_other_features_is_refused(checkpoint: Checkpoint) -> None:
+    other = dataclasses.replace(checkpoint, skid_features=(*checkpoint.slip_features, "yaw_rad"))
+    with pytest.raises(ModelError, match="features do not match: checkpoint has slip"):
+        check_compatible(other, PIONEER_3AT)

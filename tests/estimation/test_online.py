@@ -1,0 +1,114 @@
+"""The online estimator: windows from the Observation stream, the same numbers as the models
+on the log's windows, the streaming (fast) engine equal to torch to 1e-5, resets and errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ssmr_cli.errors import ModelError
+from ssmr_cli.estimation.checkpoint import Checkpoint
+from ssmr_cli.estimation.dataset import build_windows, rows_from_log
+from ssmr_cli.estimation.fast import StreamingEngine
+from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine, load_learned_estimator
+from ssmr_cli.estimation.train import predict
+from ssmr_cli.model.geometry import PIONEER_3AT, WARTHOG
+from ssmr_cli.robot.base import ImuSample, Observation
+
+from .conftest import make_checkpoint
+from .synth import synth_log
+
+
+def observations(log: pd.DataFrame) -> list[tuple[Observation, float, float]]:
+    """(obs_k, command of row k-1) as the drive loop hands them to the estimator."""
+    out = []
+    for k, r in enumerate(log.itertuples(index=False)):
+        imu = ImuSample(r.t_s, r.roll_rad, r.pitch_rad, r.yaw_rad, r.gyro_x_radps,
+                        r.gyro_y_radps, r.gyro_z_radps, r.acc_x_mps2, r.acc_y_mps2, r.acc_z_mps2)
+        obs = Observation(r.t_s, r.wheel_l_radps, r.wheel_r_radps, 0.0, 0.0, 0.0, imu=imu)
+        prev = log.iloc[k - 1] if k else log.iloc[0] * 0.0
+        out.append((obs, float(prev["v_cmd_mps"]), float(prev["w_cmd_radps"])))
+    return out
+
+
+@pytest.mark.parametrize("backend", ["fast", "torch"])
+def test_online_estimates_equal_the_models_on_the_logs_windows(
+    checkpoint: Checkpoint, backend: str
+) -> None:
+    log = synth_log(80)
+    est = LearnedEstimator(checkpoint, PIONEER_3AT, 0.1, backend=backend)  # type: ignore[arg-type]
+    got = [est.update(*o) for o in observations(log)]
+    # the first feature row is row 1, so the first full window ends at row 50
+    assert all(g is None for g in got[:50])
+    assert all(g is not None for g in got[50:])
+    rows = rows_from_log(log, "x", PIONEER_3AT, 10.0, 0.0, 1e9)
+    slip_w = build_windows([rows], "s_v", 10, 50, 10.0, stride=2)
+    skid_w = build_windows([rows], "sigma_v_mps", 11, 50, 10.0, stride=2)
+    np.testing.assert_array_equal(slip_w.end_row, np.arange(50, 80, 2))
+    slip_ref = predict(checkpoint.slip, checkpoint.slip_scaler, slip_w.x)
+    skid_ref = predict(checkpoint.skid, checkpoint.skid_scaler, skid_w.x)
+    for i, end in enumerate(slip_w.end_row):
+        assert got[end] is not None and got[end + 1] is got[end]  # held until the next one
+        assert got[end].s_v == pytest.approx(slip_ref[i], abs=1e-5)
+        assert got[end].sigma_v_mps == pytest.approx(skid_ref[i], abs=1e-5)
+    d = est.describe()
+    assert d["kind"] == "learned" and d["backend"] == backend and d["window"] == 50
+
+
+@pytest.mark.parametrize(("window", "period"), [(50, 2), (20, 1), (13, 3), (9, 5)])
+def test_streaming_engine_equals_torch_to_1e5(window: int, period: int) -> None:
+    ck = make_checkpoint(window, period, seed=window)
+    ref, fast = TorchEngine(ck), StreamingEngine(ck)
+    rows = np.random.default_rng(window).normal(size=(window * 4, 11))
+    n = 0
+    for i, row in enumerate(rows):
+        if i == window * 2:  # a reset mid-stream restarts both identically
+            ref.reset()
+            fast.reset()
+        a, b = ref.push(row), fast.push(row)
+        assert (a is None) == (b is None)
+        if a is not None and b is not None:
+            n += 1
+            np.testing.assert_allclose(b, a, atol=1e-5, rtol=0)
+    assert n == 2 * ((window * 2 - window) // period + 1)
+
+
+def test_gap_or_missing_imu_resets_the_window(checkpoint: Checkpoint) -> None:
+    log = synth_log(70)
+    obs = observations(log)
+    est = LearnedEstimator(checkpoint, PIONEER_3AT, 0.1)
+    for o in obs[:60]:
+        last = est.update(*o)
+    assert last is not None
+    o, v, w = obs[60]
+    no_imu = Observation(o.t_s, o.wheel_l_radps, o.wheel_r_radps, 0.0, 0.0, 0.0, imu=None)
+    assert est.update(no_imu, v, w) is None
+    assert est.update(*obs[61]) is None  # a new window starts
+    late = obs[62][0]
+    est2 = LearnedEstimator(checkpoint, PIONEER_3AT, 0.1)
+    for o in obs[:60]:
+        est2.update(*o)
+    jumped = Observation(late.t_s + 1.0, late.wheel_l_radps, late.wheel_r_radps, 0, 0, 0,
+                         imu=late.imu)
+    assert est2.update(jumped, 0.0, 0.0) is None
+    assert est2.describe()["resets"] == 1
+
+
+def test_bad_construction_is_a_model_error(checkpoint: Checkpoint, tmp_path: Path) -> None:
+    with pytest.raises(ModelError, match=r"trained at 10 Hz \(one sample every 0\.1 s\) but "
+                                         r"the robot cycle is 0\.05 s"):
+        LearnedEstimator(checkpoint, PIONEER_3AT, 0.05)
+    with pytest.raises(ModelError, match="trained for another robot"):
+        LearnedEstimator(checkpoint, WARTHOG, 0.1)
+    with pytest.raises(ModelError, match="unknown estimator backend 'gpu'"):
+        LearnedEstimator(checkpoint, PIONEER_3AT, 0.1, backend="gpu")  # type: ignore[arg-type]
+    checkpoint.save(tmp_path / "m.pt")
+    est = load_learned_estimator(tmp_path / "m.pt", PIONEER_3AT, 0.1)
+    assert est.describe()["checkpoint_sha256"] == checkpoint.file_sha256
+    assert est.describe()["checkpoint"] == str(tmp_path / "m.pt")
+    with pytest.raises(ModelError, match="no checkpoint given and none shipped for robot "
+                                         "'warthog'"):
+        load_learned_estimator(None, WARTHOG)

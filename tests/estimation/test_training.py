@@ -1,0 +1,134 @@
+"""Training: run assignment without leakage, bad inputs, and a tiny run that learns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from ssmr_cli.errors import ConfigError, DataError
+from ssmr_cli.estimation.checkpoint import load_checkpoint
+from ssmr_cli.estimation.dataset import build_windows, rows_from_log
+from ssmr_cli.estimation.networks import SlipNet
+from ssmr_cli.estimation.train import (
+    DataConfig,
+    OutputConfig,
+    SplitConfig,
+    TrainConfig,
+    assign_runs,
+    fit_model,
+    run_training,
+)
+from ssmr_cli.model.geometry import PIONEER_3AT
+
+from .synth import synth_log, write_run
+
+torch.set_num_threads(1)
+
+
+def _runs(tmp_path: Path, n: int, rows: int = 120) -> list[Path]:
+    return [write_run(tmp_path / f"run-{i}", synth_log(rows, seed=i)) for i in range(n)]
+
+
+def _cfg(tmp_path: Path, data: DataConfig, **kw: object) -> TrainConfig:
+    return TrainConfig(data=data, out=OutputConfig(checkpoint=str(tmp_path / "m.pt"),
+                                                   metrics_csv=str(tmp_path / "m.csv")),
+                       **kw)  # type: ignore[arg-type]
+
+
+def test_split_by_run_is_seeded_and_disjoint(tmp_path: Path) -> None:
+    runs = _runs(tmp_path, 10, rows=2)
+    data = DataConfig(train=[str(tmp_path / "run-*")], split=SplitConfig(val=0.2, test=0.2))
+    tr, va, te = assign_runs(data)
+    assert (len(tr), len(va), len(te)) == (6, 2, 2)
+    assert set(tr) | set(va) | set(te) == set(runs)
+    assert not (set(tr) & set(va) or set(tr) & set(te) or set(va) & set(te))
+    assert assign_runs(data) == (tr, va, te)
+
+
+def test_a_run_in_two_sets_is_a_config_error(tmp_path: Path) -> None:
+    _runs(tmp_path, 2, rows=2)
+    data = DataConfig(train=[str(tmp_path / "run-*")], test=[str(tmp_path / "run-1")])
+    with pytest.raises(ConfigError, match=r"in both train and test: .*run-1"):
+        assign_runs(data)
+
+
+def test_missing_run_folder_is_a_data_error(tmp_path: Path) -> None:
+    with pytest.raises(DataError, match=r"data\.train: .*nope: no such run folder"):
+        assign_runs(DataConfig(train=[str(tmp_path / "nope")]))
+
+
+def test_run_shorter_than_a_window_is_a_data_error(tmp_path: Path) -> None:
+    _runs(tmp_path, 1, rows=30)
+    cfg = _cfg(tmp_path, DataConfig(train=[str(tmp_path / "run-0")]), window=30)
+    with pytest.raises(DataError, match=r"run-0: 30 rows, too short for one window \(30 "
+                                        r"samples plus the previous row"):
+        run_training(cfg)
+
+
+def test_log_without_label_sources_is_a_data_error(tmp_path: Path) -> None:
+    log = synth_log(100, labels=False).drop(columns=["vx_true_mps", "vy_true_mps"])
+    write_run(tmp_path / "run-0", log)
+    cfg = _cfg(tmp_path, DataConfig(train=[str(tmp_path / "run-0")]), window=20)
+    with pytest.raises(DataError, match="log has no labels"):
+        run_training(cfg)
+
+
+def test_bad_config_values_are_rejected() -> None:
+    data = DataConfig(train=["x"])
+    out = OutputConfig(checkpoint="a.pt", metrics_csv="a.csv")
+    with pytest.raises(ValueError, match="whole number of samples"):
+        TrainConfig(data=data, out=out, period_s=0.15)
+    with pytest.raises(ValueError, match="unknown robot 'rover'"):
+        TrainConfig(data=data, out=out, robot="rover")
+    with pytest.raises(ValueError, match="window must be at least 9 samples"):
+        TrainConfig(data=data, out=out, window=6)
+
+
+def test_two_epochs_reduce_the_loss() -> None:
+    # slip is a function of pitch in the synthetic runs: a few hundred windows suffice
+    rows = [rows_from_log(synth_log(200, seed=s), f"r{s}", PIONEER_3AT, 10.0, 0.05, 1.0)
+            for s in range(3)]
+    train = build_windows(rows[:2], "s_v", 10, 20, 10.0)
+    val = build_windows(rows[2:], "s_v", 10, 20, 10.0)
+    assert 300 <= len(train) <= 400
+    from ssmr_cli.estimation.dataset import Scaler
+
+    sc = Scaler.fit(train)
+    torch.manual_seed(0)
+    net = SlipNet()
+    xv = torch.from_numpy(sc.transform_x(val.x))
+    yv = torch.from_numpy(sc.transform_y(val.y))
+    with torch.inference_mode():
+        net.eval()
+        before = float(torch.mean((net(xv) - yv) ** 2))
+    report = fit_model("slip", net, train, val, sc, 32, 2, 5, 3e-3, 0)
+    assert report.epochs_run == 2
+    assert report.best_val_loss < 0.7 * before
+    assert report.history[1]["train_loss"] < report.history[0]["train_loss"]
+
+
+def test_run_training_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
+    _runs(tmp_path, 3, rows=150)
+    data = DataConfig(train=[str(tmp_path / "run-0"), str(tmp_path / "run-1")],
+                      test=[str(tmp_path / "run-2")])
+    cfg = _cfg(tmp_path, data, window=20, epochs=1, max_train_windows=64)
+    events = []
+    result = run_training(cfg, events.append)
+    assert {e.model for e in events} == {"slip", "skid"}
+    ck = load_checkpoint(tmp_path / "m.pt")
+    assert ck.window == 20 and ck.rate_hz == 10.0 and ck.period_samples == 2
+    assert len(ck.data_sha256) == 64
+    assert ck.extra["runs"]["test"] == [str(tmp_path / "run-2")]
+    assert ck.extra["windows"]["slip"]["train"] == 64
+    m = pd.read_csv(tmp_path / "m.csv")
+    assert list(m["split"]) == ["val", "val", "test", "test"]
+    assert list(m["model"]) == ["slip", "skid", "slip", "skid"]
+    assert np.isfinite(m.loc[m["model"] == "skid", "accuracy_pct"]).all()
+    assert result.metrics.shape[0] == 4
+    # the same data and seed give the same hash; another log a different one
+    again = run_training(cfg)
+    assert again.checkpoint.data_sha256 == ck.data_sha256
