@@ -229,9 +229,11 @@ class EstimatorSpec:
 
     Slip (F1): the positive class is "high slip", ``s_v >= slip_threshold`` (a ratio; 0.2 by
     default, as in :mod:`ssmr_cli.estimation`: the Pioneer's steady slip on grass is about 20 %
-    (Sec. VI-A), so the classes are the moments that slip more and less than usual). Undesired skid (accuracy): the class is the skid direction, ``sigma_v >= 0`` or
-    ``< 0``; rows whose actual ``|sigma_v|`` is below ``skid_deadband_mps`` have no meaningful
-    direction and are left out of the accuracy (not out of MAE/SMAPE). Default 0: none left out.
+    (Sec. VI-A), so the classes are the moments that slip more and less than usual).
+
+    Undesired skid (accuracy): the class is the skid direction, ``sigma_v >= 0`` or ``< 0``;
+    rows whose actual ``|sigma_v|`` is below ``skid_deadband_mps`` have no meaningful direction
+    and are left out of the accuracy (not out of MAE/SMAPE). Default 0: none left out.
     """
 
     slip_threshold: float = 0.2

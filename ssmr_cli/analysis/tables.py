@@ -338,7 +338,8 @@ def to_markdown(table: Table) -> str:
 
 _TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
                 "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
-                "^": r"\textasciicircum{}", "–": "--"}
+                "^": r"\textasciicircum{}", "–": "--", "−": "-", "↑": r"$\uparrow$",
+                "↓": r"$\downarrow$", "θ": r"$\theta$", "σ": r"$\sigma$"}
 
 
 def _tex_escape(text: str) -> str:

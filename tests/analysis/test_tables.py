@@ -146,7 +146,7 @@ def test_latex_marks_the_average_row_and_escapes(paper: pd.DataFrame) -> None:
     tex = tables.to_latex(tables.trials_table(paper, "circular"))
     lines = tex.splitlines()
     assert lines[lines.index(next(x for x in lines if x.startswith("Average"))) - 1] == r"\midrule"
-    assert tables._tex_escape("50% a_b & c") == r"50\% a\_b \& c"
+    assert tables._tex_escape("50% a_b & c ↑") == r"50\% a\_b \& c $\uparrow$"
 
 
 def test_estimator_table_layout() -> None:
