@@ -82,46 +82,86 @@ from ssmr_cli.sim.terrain import TerrainPreset
 
 @dataclass(frozen=True, slots=True)
 class PhysicsTerrain:
-    """Wheel-terrain parameters of one preset.
+    """Wheel-terrain parameters of one preset (SI units).
 
-    mu: friction (peak adhesion) coefficient; shear_k_m: Janosi-Hanamoto shear deformation
-    modulus K; contact_len_m: contact-patch length L of the 0.222 m wheel (sinkage-dependent);
-    rolling_coeff: rolling-resistance coefficient f_rr; bump_m: amplitude of the longest
-    undulation of the height field; patch_rel: +/- relative friction variation over patches.
+    mu: longitudinal friction (peak adhesion) coefficient; lateral_ratio: lateral over
+    longitudinal friction (friction ellipse); shear_k_m: Janosi-Hanamoto shear deformation
+    modulus K, lateral_shear_k_m the same across the wheel; contact_len_m: contact-patch length
+    L of the 0.222 m wheel; rolling_coeff: rolling-resistance coefficient f_rr; static_sinkage:
+    extra start-up resistance of a wheel that has sunk in at rest, in units of f_rr N, fading
+    over ~5 cm/s; rolling_radius_ratio: effective over nominal rolling radius; bump_m:
+    amplitude of the longest undulation of the height field; patch_rel: +/- relative friction
+    variation over patches.
     """
 
     name: str
     mu: float
+    lateral_ratio: float
     shear_k_m: float
+    lateral_shear_k_m: float
     contact_len_m: float
     rolling_coeff: float
+    static_sinkage: float
+    rolling_radius_ratio: float
     bump_m: float
     patch_rel: float
 
 
-#: Sources. mu: peak adhesion coefficients of J. Y. Wong, "Theory of Ground Vehicles" (4th ed.,
-#: Wiley 2008), Ch. 1 table of average adhesion (asphalt/concrete dry 0.8-0.9, gravel ~0.6,
-#: earth road dry ~0.68 / wet ~0.55), sand from tan(phi) with phi ~ 25-30 deg for dry sand
-#: (Wong, Ch. 2 soil values); grass ~0.5-0.6 for a knobby tyre on turf. K: Wong, Ch. 2 tables of
-#: Janosi-Hanamoto K (dry sand ~1 cm, sandy loam ~2.5 cm, clayey soils ~0.6-1 cm; turf taken as
-#: sandy loam); on asphalt the "K" is the tyre tread's own shear compliance (brush model
-#: behaviour, peak traction near 10 % slip). Rolling resistance: Wong, Ch. 1, and T. D.
-#: Gillespie, "Fundamentals of Vehicle Dynamics" (SAE 1992), Ch. 4 (concrete/asphalt
-#: 0.013-0.015, medium-hard soil ~0.08, sand 0.15-0.30); grass ~0.1 for a small wheel on uncut
-#: turf (order of medium-hard soil), chosen within that band so that cruising slip on grass is
-#: ~20 % as the paper measures (Sec. VI-A). L: sqrt(2 R z) for sinkage z of a few mm (hard) to
-#: ~2 cm (sand). bump_m and patch_rel: choices (the paper gives no ground profile) that give
-#: the paper's roll/pitch of a few degrees on its "uneven grass".
+#: Sources and choices.
+#: mu: peak adhesion coefficients in J. Y. Wong, "Theory of Ground Vehicles" (4th ed., Wiley
+#:   2008), Ch. 1 (asphalt/concrete dry 0.8-0.9, gravel ~0.6, earth road dry ~0.68, wet
+#:   ~0.55); sand from tan(phi), phi ~ 25-30 deg (Wong, Ch. 2); grass 0.55 for a knobby tyre on
+#:   turf (the earth-road value).
+#: lateral_ratio: Wong's skid-steering chapter uses a coefficient of lateral resistance distinct
+#:   from (and on soft ground below) the traction coefficient; 0.6-0.8 is a choice within that
+#:   range.
+#: K: Wong, Ch. 2 tables of Janosi-Hanamoto K (~0.6-1 cm for clayey and moist soils, ~1 cm dry
+#:   sand, ~2.5 cm sandy loam). Grass uses 0.6 cm, the stiff end: with 2.5 cm the skid-steer's
+#:   yaw authority became unrealistically low (body yaw ~0.3x the no-slip rate at 0.5 m/s,
+#:   so the SMC could not follow the bow). On asphalt "K" is the tread's own shear compliance
+#:   (brush-model behaviour, peak traction near 10 % slip).
+#: L: sqrt(2 R z) for sinkage z of a few mm (hard ground) to ~3 cm (sand).
+#: f_rr: Wong, Ch. 1, and T. D. Gillespie, "Fundamentals of Vehicle Dynamics" (SAE 1992), Ch. 4
+#:   (concrete/asphalt 0.013-0.015, medium-hard soil ~0.08, sand 0.15-0.30); grass 0.1 for a
+#:   small wheel on uncut turf (order of medium-hard soil).
+#: rolling_radius_ratio: on soft ground lugs and sinkage make the wheel roll on a smaller
+#:   effective radius than the nominal one (Wong, Ch. 1-2, effective rolling radius and the
+#:   slip reference), so Eqs. 10-11 with the nominal 0.111 m see "slip" even at zero traction.
+#:   Chosen, with static_sinkage (a calibration knob, not a published value), so that grass
+#:   shows the paper's ~20 % cruising slip, 60-80 % at the start and >= 70 % at the bow's cusps
+#:   (Sec. VI-A, VI-C).
+#: bump_m, patch_rel: choices (the paper gives no ground profile) giving roll/pitch of a few
+#:   degrees on the "uneven grass".
 PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
     t.name: t
     for t in (
-        PhysicsTerrain("asphalt", 0.80, 0.0006, 0.03, 0.015, 0.0, 0.0),
-        PhysicsTerrain("grass", 0.55, 0.025, 0.06, 0.10, 0.04, 0.15),
-        PhysicsTerrain("gravel", 0.60, 0.008, 0.04, 0.04, 0.03, 0.15),
-        PhysicsTerrain("sand", 0.50, 0.010, 0.08, 0.20, 0.03, 0.10),
-        PhysicsTerrain("clay", 0.45, 0.008, 0.07, 0.08, 0.03, 0.15),
+        PhysicsTerrain(
+            "asphalt", mu=0.80, lateral_ratio=0.8, shear_k_m=0.0006, lateral_shear_k_m=0.0006,
+            contact_len_m=0.03, rolling_coeff=0.015, static_sinkage=0.0,
+            rolling_radius_ratio=1.0, bump_m=0.0, patch_rel=0.0,
+        ),
+        PhysicsTerrain(
+            "grass", mu=0.55, lateral_ratio=0.65, shear_k_m=0.006, lateral_shear_k_m=0.006,
+            contact_len_m=0.06, rolling_coeff=0.10, static_sinkage=4.0,
+            rolling_radius_ratio=0.88, bump_m=0.04, patch_rel=0.15,
+        ),
+        PhysicsTerrain(
+            "gravel", mu=0.60, lateral_ratio=0.7, shear_k_m=0.006, lateral_shear_k_m=0.006,
+            contact_len_m=0.04, rolling_coeff=0.04, static_sinkage=0.5,
+            rolling_radius_ratio=0.95, bump_m=0.03, patch_rel=0.15,
+        ),
+        PhysicsTerrain(
+            "sand", mu=0.50, lateral_ratio=0.6, shear_k_m=0.010, lateral_shear_k_m=0.010,
+            contact_len_m=0.08, rolling_coeff=0.20, static_sinkage=0.5,
+            rolling_radius_ratio=0.85, bump_m=0.03, patch_rel=0.10,
+        ),
+        PhysicsTerrain(
+            "clay", mu=0.45, lateral_ratio=0.6, shear_k_m=0.008, lateral_shear_k_m=0.008,
+            contact_len_m=0.07, rolling_coeff=0.08, static_sinkage=2.0,
+            rolling_radius_ratio=0.92, bump_m=0.03, patch_rel=0.15,
+        ),
     )
-}
+}  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,6 +188,7 @@ class BodyParams:
     rot_accel_radps2: float = math.radians(100.0)  # ARCOS default RotAccel 100 deg/s^2
     v_eps_mps: float = 0.05  # slip-ratio denominator floor
     v_rr_mps: float = 0.02  # rolling resistance regularisation near standstill
+    v_slow_mps: float = 0.05  # speed scale of the extra resistance of a sunk-in wheel
 
     @property
     def yaw_inertia_kgm2(self) -> float:
@@ -164,16 +205,12 @@ class PhysicsTrue:
 
 
 def patch_thrust(k: float, kc: float) -> float:
-    """F / F_max of the Janosi-Hanamoto contact patch at slip k >= 0, with kc = K / L."""
-    return k * _secant(k, kc)
-
-
-def _secant(k: float, kc: float) -> float:
-    """(F / F_max) / k, finite at k = 0 (series below x = 1e-3)."""
+    """F / F_max of the Janosi-Hanamoto contact patch at slip k >= 0, with kc = K / L (the
+    same expression as inlined in ``PhysicsSim._substep``; series below k / kc = 1e-3)."""
     x = k / kc
     if x < 1e-3:
-        return (0.5 - x / 6.0) / kc
-    return (1.0 - (1.0 - math.exp(-x)) / x) / k
+        return x * (0.5 - x / 6.0)
+    return 1.0 - (1.0 - math.exp(-x)) / x
 
 
 class PhysicsSim:
@@ -228,6 +265,10 @@ class PhysicsSim:
         self._wb = wb
         self._iz = b.yaw_inertia_kgm2
         self._kc = gp.shear_k_m / gp.contact_len_m
+        self._kc_y = gp.lateral_shear_k_m / gp.contact_len_m
+        #: effective rolling radius: lugs and sinkage make the wheel roll on a smaller radius
+        #: than the nominal one the firmware (and Eq. 11) uses
+        self._rad_eff = profile.wheel_radius_m * gp.rolling_radius_ratio
         self.t_s = 0.0
         self._k = 0
         # state at the centre of mass; the reference point is derived
@@ -333,14 +374,17 @@ class PhysicsSim:
     def _substep(self, h: float, wl_sp: float, wr_sp: float) -> None:
         b = self.body
         m = b.mass_kg
-        iz = self._iz
-        rad = self.profile.wheel_radius_m
+        rad = self._rad_eff
         u, v, r = self.u, self.v, self.r
         wl, wr = self.w_side
         kc = self._kc
         v_eps = b.v_eps_mps
         f_rr = self.true.rolling_coeff
-        v_rr = b.v_rr_mps
+        slow = self.ground_params.static_sinkage
+        v_slow = b.v_slow_mps
+        lat_k = self.ground_params.lateral_ratio
+        kc_y = self._kc_y
+        inv_rr = 1.0 / b.v_rr_mps
         # normal loads: static distribution on the tangent plane + load transfer from the
         # specific force of the last substep (moment balance about the contact lines)
         sr, cr = math.sin(self.roll), math.cos(self.roll)
@@ -348,113 +392,141 @@ class PhysicsSim:
         g = GRAVITY_MPS2
         f_x = self._du - r * v - g * sp
         f_y = self._dv + r * u + g * sr * cp
-        f_z = g * cr * cp
-        hcg = b.cog_height_m
-        lon = m * hcg * f_x / self._wb / 2.0
-        lat = m * hcg * f_y / (4.0 * b.y_contact_m)
+        mg = m * g * cr * cp
+        lon = m * b.cog_height_m * f_x / self._wb / 2.0
+        lat = m * b.cog_height_m * f_y / (4.0 * b.y_contact_m)
         st_f, st_r = self._static
         mu_l, mu_r = self._mu_side
         fx_sum = fy_sum = mz = 0.0
-        t_side = [0.0, 0.0]
-        c_side = [0.0, 0.0]
-        cy_side = [0.0, 0.0]
-        c_tot = cx_tot = cy_tot = q_tot = 0.0
-        w_side = (wl, wr)
+        t_l = t_r = c_l = c_r = cy_l = cy_r = 0.0
+        c_u = c_v = cy_u = cx_v = q_r = 0.0
         for xi, yi, side in self._wheels:
-            n_i = m * f_z * (st_f if xi > 0 else st_r)
-            n_i += -lon if xi > 0 else lon
-            n_i += -lat if yi > 0 else lat
+            n_i = (mg * st_f - lon if xi > 0 else mg * st_r + lon) + (-lat if yi > 0 else lat)
             if n_i < 0.0:
                 n_i = 0.0
             ux = u - r * yi
-            uy = v + r * xi
-            vr = rad * w_side[side]
+            vr = rad * (wl if side == 0 else wr)
             sx = vr - ux
-            sy = -uy
-            den = max(abs(vr), abs(ux), v_eps)
-            k = math.hypot(sx, sy) / den
-            fmax = (mu_l if side == 0 else mu_r) * n_i
-            c = fmax * _secant(k, kc) / den  # secant stiffness, N per m/s of slip velocity
+            sy = -v - r * xi
+            den = abs(vr)
+            aux = abs(ux)
+            if aux > den:
+                den = aux
+            if v_eps > den:
+                den = v_eps
+            # Janosi-Hanamoto patch thrust of the normalised combined slip (friction ellipse
+            # mu_x, lat_k mu_x; slip scales kc, kc_y); c, cy = force / slip velocity
+            ex = sx / kc
+            ey = sy / kc_y
+            x = math.sqrt(ex * ex + ey * ey) / den
+            sec = 0.5 - x / 6.0 if x < 1e-3 else (1.0 - (1.0 - math.exp(-x)) / x) / x
+            c = (mu_l if side == 0 else mu_r) * n_i * sec / den
+            cy = lat_k * c / kc_y
+            c = c / kc
             fx = c * sx
-            fy = c * sy
-            # rolling resistance on the body, against the contact's forward velocity
-            q = ux / v_rr
-            frr = -f_rr * n_i * (q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0))
-            fx_sum += fx + frr
-            fy_sum += fy
-            mz += xi * fy - yi * (fx + frr)
-            t_side[side] += rad * fx
-            c_side[side] += c
-            cy_side[side] += c * yi
-            c_tot += c
-            cx_tot += c * xi
-            cy_tot += c * yi
-            q_tot += c * (xi * xi + yi * yi)
-        # gravity along / across the robot on the tangent plane
-        gx = g * sp
-        gy = -g * sr * cp
-        f_u = fx_sum + m * (r * v + gx)
-        f_v = fy_sum + m * (-r * u + gy)
-        f_r = mz
-        # motors: PI on wheel speed, torque-speed line, conditional anti-windup
-        jw = b.side_inertia_kgm2
-        a_s = [0.0, 0.0]
-        f_w = [0.0, 0.0]
-        sps = (wl_sp, wr_sp)
-        for s in (0, 1):
-            w = w_side[s]
-            e = sps[s] - w
-            tau = b.kp_nms * e + b.ki_nm * self._integ[s]
-            hi = min(b.side_stall_torque_nm * (1.0 - w / b.no_load_radps), b.side_stall_torque_nm)
-            lo = max(-b.side_stall_torque_nm * (1.0 + w / b.no_load_radps), -b.side_stall_torque_nm)
-            if tau > hi:
-                tau = hi
-                dtau = b.side_stall_torque_nm / b.no_load_radps
-            elif tau < lo:
-                tau = lo
-                dtau = b.side_stall_torque_nm / b.no_load_radps
+            fy = cy * sy
+            # rolling resistance on the body against the contact's forward velocity;
+            # implicit where it is linear in u_i
+            frr_max = f_rr * n_i
+            q = ux * inv_rr
+            if -1.0 < q < 1.0:
+                crr = frr_max * inv_rr
+                frr = -crr * ux
             else:
-                self._integ[s] += e * h
-                dtau = b.kp_nms
-            q = w / 0.5
-            fric = b.side_viscous_nms * w + b.side_coulomb_nm * (
-                q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0)
-            )
-            f_w[s] = tau - t_side[s] - fric
-            a_s[s] = jw + h * (dtau + b.side_viscous_nms + rad * rad * c_side[s])
+                crr = 0.0
+                frr = -frr_max if q > 0 else frr_max
+            fxt = fx + frr
+            fx_sum += fxt
+            fy_sum += fy
+            mz += xi * fy - yi * fxt
+            if side == 0:
+                t_l += rad * fx
+                c_l += c
+                cy_l += c * yi
+            else:
+                t_r += rad * fx
+                c_r += c
+                cy_r += c * yi
+            cu = c + crr
+            c_u += cu
+            c_v += cy
+            cy_u += cu * yi
+            cx_v += cy * xi
+            q_r += cy * xi * xi + cu * yi * yi
+        # start-up (static-sinkage) resistance: wheels that have sunk in at rest must climb
+        # out of their ruts before rolling, an extra resistance against the forward motion
+        # that fades with speed (not against yaw: a turn on the spot moves the ruts sideways)
+        au = abs(u)
+        f_st = f_rr * slow * mg / (1.0 + au / v_slow)
+        q = u * inv_rr
+        if -1.0 < q < 1.0:
+            c_st = f_st * inv_rr
+            fx_sum -= c_st * u
+            c_u += c_st
+        else:
+            fx_sum -= f_st if q > 0 else -f_st
+        # gravity along / across the robot on the tangent plane
+        f_u = fx_sum + m * (r * v + g * sp)
+        f_v = fy_sum + m * (-r * u - g * sr * cp)
+        # motors: PI on wheel speed, torque-speed line, conditional anti-windup
+        fw_l, a_l = self._motor(0, wl, wl_sp, t_l, c_l, h)
+        fw_r, a_r = self._motor(1, wr, wr_sp, t_r, c_r, h)
         # linearly implicit Euler: eliminate the wheel speeds, solve the 3x3 in (u, v, r)
         hr = h * rad
-        a11 = m + h * c_tot
-        a13 = -h * cy_tot
-        a33 = iz + h * q_tot
-        b1 = h * f_u
-        b3 = h * f_r
-        for s in (0, 1):
-            cs, ys, a = c_side[s], cy_side[s], a_s[s]
-            a11 -= hr * hr * cs * cs / a
-            a13 += hr * hr * cs * ys / a
-            a33 -= hr * hr * ys * ys / a
-            b1 += hr * cs * h * f_w[s] / a
-            b3 -= hr * ys * h * f_w[s] / a
-        a22 = m + h * c_tot
-        a23 = h * cx_tot
+        hr2 = hr * hr
+        a11 = m + h * c_u - hr2 * (c_l * c_l / a_l + c_r * c_r / a_r)
+        a13 = -h * cy_u + hr2 * (c_l * cy_l / a_l + c_r * cy_r / a_r)
+        a33 = self._iz + h * q_r - hr2 * (cy_l * cy_l / a_l + cy_r * cy_r / a_r)
+        b1 = h * (f_u + hr * (c_l * fw_l / a_l + c_r * fw_r / a_r))
+        b3 = h * (mz - hr * (cy_l * fw_l / a_l + cy_r * fw_r / a_r))
+        a22 = m + h * c_v
+        a23 = h * cx_v
         b2 = h * f_v
         d_r = (b3 - a13 * b1 / a11 - a23 * b2 / a22) / (a33 - a13 * a13 / a11 - a23 * a23 / a22)
         d_u = (b1 - a13 * d_r) / a11
         d_v = (b2 - a23 * d_r) / a22
-        for s in (0, 1):
-            d_w = (h * f_w[s] + hr * c_side[s] * d_u - hr * cy_side[s] * d_r) / a_s[s]
-            self.w_side[s] += d_w
-        self.u = u + d_u
-        self.v = v + d_v
-        self.r = r + d_r
+        self.w_side[0] = wl + (h * fw_l + hr * (c_l * d_u - cy_l * d_r)) / a_l
+        self.w_side[1] = wr + (h * fw_r + hr * (c_r * d_u - cy_r * d_r)) / a_r
+        self.u = u = u + d_u
+        self.v = v = v + d_v
+        self.r = r = r + d_r
         self._du = d_u / h
         self._dv = d_v / h
-        self._dr = d_r / h
         cpsi, spsi = math.cos(self.psi), math.sin(self.psi)
-        self.x += h * (self.u * cpsi - self.v * spsi)
-        self.y += h * (self.u * spsi + self.v * cpsi)
-        self.psi += h * self.r
+        self.x += h * (u * cpsi - v * spsi)
+        self.y += h * (u * spsi + v * cpsi)
+        self.psi += h * r
+
+    def _motor(
+        self, s: int, w: float, w_sp: float, t_load: float, c_side: float, h: float
+    ) -> tuple[float, float]:
+        """One side's drive: (net torque on the wheels, implicit diagonal J + h dtau/dw)."""
+        b = self.body
+        e = w_sp - w
+        tau = b.kp_nms * e + b.ki_nm * self._integ[s]
+        ts = b.side_stall_torque_nm
+        hi = ts * (1.0 - w / b.no_load_radps)
+        lo = -ts * (1.0 + w / b.no_load_radps)
+        if hi > ts:
+            hi = ts
+        if lo < -ts:
+            lo = -ts
+        if tau > hi:
+            tau = hi
+            dtau = ts / b.no_load_radps
+        elif tau < lo:
+            tau = lo
+            dtau = ts / b.no_load_radps
+        else:
+            self._integ[s] += e * h
+            dtau = b.kp_nms
+        q = w * 2.0  # Coulomb friction smoothed over |w| < 0.5 rad/s
+        fric = b.side_viscous_nms * w + b.side_coulomb_nm * (
+            q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0)
+        )
+        rad = self._rad_eff
+        a = b.side_inertia_kgm2 + h * (dtau + b.side_viscous_nms + rad * rad * c_side)
+        return tau - t_load - fric, a
 
     def _ref_pose(self) -> tuple[float, float, float]:
         d = self._ref_m
