@@ -1,0 +1,1 @@
+"""Xsens MTi Xbus link: codec (both directions) and client."""
