@@ -12,6 +12,15 @@ from hypothesis import strategies as st
 from ssmr_cli.links.arcos.codec import ARCOS_FRAME, MAX_COUNT, SYNC0, ArcosPacket, Cmd, Command
 from ssmr_cli.links.arcos.units import P3AT_SH, make_sip
 from ssmr_cli.links.framing import FrameSpec, StreamFramer
+from ssmr_cli.links.ubx.codec import MAX_PAYLOAD, UBX_FRAME, NavPvt, UbxFrame, cfg_msg, cfg_rate
+from ssmr_cli.links.xbus.codec import (
+    MAX_DATA,
+    XBUS_FRAME,
+    Mid,
+    MtData2,
+    XbusMessage,
+    rover_output_configuration,
+)
 
 
 @dataclass(frozen=True)
@@ -35,6 +44,33 @@ PROTOCOLS = [
             Command(Cmd.ENABLE, 1).encode(),
             Command(Cmd.VEL, -100).encode(),
             make_sip(P3AT_SH, x_m=1, y_m=2, theta_rad=3, left_mps=0, right_mps=0).encode(),
+        ),
+    ),
+    Protocol(
+        XBUS_FRAME,
+        # up to 300 data bytes: extended-length frames too
+        st.builds(XbusMessage, st.integers(0, 255), st.binary(max_size=300)).map(
+            XbusMessage.encode
+        ),
+        MAX_DATA + 7,
+        (
+            XbusMessage(Mid.GOTO_CONFIG_ACK).encode(),
+            rover_output_configuration().encode(),
+            XbusMessage(Mid.MTDATA2, bytes(300)).encode(),
+            MtData2.build(packet_counter=1, euler_deg=(1.0, 2.0, 3.0)).encode(),
+        ),
+    ),
+    Protocol(
+        UBX_FRAME,
+        st.builds(UbxFrame, st.integers(0, 255), st.integers(0, 255), st.binary(max_size=120)).map(
+            UbxFrame.encode
+        ),
+        MAX_PAYLOAD + 8,
+        (
+            cfg_rate(5.0),
+            cfg_msg(1, 7),
+            NavPvt(1000, 47.0, 8.0, 500.0).encode(),
+            UbxFrame(5, 1, b"\x06\x08").encode(),
         ),
     ),
 ]
