@@ -1,1 +1,9 @@
-"""links."""
+"""Links to the robot and its sensors: transports chosen by URL, pure codecs, clients.
+
+``transport``   open_link(url), URL-scheme registration, PacketLink (bounded reads + framer)
+``framing``     StreamFramer: resynchronising packet framer shared by all three protocols
+``arcos/``      Pioneer ARCOS: codec (both directions), units per robot subclass, ArcosClient
+``xbus/``       Xsens MTi Xbus: codec, output configuration, MTData2, XsensClient
+``ubx/``        u-blox UBX: framing and byte-exact encoders, pyubx2 parsing, local ENU, UbloxClient
+``urlhandler/`` the project's own ``protocol_<scheme>.py`` modules for pyserial
+"""

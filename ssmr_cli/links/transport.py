@@ -1,0 +1,196 @@
+"""Transports chosen by URL, and the framed-packet reader every client is built on.
+
+:func:`open_link` opens anything :func:`serial.serial_for_url` understands: a device path
+(``/dev/ttyUSB0``), ``socket://127.0.0.1:8101`` (MobileSim, AMRISim), ``loop://``,
+``spy:///dev/ttyUSB0`` (hexdump for debugging), and the project's own schemes. A scheme
+``foo://`` is a module ``protocol_foo.py`` defining ``serial_class_for_url(url)`` in a package
+listed in ``serial.protocol_handler_packages``; :func:`register_url_handlers` adds
+``ssmr_cli.links.urlhandler`` (or another package) to that list.
+
+:class:`PacketLink` reads a port with short, bounded reads. It never trusts ``in_waiting`` to
+tell whether data is coming (with ``socket://`` it only ever says 0 or 1) and uses it only as
+a hint for how much to read at once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Protocol, TypeVar
+
+import serial
+
+from ssmr_cli.errors import LinkError, LinkLostError
+from ssmr_cli.links.framing import FrameSpec, StreamFramer
+from ssmr_cli.robot.base import LinkStats
+
+T = TypeVar("T")
+
+#: the package holding the project's own ``protocol_<scheme>.py`` URL handlers
+URL_HANDLER_PACKAGE = "ssmr_cli.links.urlhandler"
+
+#: how long one read may block, s: the granularity of every deadline a client keeps
+DEFAULT_POLL_S = 0.01
+
+
+class SerialLike(Protocol):
+    """The part of a pyserial ``Serial`` the links use."""
+
+    port: str | None
+    baudrate: int
+    timeout: float | None
+
+    @property
+    def in_waiting(self) -> int: ...
+
+    def read(self, size: int = 1) -> bytes: ...
+
+    def write(self, data: bytes, /) -> int | None: ...
+
+    def flush(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def register_url_handlers(package: str = URL_HANDLER_PACKAGE) -> None:
+    """Let :func:`serial.serial_for_url` find the ``protocol_<scheme>`` modules in ``package``.
+
+    Idempotent; the package must be importable."""
+    if package not in serial.protocol_handler_packages:
+        serial.protocol_handler_packages.append(package)
+
+
+def open_link(url: str, baudrate: int = 9600, timeout: float = DEFAULT_POLL_S) -> SerialLike:
+    """Open a port by URL with 8N1 framing and a read timeout of ``timeout`` seconds.
+
+    Raises :class:`LinkError` naming the URL and baud rate when the port cannot be opened
+    (missing device, refused connection, unknown scheme)."""
+    register_url_handlers()
+    try:
+        port: SerialLike = serial.serial_for_url(url, baudrate=baudrate, timeout=timeout)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise LinkError(f"cannot open {url} at {baudrate} baud: {exc}") from exc
+    return port
+
+
+def describe_port(port: SerialLike) -> str:
+    """``<port> at <baud> baud``, for messages."""
+    name = getattr(port, "port", None) or getattr(port, "name", None) or repr(port)
+    return f"{name} at {getattr(port, 'baudrate', '?')} baud"
+
+
+class PacketLink:
+    """A port plus a :class:`StreamFramer`: send bytes, receive checksum-valid frames.
+
+    Each read blocks at most ``poll_s`` (the port's timeout is set to it), so a caller's
+    deadline is met within ``poll_s``. The first ``capture_bytes`` bytes received since the
+    last :meth:`reset_capture` are kept for error messages (a failed handshake shows them).
+    Read and write failures (unplugged adapter, closed socket) raise :class:`LinkLostError`.
+    """
+
+    def __init__(
+        self,
+        port: SerialLike,
+        spec: FrameSpec,
+        *,
+        poll_s: float = DEFAULT_POLL_S,
+        capture_bytes: int = 64,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.port = port
+        self.port.timeout = poll_s
+        self.framer = StreamFramer(spec)
+        self.clock = clock
+        self.last_tx_s = clock()
+        self._capture_limit = capture_bytes
+        self._capture = bytearray()
+        self._captured_total = 0
+        self._frames: deque[bytes] = deque()
+
+    @property
+    def name(self) -> str:
+        return describe_port(self.port)
+
+    @property
+    def stats(self) -> LinkStats:
+        return self.framer.stats
+
+    def reset_capture(self) -> None:
+        self._capture.clear()
+        self._captured_total = 0
+
+    def describe_received(self) -> str:
+        """``received nothing`` or ``received N bytes: <hex of the first ones> ...``."""
+        head = self._capture
+        if not head:
+            return "received nothing"
+        more = " ..." if self._captured_total > len(head) else ""
+        return f"received {self._captured_total} bytes: {head.hex(' ')}{more}"
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.port.write(data)
+        except (serial.SerialException, OSError) as exc:
+            raise LinkLostError(f"{self.name}: write failed: {exc}") from exc
+        self.last_tx_s = self.clock()
+
+    def next_frame(self, deadline: float) -> bytes | None:
+        """The next valid frame, reading until ``deadline`` (a ``clock()`` value) at most.
+
+        Reads at least once even when the deadline has passed, so bytes that are already
+        waiting are never mistaken for silence. None when nothing arrived in time."""
+        while not self._frames:
+            self._read_once()
+            if not self._frames and self.clock() >= deadline:
+                return None
+        return self._frames.popleft()
+
+    def request(
+        self,
+        data: bytes,
+        answer: Callable[[bytes], T | None],
+        *,
+        tries: int,
+        timeout_s: float,
+    ) -> T | None:
+        """Send ``data`` and wait ``timeout_s`` for a frame that ``answer`` turns into a
+        result (other frames: None); up to ``tries`` times. None when nothing answered."""
+        for _ in range(tries):
+            self.write(data)
+            deadline = self.clock() + timeout_s
+            while (frame := self.next_frame(deadline)) is not None:
+                if (result := answer(frame)) is not None:
+                    return result
+        return None
+
+    def discard_input(self, duration_s: float) -> None:
+        """Read and throw away everything that arrives for ``duration_s`` (bytes in flight)."""
+        end = self.clock() + duration_s
+        while True:
+            self._read_once()
+            self._frames.clear()
+            if self.clock() >= end:
+                return
+
+    def _read_once(self) -> None:
+        try:
+            data = self.port.read(max(1, self.port.in_waiting))
+        except (serial.SerialException, OSError) as exc:
+            raise LinkLostError(f"{self.name}: read failed: {exc}") from exc
+        if not data:
+            return
+        self._captured_total += len(data)
+        room = self._capture_limit - len(self._capture)
+        if room > 0:
+            self._capture += data[:room]
+        self._frames.extend(self.framer.feed(data))
+
+    def close(self) -> None:
+        """Send what is still buffered and close the port; closing twice is harmless."""
+        gone = (serial.SerialException, OSError, ValueError)  # ValueError: io's "closed file"
+        with contextlib.suppress(*gone):
+            self.port.flush()
+        with contextlib.suppress(*gone):
+            self.port.close()

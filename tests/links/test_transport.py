@@ -1,0 +1,92 @@
+"""Transports by URL and the bounded-read packet link."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+import serial
+
+from ssmr_cli.errors import LinkError, LinkLostError
+from ssmr_cli.links.arcos.client import ArcosClient
+from ssmr_cli.links.arcos.codec import ARCOS_FRAME, SYNC0, SYNC2
+from ssmr_cli.links.transport import (
+    URL_HANDLER_PACKAGE,
+    PacketLink,
+    open_link,
+    register_url_handlers,
+)
+
+from .fakes import FakePioneer, serve
+
+
+def test_loop_url_reads_back_what_was_written() -> None:
+    port = open_link("loop://", 115200, timeout=0.05)
+    assert (port.baudrate, port.timeout) == (115200, 0.05)
+    port.write(b"\x01\x02\x03")
+    assert port.read(3) == b"\x01\x02\x03"
+    port.close()
+
+
+@pytest.mark.parametrize(
+    ("url", "match"),
+    [
+        ("/dev/ssmr-no-such-port", "cannot open /dev/ssmr-no-such-port at 9600 baud"),
+        ("nosuchscheme://x", "cannot open nosuchscheme://x at 9600 baud"),
+        ("socket://127.0.0.1:1", "cannot open socket://127.0.0.1:1 at 9600 baud"),
+    ],
+)
+def test_open_failures_name_the_url_and_baud_rate(url: str, match: str) -> None:
+    with pytest.raises(LinkError, match=match):
+        open_link(url)
+
+
+def test_register_url_handlers_is_idempotent(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(serial, "protocol_handler_packages", ["serial.urlhandler"])
+    register_url_handlers()
+    register_url_handlers()
+    assert serial.protocol_handler_packages == ["serial.urlhandler", URL_HANDLER_PACKAGE]
+
+
+def test_spy_url_hexdumps_the_traffic(tmp_path: Path) -> None:
+    log = tmp_path / "spy.txt"
+    with serve(FakePioneer(), "pty") as server:
+        with ArcosClient.open(f"spy://{server.url}?file={log}") as client:
+            client.connect()
+        assert "FA FB 03 00 00 00" in log.read_text()  # SYNC0 as written
+
+
+def test_packet_link_returns_frames_and_honours_the_deadline() -> None:
+    link = PacketLink(open_link("loop://"), ARCOS_FRAME, poll_s=0.01)
+    link.write(b"junk" + SYNC0.encode() + SYNC2.encode())
+    assert link.next_frame(link.clock() + 1.0) == SYNC0.encode()
+    assert link.next_frame(link.clock()) == SYNC2.encode()  # already waiting: no wait needed
+    start = time.monotonic()
+    assert link.next_frame(link.clock() + 0.05) is None
+    assert 0.05 <= time.monotonic() - start < 0.2
+    assert link.stats.bytes_skipped == 4
+    assert link.describe_received() == (
+        "received 16 bytes: 6a 75 6e 6b fa fb 03 00 00 00 fa fb 03 02 00 02"
+    )
+    link.reset_capture()
+    assert link.describe_received() == "received nothing"
+
+
+def test_packet_link_capture_is_bounded() -> None:
+    link = PacketLink(open_link("loop://"), ARCOS_FRAME, capture_bytes=4)
+    link.write(bytes(10))
+    link.discard_input(0.02)
+    assert link.describe_received() == "received 10 bytes: 00 00 00 00 ..."
+
+
+def test_reading_a_closed_port_is_link_lost() -> None:
+    port = open_link("loop://")
+    link = PacketLink(port, ARCOS_FRAME)
+    port.close()
+    with pytest.raises(LinkLostError, match="loop:// at 9600 baud: read failed"):
+        link.next_frame(0.0)
+    with pytest.raises(LinkLostError, match="write failed"):
+        link.write(b"x")
+    link.close()
+    link.close()
