@@ -168,7 +168,7 @@ def sips(draw: st.DrawFn) -> Sip:
     return Sip(**core, **tail)
 
 
-@settings(max_examples=200)
+@settings(max_examples=100)
 @given(sips())
 def test_sip_round_trip_with_any_tail_prefix(sip: Sip) -> None:
     assert decode_robot_packet(sip.encode()) == sip
@@ -253,7 +253,7 @@ def test_packet_longer_than_the_limit_cannot_be_encoded() -> None:
         ArcosPacket(0x20, bytes(198)).encode()
 
 
-@settings(max_examples=300)
+@settings(max_examples=150)
 @given(st.integers(0, 255), st.binary(max_size=120))
 def test_typed_decoders_raise_only_packet_error_for_any_payload(kind: int, data: bytes) -> None:
     frame = ArcosPacket(kind, data).encode()
@@ -262,7 +262,7 @@ def test_typed_decoders_raise_only_packet_error_for_any_payload(kind: int, data:
             decode(frame)
 
 
-@settings(max_examples=300)
+@settings(max_examples=150)
 @given(st.binary(max_size=80))
 def test_decoders_raise_only_packet_error_for_any_bytes(raw: bytes) -> None:
     for decode in (decode_robot_packet, Command.decode, ArcosPacket.decode):

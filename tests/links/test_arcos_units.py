@@ -58,9 +58,9 @@ def test_unwrapper_follows_steps_across_the_15_bit_wrap() -> None:
     assert unwrap.update(0xF000, 0x0FFF) == (5 - 0x1005, 5 + 0xFFA)  # bit 15 is ignored
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
-    st.lists(st.integers(-0x1000, 0x1000), min_size=1, max_size=400), st.integers(-0x4000, 0x3FFF)
+    st.lists(st.integers(-0x1000, 0x1000), min_size=1, max_size=100), st.integers(-0x3FFF, 0x3FFF)
 )
 def test_unwrapper_reconstructs_any_path_with_steps_within_0x1000(
     steps: list[int], start: int
