@@ -55,13 +55,14 @@ class RunRows:
 
 def rows_from_log(
     log: pd.DataFrame, name: str, profile: RobotProfile, rate_hz: float,
-    min_wheel_speed_mps: float, max_abs_slip: float,
+    min_wheel_speed_mps: float, max_abs_slip: float, slip_min_speed_mps: float = 0.0,
 ) -> RunRows:
     """Features and labels of a log; checks its sample rate against ``rate_hz``.
 
     Rows where the robot is at rest (:func:`~ssmr_cli.estimation.features.moving_mask`) get no
-    labels, and slip labels with ``|s_v| > max_abs_slip`` are dropped (near-zero no-slip speeds
-    make Eq. 10 explode); the number dropped is kept in ``meta``.
+    labels; slip labels where the no-slip speed |v_Ix| (Eq. 11) is below ``slip_min_speed_mps``
+    (turning on the spot, where Eq. 10 divides by almost nothing) or with
+    ``|s_v| > max_abs_slip`` are dropped; the number dropped is kept in ``meta``.
     """
     missing = [c for c in (*FEATURE_SOURCE_COLUMNS, *WHEEL_COLUMNS) if c not in log.columns]
     if missing:
@@ -79,6 +80,9 @@ def rows_from_log(
     moving = moving_mask(log, profile, min_wheel_speed_mps)
     s_v = np.where(moving, s_v, np.nan)
     sigma_v = np.where(moving, sigma_v, np.nan)
+    v_ix = profile.wheel_radius_m * (log["wheel_l_radps"].to_numpy(dtype=float)
+                                     + log["wheel_r_radps"].to_numpy(dtype=float)) / 2.0
+    s_v = np.where(np.abs(v_ix) < slip_min_speed_mps, np.nan, s_v)
     too_big = np.abs(s_v) > max_abs_slip
     s_v = np.where(too_big, np.nan, s_v)
     return RunRows(name, t, feats, s_v, sigma_v, source,
@@ -87,13 +91,13 @@ def rows_from_log(
 
 def load_run_rows(
     folder: Path, profile: RobotProfile, rate_hz: float, min_wheel_speed_mps: float,
-    max_abs_slip: float,
+    max_abs_slip: float, slip_min_speed_mps: float = 0.0,
 ) -> RunRows:
     """Read a run folder's log (only the columns training needs) into :class:`RunRows`."""
     run = load_run(folder, required=(*FEATURE_SOURCE_COLUMNS, *WHEEL_COLUMNS),
                    columns=TRAINING_COLUMNS)
     return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
-                         max_abs_slip)
+                         max_abs_slip, slip_min_speed_mps)
 
 
 def split_run_rows(rows: RunRows, tail_fraction: float) -> tuple[RunRows, RunRows]:

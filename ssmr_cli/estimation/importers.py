@@ -15,15 +15,19 @@ rate and repeats its last value in between) and resamples it onto the estimator'
   it stays the same (a wheel at rest really is constant); the value at t_k is the linear
   interpolation between refresh points -- holding it instead would lag the wheels by up to
   0.4 s behind the pose;
-- ground-truth pose (lidar ICP, ~10 Hz): the refresh points are the rows where ``icp_index``
-  increments; position and unwrapped roll/pitch/yaw are interpolated linearly to t_k; the
-  map-frame velocity is the central difference of the interpolated position over
-  +-``velocity_half_window_s`` (0.2 s: ICP jitter is a few mm, which differentiated over one
-  0.1 s step would be ~0.05 m/s of noise, i.e. 5 % of slip at 1 m/s), rotated into the body frame
-  with the pose's orientation; roll, pitch and yaw come from the ICP orientation too, standing
-  in for the AHRS orientation that the robot's IMU would give (the CSV has none);
-- labels: s_v and sigma_v by Eqs. 10-15 (:func:`~ssmr_cli.model.kinematics.slip_labels`) from
-  the interpolated wheel speeds and body velocity with the profile's geometry.
+- ground-truth pose (lidar ICP, ~10 Hz but irregular, 0.05-0.4 s apart, stamped with the 20 Hz
+  row it arrived in): the refresh points are the rows where ``icp_index`` increments; position
+  and unwrapped roll/pitch/yaw are interpolated linearly to t_k; roll, pitch and yaw come from
+  the ICP orientation, standing in for the AHRS orientation the robot's IMU would give (the CSV
+  has none);
+- labels: the map-frame velocity is the slope of a least-squares line through the interpolated
+  position over ``label_window_s`` (1 s) centred on t_k (a first-derivative Savitzky-Golay
+  filter), rotated into the body frame with the pose's orientation; the wheel speeds are
+  averaged over the same window, so both sides of Eq. 10 see the same time span. (Arrival
+  stamps off by up to one 50 ms row put ~5 cm of error on a position at 1 m/s: differentiated
+  over 0.2 s that is 25 % of slip; over 1 s with 10 points, a few %.) s_v and sigma_v follow by
+  Eqs. 10-15 (:func:`~ssmr_cli.model.kinematics.slip_labels`) with the profile's geometry. The
+  log's wheel columns hold the interpolated (unsmoothed) wheel speeds the estimator sees.
 
 Grid times outside the span of pose or wheel refresh points are dropped. Columns without a
 meaning for a log that has no controller (desired trajectory, tracking errors, SMC output,
@@ -95,13 +99,30 @@ def refresh_points(t: FloatArray, value: FloatArray, max_hold_s: float) -> npt.N
     return np.flatnonzero(keep)
 
 
+def _window_slope(y: FloatArray, h: int, dt: float) -> FloatArray:
+    """Least-squares slope of ``y`` (n, ...) over each centred window of 2h+1 samples, for the
+    n - 2h windows that fit: sum_k k*y[i+k] / (dt * sum_k k^2)."""
+    k = np.arange(-h, h + 1, dtype=float)
+    n = y.shape[0] - 2 * h
+    acc = np.zeros((n, *y.shape[1:]))
+    for j, kj in enumerate(k):
+        acc += kj * y[j:j + n]
+    return acc / (dt * float(np.sum(k * k)))
+
+
+def _window_mean(y: FloatArray, h: int) -> FloatArray:
+    """Mean of ``y`` over each centred window of 2h+1 samples that fits."""
+    c = np.concatenate([[0.0], np.cumsum(y)])
+    return (c[2 * h + 1:] - c[:-2 * h - 1]) / (2 * h + 1)
+
+
 def _interp(t_new: FloatArray, t: FloatArray, v: FloatArray) -> FloatArray:
     return np.interp(t_new, t, v, left=np.nan, right=np.nan)
 
 
 def resample_drive(
     raw: pd.DataFrame, profile: RobotProfile, rate_hz: float = 10.0,
-    velocity_half_window_s: float = 0.2, max_hold_s: float = 1.0, source: str = "csv",
+    label_window_s: float = 1.0, max_hold_s: float = 1.0, source: str = "csv",
 ) -> pd.DataFrame:
     """A DRIVE-layout frame resampled to a run log (BASE_COLUMNS), see the module docstring."""
     missing = [c for c in DRIVE_COLUMNS if c not in raw.columns]
@@ -125,9 +146,9 @@ def resample_drive(
     roll_g = _interp(grid, ti, roll)
     pitch_g = _interp(grid, ti, pitch)
     yaw_g = _interp(grid, ti, np.unwrap(yaw))
-    h = max(1, round(velocity_half_window_s * rate_hz))
+    h = max(1, round(label_window_s * rate_hz / 2))
     v_world = np.full_like(pos, np.nan)
-    v_world[h:-h] = (pos[2 * h:] - pos[:-2 * h]) / (2 * h * period)
+    v_world[h:-h] = _window_slope(pos, h, period)
     v_body = body_from_world(roll_g, pitch_g, yaw_g, v_world)
 
     # wheels: per-wheel refresh points, linear interpolation
@@ -155,7 +176,10 @@ def resample_drive(
     v_cmd = raw["cmd_vel_x"].to_numpy(float)[last_row]
     w_cmd = raw["cmd_vel_omega"].to_numpy(float)[last_row]
 
-    s_v, sigma_v = slip_labels(wheels[0], wheels[1], v_body[:, 0], v_body[:, 1],
+    wheels_avg = [np.full(len(grid), np.nan), np.full(len(grid), np.nan)]
+    for w, avg in zip(wheels, wheels_avg, strict=True):
+        avg[h:-h] = _window_mean(w, h)
+    s_v, sigma_v = slip_labels(wheels_avg[0], wheels_avg[1], v_body[:, 0], v_body[:, 1],
                                profile.wheel_radius_m, profile.track_m, profile.x0_m)
     log = pd.DataFrame({c: np.full(len(grid), np.nan) for c in BASE_COLUMNS})
     log["t_s"] = grid - t[0]

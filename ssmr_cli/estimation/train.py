@@ -111,6 +111,7 @@ class TrainConfig(StrictModel):
     rate_hz: float = Field(10.0, gt=0.0)
     period_s: float = Field(0.2, gt=0.0)
     min_wheel_speed_mps: float = Field(0.05, ge=0.0)
+    slip_min_speed_mps: float = Field(0.05, ge=0.0)
     max_abs_slip: float = Field(1.0, gt=0.0)
     slip_f1_threshold: float = SLIP_F1_THRESHOLD
     epochs: int = Field(30, ge=1)
@@ -237,7 +238,8 @@ def data_sha256(folders: list[Path]) -> str:
 def _load(folders: list[Path], cfg: TrainConfig) -> list[RunRows]:
     rows = []
     for f in folders:
-        r = load_run_rows(f, cfg.profile, cfg.rate_hz, cfg.min_wheel_speed_mps, cfg.max_abs_slip)
+        r = load_run_rows(f, cfg.profile, cfg.rate_hz, cfg.min_wheel_speed_mps, cfg.max_abs_slip,
+                          cfg.slip_min_speed_mps)
         if len(r) < cfg.window + 1:
             raise DataError(
                 f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "

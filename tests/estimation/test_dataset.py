@@ -66,6 +66,11 @@ def test_rows_without_motion_or_with_huge_slip_get_no_label() -> None:
     assert np.isnan(rows.s_v[:10]).all() and np.isnan(rows.sigma_v_mps[:10]).all()
     assert np.isnan(rows.s_v[20]) and np.isfinite(rows.sigma_v_mps[20])
     assert rows.meta["slip_dropped_over_max"] == 1
+    # turning on the spot: v_Ix = 0 although the wheels turn -> no slip label, a skid label
+    log.loc[30, ["wheel_l_radps", "wheel_r_radps"]] = [-2.0, 2.0]
+    rows = rows_from_log(log, "x", PIONEER_3AT, 10.0, 0.05, 1.0, slip_min_speed_mps=0.05)
+    assert np.isnan(rows.s_v[30]) and np.isfinite(rows.sigma_v_mps[30])
+    assert np.isfinite(rows.s_v[31])
 
 
 def test_log_at_another_rate_is_an_error() -> None:

@@ -1,0 +1,158 @@
+"""Benchmark of the slip/skid estimators on this CPU (one thread): one online estimation step
+of both models at batch 1, and training time per epoch.
+
+    python benchmarks/bench_estimator.py                       # untrained weights, window 50
+    python benchmarks/bench_estimator.py --checkpoint runs/models/warthog-grass.pt
+
+Timing does not depend on the weight values, so untrained models are fine. Reported:
+
+- eager: both torch models called on one window (inference_mode), as TorchEngine does;
+- streaming: the fast engine (ssmr_cli.estimation.fast), time for one estimator period, i.e.
+  all the pushes between two estimates (the work per estimate is spread over them), and the
+  push that produces the estimate on its own;
+- the largest difference between the two engines' estimates (must be <= 1e-5);
+- training: seconds per epoch for each model on synthetic windows with Table 1 batch sizes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from ssmr_cli.estimation.checkpoint import Checkpoint, load_checkpoint, robot_geometry
+from ssmr_cli.estimation.dataset import Scaler, WindowSet
+from ssmr_cli.estimation.fast import StreamingEngine
+from ssmr_cli.estimation.networks import SkidNet, SlipNet
+from ssmr_cli.estimation.online import TorchEngine
+from ssmr_cli.estimation.train import fit_model
+from ssmr_cli.model.geometry import PIONEER_3AT
+
+
+def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 20) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def random_checkpoint(window: int, period: int) -> Checkpoint:
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+
+    def scaler(n: int) -> Scaler:
+        return Scaler(tuple(rng.normal(size=n)), tuple(rng.uniform(0.5, 2, size=n)), 0.0, 1.0)
+
+    return Checkpoint(SlipNet().eval(), SkidNet().eval(), scaler(10), scaler(11),
+                      robot_geometry(PIONEER_3AT), 10.0, window, period, "0" * 64)
+
+
+def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
+    rows = np.random.default_rng(1).normal(size=(ck.window + repeats * ck.period_samples + 100, 11))
+    # eager: both models on one window
+    xs = torch.from_numpy(ck.slip_scaler.transform_x(rows[None, :ck.window, :10]))
+    xk = torch.from_numpy(ck.skid_scaler.transform_x(rows[None, :ck.window]))
+
+    def eager() -> None:
+        with torch.inference_mode():
+            ck.slip(xs)
+            ck.skid(xk)
+
+    out = {"eager_models_ms": median_ms(eager, repeats)}
+    # streaming: warm up to steady state, then time whole periods and the estimate's push
+    fast = StreamingEngine(ck)
+    i = 0
+    while i < ck.window + 2 * ck.period_samples:
+        fast.push(rows[i])
+        i += 1
+    while fast.push(rows[i]) is None:  # align: the next push after an estimate
+        i += 1
+    i += 1
+    periods, last_push = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(ck.period_samples - 1):
+            fast.push(rows[i % len(rows)])
+            i += 1
+        t1 = time.perf_counter()
+        got = fast.push(rows[i % len(rows)])
+        i += 1
+        t2 = time.perf_counter()
+        assert got is not None
+        periods.append(t2 - t0)
+        last_push.append(t2 - t1)
+    out["stream_period_ms"] = 1e3 * statistics.median(periods)
+    out["stream_estimate_push_ms"] = 1e3 * statistics.median(last_push)
+    # equality on a fresh stream
+    a, b = TorchEngine(ck), StreamingEngine(ck)
+    diff = 0.0
+    for r in rows[: ck.window + 40 * ck.period_samples]:
+        ya, yb = a.push(r), b.push(r)
+        if ya is not None and yb is not None:
+            diff = max(diff, abs(ya[0] - yb[0]), abs(ya[1] - yb[1]))
+    out["max_abs_diff"] = diff
+    return out
+
+
+def bench_training(window: int, n_windows: int) -> dict[str, float]:
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(n_windows, window, 11)).astype(np.float32)
+    y = rng.normal(size=n_windows).astype(np.float32)
+    out = {}
+    for name, net, nf, batch in (("slip", SlipNet(), 10, 64), ("skid", SkidNet(), 11, 128)):
+        ws = WindowSet(x[..., :nf], y, ["r"] * n_windows, np.arange(n_windows))
+        sc = Scaler.fit(ws)
+        rep = fit_model(name, net, ws, ws, sc, batch, 1, 1, 1e-3, 0)
+        out[f"train_{name}_s_per_epoch"] = rep.seconds_per_epoch
+    return out
+
+
+def cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--checkpoint", help="a trained checkpoint (default: untrained weights)")
+    ap.add_argument("--window", type=int, default=50)
+    ap.add_argument("--period", type=int, default=2, help="samples between estimates")
+    ap.add_argument("--repeats", type=int, default=300)
+    ap.add_argument("--train-windows", type=int, default=2000)
+    ap.add_argument("--no-training", action="store_true")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    ck = (load_checkpoint(args.checkpoint) if args.checkpoint
+          else random_checkpoint(args.window, args.period))
+    print(f"machine: {cpu_name()} ({platform.machine()}), {platform.system()}, "
+          f"python {platform.python_version()}, torch {torch.__version__}, 1 thread")
+    print(f"window {ck.window} samples, estimate every {ck.period_samples} samples")
+    res = bench_inference(ck, args.repeats)
+    print(f"eager torch, both models, batch 1:         {res['eager_models_ms']:.3f} ms")
+    print(f"streaming engine, one estimator period:    {res['stream_period_ms']:.3f} ms "
+          f"(the push that emits the estimate: {res['stream_estimate_push_ms']:.3f} ms)")
+    print(f"max |streaming - torch| over the estimates: {res['max_abs_diff']:.2e}")
+    if not args.no_training:
+        tr = bench_training(ck.window, args.train_windows)
+        print(f"training, {args.train_windows} windows, one epoch: slip "
+              f"{tr['train_slip_s_per_epoch']:.2f} s (batch 64), skid "
+              f"{tr['train_skid_s_per_epoch']:.2f} s (batch 128)")
+
+
+if __name__ == "__main__":
+    main()
