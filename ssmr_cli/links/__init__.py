@@ -2,6 +2,7 @@
 
 ``transport``   open_link(url), URL-scheme registration, PacketLink (bounded reads + framer)
 ``framing``     StreamFramer: resynchronising packet framer shared by all three protocols
+``client``      Receiver (items from frames, silence detection) and LinkClient, for the clients
 ``arcos/``      Pioneer ARCOS: codec (both directions), units per robot subclass, ArcosClient
 ``xbus/``       Xsens MTi Xbus: codec, output configuration, MTData2, XsensClient
 ``ubx/``        u-blox UBX: framing and byte-exact encoders, pyubx2 parsing, local ENU, UbloxClient
