@@ -1,0 +1,192 @@
+"""``ssmr evaluate CONFIG.yaml``: per-run tracking and estimator metrics, averages per
+manoeuvre, improvements over a baseline (Tables 3-7, 9-10), optionally checked against a
+paper's printed values."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+from pydantic import Field, model_validator
+from rich.markup import escape
+
+from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.errors import DataError
+
+if TYPE_CHECKING:  # the analysis stack (pandas, scipy) loads when the command runs
+    from ssmr_cli.analysis.evaluation import EvaluationReport, EvaluationSettings
+
+EXAMPLE = """
+Relative paths in the config are relative to the config file.
+
+Example config:
+
+  runs: ["../runs/straight-*", "../runs/circular-*"]  # folders or globs
+  metrics_csv: []          # per-run metrics CSVs to add (the paper's trials)
+  manoeuvre: null          # if set, runs of other manoeuvres are left out
+  baseline: smc            # improvement (base - new) / base x 100 over it
+  window: {start_s: 0.0}   # e.g. start_s: 10 leaves out the transient
+  convergence: {band_cm: 10, hold_s: 5}
+  estimator: {slip_threshold: 0.2, skid_deadband_mps: 0.0}
+  printed: null            # {csv: printed.csv}: check a paper's cells
+
+Examples:
+
+  ssmr evaluate examples/paper-tables/evaluate.yaml
+
+  ssmr evaluate my-runs.yaml --output runs/eval-grass
+"""
+
+
+class WindowConfig(StrictModel):
+    """Rows used for the error metrics, in s since each log's first row."""
+
+    start_s: float = Field(0.0, ge=0.0)
+    end_s: float | None = Field(None, gt=0.0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> WindowConfig:
+        if self.end_s is not None and self.end_s <= self.start_s:
+            raise ValueError("end_s must be greater than start_s")
+        return self
+
+
+class ConvergenceConfig(StrictModel):
+    """Converged: dis <= band_cm for hold_s seconds (null: to the end of the log)."""
+
+    band_cm: float = Field(10.0, gt=0.0)
+    hold_s: float | None = Field(5.0, ge=0.0)
+
+
+class EstimatorConfig(StrictModel):
+    """Classes for F1 (slip: s_v >= slip_threshold) and accuracy (skid direction)."""
+
+    slip_threshold: float = 0.2
+    skid_deadband_mps: float = Field(0.0, ge=0.0)
+
+
+class PrintedConfig(StrictModel):
+    """Values printed in a paper to check (table, manoeuvre, controller, metric, quantity,
+    printed); improvements are allowed the rounding of averages to average_decimals."""
+
+    csv: str
+    average_decimals: int = Field(2, ge=0, le=10)
+
+
+class EvaluateConfig(StrictModel):
+    runs: list[str] = Field(default_factory=list)
+    metrics_csv: list[str] = Field(default_factory=list)
+    manoeuvre: str | None = None
+    baseline: str | None = "smc"
+    include_incomplete: bool = False
+    strict: bool = False
+    window: WindowConfig = Field(default_factory=WindowConfig)
+    convergence: ConvergenceConfig = Field(default_factory=ConvergenceConfig)
+    estimator: EstimatorConfig = Field(default_factory=EstimatorConfig)
+    printed: PrintedConfig | None = None
+
+    @model_validator(mode="after")
+    def _has_input(self) -> EvaluateConfig:
+        if not self.runs and not self.metrics_csv:
+            raise ValueError("give run folders (runs) or per-run metrics CSVs (metrics_csv)")
+        return self
+
+    def settings(self) -> EvaluationSettings:
+        from ssmr_cli.analysis.evaluation import EvaluationSettings
+        from ssmr_cli.analysis.metrics import Convergence, EstimatorSpec, TimeWindow
+
+        return EvaluationSettings(
+            window=TimeWindow(self.window.start_s, self.window.end_s),
+            convergence=Convergence(self.convergence.band_cm / 100.0, self.convergence.hold_s),
+            estimator=EstimatorSpec(self.estimator.slip_threshold,
+                                    self.estimator.skid_deadband_mps),
+            manoeuvre=self.manoeuvre,
+            include_incomplete=self.include_incomplete,
+        )
+
+
+#: The ``--output`` option of evaluate, stats and plot.
+ResultFolder = Annotated[
+    Path | None,
+    typer.Option("--output", "-o",
+                 help="Result folder (default runs/<command>-<config name>); never "
+                 "overwritten: if it exists, -2, -3... is appended"),
+]
+
+
+def definitions(settings: EvaluationSettings) -> dict[str, str]:
+    """The definitions behind the numbers, written next to them (settings.yaml)."""
+    return {
+        "dis": "sqrt(e_x^2 + e_y^2) (Eq. 58), as logged in dis_m; RMS per Eq. 59",
+        "e_theta": "wrapped to (-pi, pi] before mean |e_theta| and RMS",
+        "window": settings.window.describe() + " (error metrics only)",
+        "convergence_time_s": "first time after the first row with "
+        + settings.convergence.describe() + "; empty if never",
+        "smape": "100/N sum |F - A| / ((|A| + |F|) / 2), 0 where A = F = 0 (0-200 %)",
+        "slip_f1": f"positive class s_v >= {settings.estimator.slip_threshold:g}",
+        "skid_accuracy": "direction sign(sigma_v) (>= 0 or < 0), rows with actual |sigma_v| < "
+        f"{settings.estimator.skid_deadband_mps:g} m/s left out",
+        "improvement_pct": "(base - new) / base x 100, from full-precision averages",
+    }
+
+
+def evaluate_command(
+    config: Annotated[Path, typer.Argument(help="Evaluate config (YAML)")],
+    output: ResultFolder = None,
+) -> None:
+    """Evaluate run folders: per_run.csv, averages.csv, improvements.csv, estimators.csv."""
+    with cli_errors():
+        from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
+        from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+        from ssmr_cli.analysis.tables import read_printed
+        from ssmr_cli.runs.reader import find_runs
+
+        cfg = load_config(config, EvaluateConfig)
+        base = config.parent
+        settings = cfg.settings()
+        folders = find_runs(cfg.runs, base) if cfg.runs else []
+        printed = read_printed(base / cfg.printed.csv) if cfg.printed else None
+        evaluation = evaluate_inputs(folders, [base / p for p in cfg.metrics_csv], settings)
+        for problem in evaluation.problems:
+            print(f"warning: {problem}", file=sys.stderr)
+        if evaluation.per_run.empty:
+            raise DataError("nothing to evaluate: every input was left out (see warnings)")
+        if cfg.strict and evaluation.problems:
+            raise DataError(f"{len(evaluation.problems)} input(s) had problems and strict is "
+                            "set; nothing written")
+        report = build_report(evaluation, cfg.baseline, printed,
+                              cfg.printed.average_decimals if cfg.printed else 2)
+        folder, note = result_folder(output, "evaluate", config)
+        if note:
+            print(f"note: {note}")
+        write_csvs(folder, report.frames())
+        meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
+                                "definitions": definitions(settings)}
+        write_yaml(folder / "settings.yaml", meta)
+        _print_summary(report, folder)
+
+
+def _print_summary(report: EvaluationReport, folder: Path) -> None:
+    per_run = report.per_run
+    print(f"evaluated {len(per_run)} run(s) of {per_run['manoeuvre'].nunique()} manoeuvre(s); "
+          f"results in {folder}")
+    if report.comparison is not None:
+        bad = report.comparison[~report.comparison["consistent"]]
+        total = len(report.comparison)
+        print(f"printed values: {total - len(bad)} of {total} consistent with the data")
+        for _, row in bad.iterrows():
+            print(f"  differs by more than rounding: {row['table']} {row['manoeuvre']} "
+                  f"{row['controller']} {row['metric']} ({row['quantity']}): printed "
+                  f"{row['printed']}, data give {row['computed']:.4f} "
+                  f"(consistent range {row['low']:.4f}..{row['high']:.4f})")
+
+
+def register(app: typer.Typer) -> None:
+    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag
+    app.command("evaluate", help=(evaluate_command.__doc__ or "") + "\n\n" + escape(EXAMPLE))(
+        evaluate_command
+    )
+

@@ -1,0 +1,96 @@
+"""``ssmr stats CONFIG.yaml``: Friedman aligned-ranks test and Finner post hoc procedure
+(Table 8), plus scikit-posthocs' Nemenyi and Conover tests, on per-run metrics."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+from pydantic import Field
+from rich.markup import escape
+
+from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.cli.evaluate import ResultFolder
+from ssmr_cli.config.loader import StrictModel, load_config
+
+EXAMPLE = """
+Relative paths in the config are relative to the config file.
+
+Example config (the paper's Table 8 framing):
+
+  metrics_csv: [../runs/evaluate-grass/per_run.csv]  # or your own CSV
+  metrics: [mean_dis_cm, rms_dis_cm]  # each metric makes its own blocks
+  blocks: manoeuvre      # trial | manoeuvre (trials' average) | all
+  controllers: [smc, smc-ss]          # default: all in the data
+  control: null          # default: the lowest mean aligned rank
+  alpha: 0.05
+  posthoc: [nemenyi, conover]         # optional (scikit-posthocs)
+
+Writes blocks.csv (the matrix tested), far.csv, finner.csv, table8.csv,
+nemenyi.csv, conover.csv and framing.txt (what a block was, the results
+in words).
+
+Examples:
+
+  ssmr stats examples/paper-tables/stats.yaml
+
+  ssmr stats my-stats.yaml --output runs/stats-grass
+"""
+
+
+class StatsConfig(StrictModel):
+    metrics_csv: list[str] = Field(min_length=1)
+    metrics: list[str] = Field(default_factory=lambda: ["mean_dis_cm", "rms_dis_cm"],
+                               min_length=1)
+    blocks: Literal["trial", "manoeuvre", "all"] = "manoeuvre"
+    controllers: list[str] | None = None
+    manoeuvres: list[str] | None = None
+    control: str | None = None
+    alpha: float = Field(0.05, gt=0.0, lt=1.0)
+    posthoc: list[Literal["nemenyi", "conover"]] = Field(default_factory=list)
+    conover_p_adjust: str | None = None
+
+
+def stats_command(
+    config: Annotated[Path, typer.Argument(help="Stats config (YAML)")],
+    output: ResultFolder = None,
+) -> None:
+    """FAR test and Finner post hoc procedure on per-run metrics; writes table8.csv."""
+    with cli_errors():
+        import pandas as pd
+
+        from ssmr_cli.analysis.evaluation import per_run_frame, read_metrics_csv
+        from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+        from ssmr_cli.analysis.stats import significance
+
+        cfg = load_config(config, StatsConfig)
+        frames = []
+        for path in cfg.metrics_csv:
+            frame, problems = read_metrics_csv(config.parent / path)
+            for problem in problems:
+                print(f"warning: {problem}", file=sys.stderr)
+            frames.append(frame)
+        per_run = per_run_frame(pd.concat(frames, ignore_index=True))
+        result = significance(
+            per_run, cfg.blocks, cfg.metrics, cfg.controllers, cfg.manoeuvres, cfg.control,
+            cfg.alpha, cfg.posthoc, cfg.conover_p_adjust,
+        )
+        folder, note = result_folder(output, "stats", config)
+        if note:
+            print(f"note: {note}")
+        write_csvs(folder, result.frames())
+        summary = result.summary()
+        (folder / "framing.txt").write_text(summary, encoding="utf-8")
+        write_yaml(folder / "settings.yaml", {"config": str(config),
+                                              **cfg.model_dump(mode="json")})
+        print(summary, end="")
+        print(f"results in {folder}")
+
+
+def register(app: typer.Typer) -> None:
+    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag
+    app.command("stats", help=(stats_command.__doc__ or "") + "\n\n" + escape(EXAMPLE))(
+        stats_command
+    )
