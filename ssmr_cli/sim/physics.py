@@ -38,12 +38,14 @@ no-load speed). Wheel dynamics J domega/dt = tau - R sum F_x - friction (Remark 
 of a side turn together).
 
 Integration. The contact forces are stiff (at low speed their slope dF/dslip-velocity is
-~mu N / (2 (K/L) v_eps)), so each 2 ms substep (5 per 10 ms ``dt_s``) is a linearly implicit
-Euler step in (omega_L, omega_R, u, v, r): every contact contributes its secant stiffness
-c_i = F_i / |slip velocity| (an upper bound of the tangent stiffness of a concave law, so the
-step is unconditionally stable for the contact dynamics and exact at steady state); the 5 x 5
-system is reduced by eliminating the two wheel speeds and solved in closed form. Positions use
-the new velocities (symplectic Euler). Pure-Python floats throughout.
+~mu N / (2 (K/L) v_eps), time constants well below 1 ms), so each step (the 10 ms ``dt_s`` by
+default, or ``substeps`` shorter ones) is a linearly implicit Euler step in (omega_L, omega_R,
+u, v, r): every contact contributes its secant stiffness c_i = F_i / |slip velocity| (an upper
+bound of the tangent stiffness of a concave law, so the step is stable for the contact
+dynamics and exact at steady state); the 5 x 5 system is reduced by eliminating the two wheel
+speeds and solved in closed form. Positions use the new velocities (symplectic Euler).
+Pure-Python floats throughout. The 10 ms step agrees with ten 1 ms substeps to ~1 mm and
+~1 mrad over a 30 s manoeuvre (tests/sim/test_physics.py).
 
 Sensors (ssmr_cli.sim.sensors): IMU at the reference point from the true motion (specific
 force = kinematic acceleration minus gravity in the body frame, angular rates from the Euler
@@ -217,7 +219,6 @@ class PhysicsSim:
     """Deterministic for a given seed; advanced by the caller in multiples of ``dt_s``."""
 
     dt_s = 0.01
-    substeps = 2
 
     def __init__(
         self,
@@ -231,10 +232,14 @@ class PhysicsSim:
         ground: PhysicsTerrain | None = None,
         slope_rad: float | None = None,
         slope_dir_rad: float | None = None,
+        substeps: int = 1,
     ) -> None:
         self.terrain = terrain
         self.profile = profile
         self.seed = seed
+        #: implicit steps per 10 ms step; 1 agrees with 10 (1 ms) to ~1 mm over a 60 s run
+        #: (tests/sim/test_physics.py), so the default buys speed, not stability
+        self.substeps = substeps
         self.body = b = body or BodyParams()
         self.ground_params = gp = ground or PHYSICS_TERRAIN[terrain.name]
         rng = np.random.default_rng([seed, 10])

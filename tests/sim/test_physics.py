@@ -167,3 +167,19 @@ def test_smc_converges_on_asphalt_with_the_physics_model(tmp_path: Path) -> None
         dis = [float(row["dis_m"]) for row in csv.DictReader(f)]
     assert dis[0] > 0.3
     assert max(dis[-50:]) < 0.02  # last 5 s
+
+
+@pytest.mark.parametrize("terrain", ["asphalt", "grass"])
+def test_default_10ms_implicit_step_matches_1ms_substeps(terrain: str) -> None:
+    def run(substeps: int) -> list[float]:
+        sim = PhysicsSim(PRESETS[terrain], 1, substeps=substeps)
+        peak = 0.0
+        for k in range(300):
+            t = 0.1 * k
+            sim.command(0.2 * math.sin(0.1 * t + 0.3) + 0.1 * math.sin(0.7 * t), 0.3 * math.cos(t))
+            sim.advance(0.1)
+            peak = max(peak, abs(sim.actual_slip()[1]))
+        tr = sim.truth()
+        return [tr.x_m, tr.y_m, tr.theta_rad, peak]
+
+    np.testing.assert_allclose(run(1), run(10), atol=2e-3)
