@@ -40,10 +40,10 @@ class UbloxClient(LinkClient):
     NAV-HPPOSLLH; :meth:`read_fix` returns GpsFixes in east/north metres around the first
     fix, with the RTK state from NAV-PVT's carrSoln.
 
-    Once a NAV-HPPOSLLH has been seen, a fix waits for the NAV-PVT and NAV-HPPOSLLH of the
-    same epoch (iTOW) and takes the position (1e-9 deg, 0.1 mm) from the latter; before
-    that each NAV-PVT with a valid fix is a fix. ``timeout_s``: silence (no valid UBX
-    frame at all) before :class:`SensorTimeoutError`.
+    Once a NAV-HPPOSLLH has been seen (or :meth:`configure` enabled it), a fix waits for
+    the NAV-PVT and NAV-HPPOSLLH of the same epoch (iTOW) and takes the position (1e-9 deg,
+    0.1 mm) from the latter; before that each NAV-PVT with a valid fix is a fix.
+    ``timeout_s``: silence (no valid UBX frame at all) before :class:`SensorTimeoutError`.
     """
 
     def __init__(
@@ -62,7 +62,7 @@ class UbloxClient(LinkClient):
         self.tries = tries
         #: the local frame, set at the first fix
         self.origin: LocalEnu | None = None
-        self._hp_seen = False
+        self._use_hp = False
         self._pvt: UBXMessage | None = None
         self._hp: UBXMessage | None = None
         self._fixes = Receiver(
@@ -80,7 +80,7 @@ class UbloxClient(LinkClient):
         """CFG-RATE and CFG-MSG (NAV-PVT, and NAV-HPPOSLLH with ``high_precision``), each
         acknowledged. The rover manages 5 Hz with two constellations (C94-M8P guide)."""
         self._link.reset_capture()
-        self._hp_seen = high_precision  # pair every NAV-PVT with its NAV-HPPOSLLH from now on
+        self._use_hp = high_precision  # pair every NAV-PVT with its NAV-HPPOSLLH from now on
         self._configure(cfg_rate(rate_hz), CFG_RATE, "CFG-RATE")
         self._configure(cfg_msg(NAV, NAV_PVT), CFG_MSG, "CFG-MSG NAV-PVT")
         if high_precision:
@@ -127,7 +127,7 @@ class UbloxClient(LinkClient):
                 return None
             self._pvt = message
         elif not message.invalidLlh:
-            self._hp_seen = True
+            self._use_hp = True
             self._hp = message
         return self._epoch()
 
@@ -135,7 +135,7 @@ class UbloxClient(LinkClient):
         pvt, hp = self._pvt, self._hp
         if pvt is None:
             return None
-        if self._hp_seen:
+        if self._use_hp:
             if hp is None or hp.iTOW != pvt.iTOW:
                 return None
             position, h_acc_mm = hp, hp.hAcc

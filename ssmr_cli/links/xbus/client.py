@@ -96,6 +96,7 @@ class XsensClient(LinkClient):
         self._request(XbusMessage(Mid.GOTO_MEASUREMENT))
         self._samples.items.clear()
         self._samples.restart_silence()
+        self._last_counter = None  # the counter restarts with the measurement
         return self.applied
 
     def _request(self, request: XbusMessage) -> XbusMessage:
