@@ -151,7 +151,7 @@ class FakeXsens:
             elif message.mid == Mid.SET_OUTPUT_CONFIGURATION:
                 out += XbusMessage(Mid.SET_OUTPUT_CONFIGURATION_ACK, message.data).encode()
             elif message.mid == Mid.GOTO_MEASUREMENT:
-                self.measuring = True
+                self.measuring, self.counter = True, 0
                 out += XbusMessage(Mid.GOTO_MEASUREMENT_ACK).encode()
         return bytes(out)
 

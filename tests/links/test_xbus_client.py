@@ -47,6 +47,16 @@ def test_packet_counter_gaps_count_lost_samples() -> None:
         assert client.stats().extra["samples_lost"] == 4
 
 
+def test_reconfiguring_restarts_the_counter_check() -> None:
+    device = FakeXsens()
+    with serve(device, "pty") as server, XsensClient.open(server.url) as client:
+        for _ in range(2):
+            client.configure()  # the device's counter starts again from 0
+            for _ in range(6):
+                assert client.read_sample(timeout=1.0) is not None
+        assert client.stats().extra["samples_lost"] == 0
+
+
 def test_error_reply_is_a_handshake_error() -> None:
     with (
         serve(FakeXsens(error_code=4), "pty") as server,
