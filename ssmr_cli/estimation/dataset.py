@@ -93,8 +93,12 @@ def load_run_rows(
     folder: Path, profile: RobotProfile, rate_hz: float, min_wheel_speed_mps: float,
     max_abs_slip: float, slip_min_speed_mps: float = 0.0,
 ) -> RunRows:
-    """Read a run folder's log (only the columns training needs) into :class:`RunRows`."""
-    run = load_run(folder, required=(*FEATURE_SOURCE_COLUMNS, *WHEEL_COLUMNS),
+    """Read a run folder's log (only the columns training needs) into :class:`RunRows`.
+
+    Time, commands and wheel speeds must have a value in every row; IMU fields may be empty
+    (a cycle without an IMU sample, e.g. the first one of a simulated run): such rows have no
+    features, as the online estimator has none for an Observation without IMU."""
+    run = load_run(folder, required=("t_s", "v_cmd_mps", "w_cmd_radps", *WHEEL_COLUMNS),
                    columns=TRAINING_COLUMNS)
     return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
                          max_abs_slip, slip_min_speed_mps)

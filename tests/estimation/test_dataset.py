@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -10,13 +12,14 @@ from ssmr_cli.estimation.dataset import (
     RunRows,
     Scaler,
     build_windows,
+    load_run_rows,
     rows_from_log,
     split_run_rows,
     window_ends,
 )
 from ssmr_cli.model.geometry import PIONEER_3AT
 
-from .synth import synth_log
+from .synth import synth_log, write_run
 
 
 def _rows(name: str, n: int, value: float, t0: float = 0.0) -> RunRows:
@@ -108,3 +111,20 @@ def test_scaler_round_trip_and_constant_feature() -> None:
         Scaler.from_dict({"x_mean": [0.0]})
     with pytest.raises(DataError, match="no training windows"):
         Scaler.fit(WindowSet(x[:0], y[:0], [], np.arange(0)))
+
+
+def test_rows_without_imu_have_no_features_but_load(tmp_path: Path) -> None:
+    # a simulated run's first cycle has no IMU sample: its fields are empty in log.csv
+    log = synth_log(60)
+    imu = ["roll_rad", "pitch_rad", "yaw_rad", "gyro_x_radps", "gyro_y_radps", "gyro_z_radps",
+           "acc_x_mps2", "acc_y_mps2", "acc_z_mps2"]
+    log.loc[0, imu] = np.nan
+    rows = load_run_rows(write_run(tmp_path / "r", log), PIONEER_3AT, 10.0, 0.05, 1.0)
+    # row 1 lacks the change of yaw (row 0 has no yaw): the first feature row is row 2
+    valid = np.isfinite(rows.features).all(axis=1)
+    assert not valid[:2].any() and valid[2:].all()
+    ws = build_windows([rows], "sigma_v_mps", 11, 50, 10.0)
+    assert ws.end_row[0] == 51
+    log.loc[5, "wheel_l_radps"] = np.nan
+    with pytest.raises(DataError, match=r"column wheel_l_radps: 1 empty value\(s\)"):
+        load_run_rows(write_run(tmp_path / "r2", log), PIONEER_3AT, 10.0, 0.05, 1.0)
