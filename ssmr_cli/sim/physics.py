@@ -115,8 +115,10 @@ class PhysicsTerrain:
 #:   ~0.55); sand from tan(phi), phi ~ 25-30 deg (Wong, Ch. 2); grass 0.55 for a knobby tyre on
 #:   turf (the earth-road value).
 #: lateral_ratio: Wong's skid-steering chapter uses a coefficient of lateral resistance distinct
-#:   from (and on soft ground below) the traction coefficient; 0.6-0.8 is a choice within that
-#:   range.
+#:   from (and on soft ground below) the traction coefficient; 0.6-0.8 is a choice. Grass is
+#:   calibrated to 0.38: the paper's plain SMC, limited to |w_r| <= 0.3 rad/s, follows the
+#:   circular's 0.2 rad/s on grass, so the body yaw rate there must be >= 2/3 of the no-slip
+#:   one (0.65 gives ~0.58 and the SMC loses the circle; 0.38 gives ~0.68).
 #: K: Wong, Ch. 2 tables of Janosi-Hanamoto K (~0.6-1 cm for clayey and moist soils, ~1 cm dry
 #:   sand, ~2.5 cm sandy loam). Grass uses 0.6 cm, the stiff end: with 2.5 cm the skid-steer's
 #:   yaw authority became unrealistically low (body yaw ~0.3x the no-slip rate at 0.5 m/s,
@@ -143,7 +145,7 @@ PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
             rolling_radius_ratio=1.0, bump_m=0.0, patch_rel=0.0,
         ),
         PhysicsTerrain(
-            "grass", mu=0.55, lateral_ratio=0.65, shear_k_m=0.006, lateral_shear_k_m=0.006,
+            "grass", mu=0.55, lateral_ratio=0.38, shear_k_m=0.006, lateral_shear_k_m=0.006,
             contact_len_m=0.06, rolling_coeff=0.10, static_sinkage=4.0,
             rolling_radius_ratio=0.88, bump_m=0.04, patch_rel=0.15,
         ),

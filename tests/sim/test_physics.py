@@ -91,13 +91,20 @@ def test_uphill_increases_slip_and_downhill_decreases_it() -> None:
 
 
 def test_turning_on_the_spot_on_grass_gives_large_undesired_skid() -> None:
-    sim = PhysicsSim(PRESETS["grass"], 0)
-    s_v, sigma = hold(sim, 0.0, 0.3, until_s=8.0, from_s=3.0)
-    # the body turns slower than the no-slip yaw rate: sigma_v = x0 (w - w_I) > 0 here
-    assert float(np.mean(np.abs(sigma))) > 0.01
+    def run(v: float, w: float) -> tuple[PhysicsSim, list[float], list[float]]:
+        sim = PhysicsSim(PRESETS["grass"], 0, ground=smooth("grass"), slope_rad=0.0)
+        s_v, sigma = hold(sim, v, w, until_s=8.0, from_s=3.0)
+        return sim, s_v, sigma
+
+    _, _, sigma_straight = run(0.3, 0.0)
+    sim, s_v, sigma = run(0.0, 0.3)
+    # the body turns slower than the no-slip yaw rate: sigma_v = x0 (w - w_I) > 0 for a left
+    # turn with x0 < 0; ~1 cm/s, the paper's order of magnitude (Figs. 7, 11, 15)
+    assert min(sigma) > 0.008
+    assert max(abs(s) for s in sigma_straight) < 1e-3
     assert all(math.isnan(s) for s in s_v)  # no-slip speed ~0: s_v undefined (Eq. 10)
     w_i = 0.111 * (sim.w_side[1] - sim.w_side[0]) / 0.394
-    assert 0.2 < sim.truth().w_radps / w_i < 0.9
+    assert 0.4 < sim.truth().w_radps / w_i < 0.9
 
 
 @pytest.mark.parametrize("terrain", ["asphalt", "grass", "sand"])
