@@ -11,24 +11,29 @@ x = +0.135 / -0.134 m and contact lines y = +/-0.197 m. The reference point repo
 its velocity is the rigid-body velocity of that point (v_y = v + r * 0.135).
 
 Wheel-terrain force. For wheel i with contact-point velocity (u_i, v_i) = (u - r y_i, v + r x_i)
-and rolling speed V_r = R omega_side, the slip vector is (V_r - u_i, -v_i) / D with
+and rolling speed V_r = R_eff omega_side, the slip vector is (V_r - u_i, -v_i) / D with
 D = max(|V_r|, |u_i|, v_eps): its x part is the longitudinal slip ratio s_i and its y part
-tan(alpha_i), the slip angle, of Eq. 2. The force points along the slip vector and its size is
-the thrust of a uniformly loaded contact patch of length L whose shear stress follows the
-Janosi-Hanamoto law tau = tau_max (1 - exp(-j / K)) (Wong, "Theory of Ground Vehicles",
-Ch. 2, thrust-slip relation of a track/wheel on soil):
-    F = mu N (1 - (K / (k L)) (1 - exp(-k L / K))),  k = |slip vector|.
+tan(alpha_i), the slip angle, of Eq. 2. The force size is the thrust of a uniformly loaded
+contact patch of length L whose shear stress follows the Janosi-Hanamoto law
+tau = tau_max (1 - exp(-j / K)) (Wong, "Theory of Ground Vehicles", Ch. 2, thrust-slip relation
+of a track/wheel on soil):
+    F = mu N (1 - (1 - exp(-k)) / k),  k = |(s_x / (K/L), s_y / (K_y/L))| (normalised slip),
+split along the normalised slip vector, with the lateral share scaled by ``lateral_ratio``
+(a friction ellipse mu, lateral_ratio * mu).
 Why this law and not a Pacejka magic formula: the paper's robot runs on grass and soil, where
 the slip at a given traction is set by the soil's shear deformation modulus K (published per
 soil type) rather than by tyre-carcass stiffness (Pacejka's B, C, D, E, fitted to road tyres
 and not published for a Pioneer's knobby 0.222 m wheel). The law saturates monotonically at
-mu N (friction circle, no fitted peak), needs one exp per wheel, and on hard ground (small K/L)
-it reduces to a stiff brush-like curve. Rolling resistance f_rr N acts on the body at each
-contact against the contact's forward velocity (compaction and bulldozing resistance; it is
-what the thrust must overcome, so it sets the cruising slip). Normal loads: weight on the local
-tangent plane distributed by the static geometry plus longitudinal and lateral load transfer
-from the specific force (CoM height h), gravity components along and across the robot from the
-ground's roll and pitch (ssmr_cli.sim.ground).
+mu N (no fitted peak), needs one exp per wheel, and on hard ground (small K/L) it becomes a
+stiff brush-like curve. Rolling resistance f_rr N acts on the body at each contact against
+the contact's forward velocity (compaction and bulldozing resistance: the thrust must
+overcome it, so it raises slip); a start-up resistance of sunk-in wheels, ``static_sinkage``
+f_rr N fading over ~5 cm/s, acts against the forward motion only. On soft ground the wheels
+roll on an effective radius R_eff < R (``rolling_radius_ratio``), which the firmware and
+Eq. 11 do not know. Normal loads: weight on the local tangent plane distributed by the static
+geometry plus longitudinal and lateral load transfer from the specific force (CoM height h),
+gravity components along and across the robot from the ground's roll and pitch
+(ssmr_cli.sim.ground).
 
 Drive train. The command (v, omega) is rate-limited by the firmware's default accelerations
 (ARCOS TransAccel 300 mm/s^2, RotAccel 100 deg/s^2), mapped to side wheel speeds by Eq. 9
