@@ -8,6 +8,7 @@ caller requires) and leaves the meaning of the columns to the caller. Every fail
 
 from __future__ import annotations
 
+import csv
 import glob
 from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
@@ -121,10 +122,13 @@ def read_log(
     path = folder / LOG_FILE
     if not path.is_file():
         raise DataError(f"{folder}: not a run folder (no {LOG_FILE})")
-    try:
-        header = pd.read_csv(path, nrows=0).columns
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+    try:  # the header alone, without pandas (which builds a frame even for nrows=0)
+        with path.open(newline="", encoding="utf-8") as fh:
+            header = next(csv.reader(fh), [])
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise DataError(f"{folder}: {LOG_FILE}: not a CSV log: {exc}") from None
+    if not header:
+        raise DataError(f"{folder}: {LOG_FILE}: not a CSV log: the file is empty")
     missing = [c for c in required if c not in header]
     if missing:
         raise DataError(f"{folder}: {LOG_FILE}: missing columns: {', '.join(missing)}")
@@ -134,7 +138,8 @@ def read_log(
         usecols = [c for c in header if c in wanted]
     try:
         log = pd.read_csv(path, usecols=usecols)
-    except (pd.errors.ParserError, ValueError, UnicodeDecodeError) as exc:
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError,
+            UnicodeDecodeError) as exc:
         raise DataError(f"{folder}: {LOG_FILE}: cannot parse: {exc}") from None
     if log.empty:
         raise DataError(f"{folder}: {LOG_FILE}: has a header but no rows")
