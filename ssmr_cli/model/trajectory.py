@@ -3,7 +3,7 @@
 The virtual robot uses x0 = 0 (a unicycle, the controller's nominal x0_hat, Sec. IV-C), so
 Eq. 18 reduces to x' = v cos th, y' = v sin th, th' = w. Constant-velocity manoeuvres are
 integrated in closed form; for time-varying ones theta_d(t) is analytic and x_d, y_d are
-integrated by composite Simpson on a 1 ms grid, then interpolated (cubic Hermite) with the
+integrated on a 1 ms grid (trapezoid with the Euler-Maclaurin correction, O(h^4)), then interpolated (cubic Hermite) with the
 analytic velocities.
 """
 
@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.integrate import cumulative_simpson
 
 ManoeuvreKind = Literal["straight", "circular", "bow"]
 
@@ -79,8 +78,9 @@ class DesiredTrajectory:
             self._table = self._integrate()
 
     def _integrate(self) -> np.ndarray:
-        # theta(t) is analytic for this family; x, y are integrals of v(t) cos/sin theta(t),
-        # done by composite Simpson on a 1 ms grid (error O(h^4), far below a micrometre).
+        # theta(t) is analytic for this family; x, y are integrals of v(t) cos/sin theta(t):
+        # cumulative trapezoid on a 1 ms grid with the Euler-Maclaurin end correction
+        # -h^2/12 (f'(t) - f'(0)) from the analytic derivative, so the error is O(h^4).
         h = self._step
         n = math.ceil(self.duration_s / h) + 2
         t = np.arange(n) * h
@@ -88,8 +88,11 @@ class DesiredTrajectory:
         th = self._theta(t)
         v = m.v0_mps + m.va_mps * np.sin(m.freq_radps * t)
         out = np.empty((n, 3))
-        out[:, 0] = self.start[0] + cumulative_simpson(v * np.cos(th), dx=h, initial=0.0)
-        out[:, 1] = self.start[1] + cumulative_simpson(v * np.sin(th), dx=h, initial=0.0)
+        dv = m.va_mps * m.freq_radps * np.cos(m.freq_radps * t)
+        w = m.w0_radps + m.wa_radps * np.cos(m.freq_radps * t)
+        c, s = np.cos(th), np.sin(th)
+        out[:, 0] = self.start[0] + _cumulative(v * c, dv * c - v * w * s, h)
+        out[:, 1] = self.start[1] + _cumulative(v * s, dv * s + v * w * c, h)
         out[:, 2] = th
         return out
 
@@ -138,3 +141,11 @@ class DesiredTrajectory:
             )
             th = float(self._theta(t))
         return ReferencePoint(x, y, th, v, w, dv, dw)
+
+
+def _cumulative(f: np.ndarray, df: np.ndarray, h: float) -> np.ndarray:
+    """Cumulative integral of samples f (derivative df) on a uniform grid, from 0."""
+    out = np.empty_like(f)
+    out[0] = 0.0
+    np.cumsum(0.5 * h * (f[1:] + f[:-1]), out=out[1:])
+    return out - h * h / 12.0 * (df - df[0])
