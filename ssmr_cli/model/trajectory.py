@@ -3,8 +3,8 @@
 The virtual robot uses x0 = 0 (a unicycle, the controller's nominal x0_hat, Sec. IV-C), so
 Eq. 18 reduces to x' = v cos th, y' = v sin th, th' = w. Constant-velocity manoeuvres are
 integrated in closed form; for time-varying ones theta_d(t) is analytic and x_d, y_d are
-integrated on a 1 ms grid (trapezoid with the Euler-Maclaurin correction, O(h^4)), then interpolated (cubic Hermite) with the
-analytic velocities.
+integrated on a 1 ms grid (trapezoid with the Euler-Maclaurin correction, O(h^4)), then
+interpolated (cubic Hermite) with the analytic velocities.
 """
 
 from __future__ import annotations
