@@ -198,7 +198,7 @@ def trials_table(
     return Table(
         name=f"trials_{manoeuvre}",
         caption=(f"Performance of {' and '.join(controller_title(c) for c in controllers)} "
-                 f"tracking the {manoeuvre_title(manoeuvre).lower()} trajectory"
+                 f"controllers tracking the {manoeuvre_title(manoeuvre).lower()} trajectory"
                  f"{_conditions(of_m)}. {_UNITS_NOTE}"),
         stub=Header("Trial", "Trial", "Trial"),
         columns=tuple(metric_header(m) for m in metrics),
@@ -298,6 +298,29 @@ def estimator_table(
     )
 
 
+def paper_tables(
+    per_run: pd.DataFrame, estimators: pd.DataFrame | None = None,
+    baseline: str | None = "smc", decimals: int = 2,
+    estimator_labels: Mapping[str, str] | None = None,
+) -> list[Table]:
+    """Every table the data support: Tables 3-5 per manoeuvre (if any of their metrics has a
+    value), Tables 6-7 per controller (improvements over ``baseline`` if it has runs), and
+    Tables 9-10 from evaluate's pooled ``estimators`` summary (if estimates were logged)."""
+    controllers = ordered_controllers(per_run["controller"])
+    base = baseline if baseline in controllers else None
+    tables = []
+    for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
+        of_m = per_run.loc[per_run["manoeuvre"] == manoeuvre, list(PAPER_METRICS)]
+        if of_m.notna().to_numpy().any():
+            tables.append(trials_table(per_run, manoeuvre, decimals=decimals))
+    tables += [averages_table(per_run, c, base, decimals=decimals) for c in controllers]
+    if estimators is not None:
+        for quantity in ESTIMATOR_TABLE_COLUMNS:
+            if (estimators[f"{quantity}_n"] > 0).any():
+                tables.append(estimator_table(estimators, quantity, estimator_labels, decimals))
+    return tables
+
+
 # --- rendering ------------------------------------------------------------------------------
 
 
@@ -373,12 +396,20 @@ def to_latex(table: Table) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_table(table: Table, folder: Path) -> list[Path]:
-    """Write ``<name>.csv``, ``.md`` and ``.tex`` into ``folder``; returns the paths."""
-    paths = [folder / f"{table.name}.{ext}" for ext in ("csv", "md", "tex")]
-    table_frame(table).to_csv(paths[0])
-    paths[1].write_text(to_markdown(table), encoding="utf-8")
-    paths[2].write_text(to_latex(table), encoding="utf-8")
+def write_table(table: Table, folder: Path,
+                formats: Sequence[str] = ("csv", "md", "tex")) -> list[Path]:
+    """Write ``<name>.<format>`` into ``folder`` for each of csv, md, tex; returns the paths."""
+    paths = []
+    for fmt in formats:
+        path = folder / f"{table.name}.{fmt}"
+        if fmt == "csv":
+            table_frame(table).to_csv(path)
+        elif fmt in ("md", "tex"):
+            path.write_text(to_markdown(table) if fmt == "md" else to_latex(table),
+                            encoding="utf-8")
+        else:
+            raise ValueError(f"unknown table format {fmt!r}: use csv, md or tex")
+        paths.append(path)
     return paths
 
 

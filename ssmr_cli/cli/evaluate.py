@@ -137,11 +137,12 @@ def evaluate_command(
     config: Annotated[Path, typer.Argument(help="Evaluate config (YAML)")],
     output: ResultFolder = None,
 ) -> None:
-    """Evaluate run folders: per_run.csv, averages.csv, improvements.csv, estimators.csv."""
+    """Evaluate run folders: per_run.csv, averages.csv, improvements.csv, estimators.csv,
+    and tables/ in the layout of Tables 3-7 and 9-10."""
     with cli_errors():
         from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
         from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
-        from ssmr_cli.analysis.tables import read_printed
+        from ssmr_cli.analysis.tables import paper_tables, read_printed, write_table
         from ssmr_cli.runs.reader import find_runs
 
         cfg = load_config(config, EvaluateConfig)
@@ -163,6 +164,10 @@ def evaluate_command(
         if note:
             print(f"note: {note}")
         write_csvs(folder, report.frames())
+        (folder / "tables").mkdir()
+        estimators = report.estimators if len(report.estimators) else None
+        for table in paper_tables(report.per_run, estimators, cfg.baseline):
+            write_table(table, folder / "tables", ("csv",))
         meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
                                 "definitions": definitions(settings)}
         write_yaml(folder / "settings.yaml", meta)
@@ -178,10 +183,11 @@ def _print_summary(report: EvaluationReport, folder: Path) -> None:
         total = len(report.comparison)
         print(f"printed values: {total - len(bad)} of {total} consistent with the data")
         for _, row in bad.iterrows():
+            spread = (f" (consistent range {row['low']:.4f}..{row['high']:.4f})"
+                      if row["low"] != row["high"] else "")
             print(f"  differs by more than rounding: {row['table']} {row['manoeuvre']} "
                   f"{row['controller']} {row['metric']} ({row['quantity']}): printed "
-                  f"{row['printed']}, data give {row['computed']:.4f} "
-                  f"(consistent range {row['low']:.4f}..{row['high']:.4f})")
+                  f"{row['printed']}, data give {row['computed']:.4f}{spread}")
 
 
 def register(app: typer.Typer) -> None:

@@ -5,22 +5,12 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from ssmr_cli.analysis.evaluation import read_metrics_csv
 from ssmr_cli.analysis.metrics import ESTIMATOR_METRICS
-from ssmr_cli.analysis.tables import (
-    PAPER_METRICS,
-    Table,
-    averages_table,
-    controller_title,
-    estimator_table,
-    ordered_controllers,
-    ordered_manoeuvres,
-    trials_table,
-)
+from ssmr_cli.analysis.tables import Table, controller_title, paper_tables
 from ssmr_cli.errors import DataError
 from ssmr_cli.plotting.estimator import estimator_figure, estimator_series
 from ssmr_cli.plotting.style import save_figure
@@ -119,18 +109,6 @@ def evaluation_tables(
     per_run, _ = read_metrics_csv(per_run_path)
     if per_run.empty:
         raise DataError(f"{per_run_path}: no runs")
-    controllers = ordered_controllers(per_run["controller"])
-    base = baseline if baseline in controllers else None
-    tables = []
-    for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
-        of_m = per_run[per_run["manoeuvre"] == manoeuvre]
-        if np.isfinite(of_m[list(PAPER_METRICS)].to_numpy(dtype=float)).any():
-            tables.append(trials_table(per_run, manoeuvre, decimals=decimals))
-    tables += [averages_table(per_run, c, base, decimals=decimals) for c in controllers]
     est_path = evaluation / ESTIMATORS_FILE
-    if est_path.is_file():
-        summary = read_estimator_summary(est_path)
-        for quantity in ("slip", "skid"):
-            if (summary[f"{quantity}_n"] > 0).any():
-                tables.append(estimator_table(summary, quantity, estimator_labels, decimals))
-    return tables
+    summary = read_estimator_summary(est_path) if est_path.is_file() else None
+    return paper_tables(per_run, summary, baseline, decimals, estimator_labels)

@@ -107,7 +107,8 @@ def test_trials_table_layout(paper: pd.DataFrame) -> None:
     assert table.rows[0][1] == ("14.83, 10.45", "27.04, 19.37", "3.38, 1.82", "4.54, 2.31")
     assert table.rows[3][1] == ("15.55, 11.21", "26.89, 21.03", "3.65, 1.84", "4.68, 2.47")
     assert table.groups == (("SMC, SMC-SS", 4),)
-    assert "straight-line trajectory on grass terrain" in table.caption
+    assert table.caption.startswith("Performance of SMC and SMC-SS controllers tracking the "
+                                    "straight-line trajectory on grass terrain.")
 
 
 def test_averages_tables_6_and_7(paper: pd.DataFrame) -> None:
@@ -178,9 +179,22 @@ def test_write_table(tmp_path: Path, paper: pd.DataFrame) -> None:
     paths = tables.write_table(tables.trials_table(paper, "straight"), tmp_path)
     assert [p.name for p in paths] == ["trials_straight.csv", "trials_straight.md",
                                        "trials_straight.tex"]
+    assert tables.write_table(tables.averages_table(paper, "smc"), tmp_path, ["md"]) == [
+        tmp_path / "averages_smc.md"]
+    with pytest.raises(ValueError, match=r"unknown table format 'html'"):
+        tables.write_table(tables.averages_table(paper, "smc"), tmp_path, ["html"])
     csv = pd.read_csv(paths[0], index_col=0)
     assert csv.columns[0] == "SMC, SMC-SS: M dis (cm)"
     assert csv.loc["Average", "SMC, SMC-SS: RMS e_theta (deg)"] == "4.68, 2.47"
+
+
+def test_paper_tables_choose_what_the_data_support(paper: pd.DataFrame) -> None:
+    names = [t.name for t in tables.paper_tables(paper, None, "smc")]
+    assert names == ["trials_straight", "trials_circular", "trials_bow", "averages_smc",
+                     "averages_smc-ss"]
+    no_values = paper.assign(**{m: math.nan for m in tables.PAPER_METRICS})
+    assert [t.name for t in tables.paper_tables(no_values)] == ["averages_smc",
+                                                                "averages_smc-ss"]
 
 
 def test_orders_and_titles() -> None:

@@ -50,7 +50,9 @@ def test_paper_example_reproduces_the_tables(tmp_path: Path) -> None:
     assert "evaluated 16 run(s) of 3 manoeuvre(s)" in r.stdout
     assert "printed values: 56 of 60 consistent with the data" in r.stdout
     assert ("Table 7 straight smc-ss rms_e_theta_deg (improvement_pct): printed 47.56, data "
-            "give 47.1510") in r.stdout
+            "give 47.1510 (consistent range 46.9875..47.3141)") in r.stdout
+    assert ("Table 6 straight smc rms_e_theta_deg (average): printed 4.71, data give 4.6800\n"
+            in r.stdout)
     avg = pd.read_csv(out / "averages.csv").set_index(["manoeuvre", "controller"])
     assert avg.loc[("circular", "smc-ss"), "mean_dis_cm"] == pytest.approx(7.5533, abs=1e-4)
     impr = pd.read_csv(out / "improvements.csv").set_index("manoeuvre")
@@ -60,7 +62,12 @@ def test_paper_example_reproduces_the_tables(tmp_path: Path) -> None:
     assert (~comparison["consistent"]).sum() == 4
     assert sorted(p.name for p in out.iterdir()) == [
         "averages.csv", "improvements.csv", "per_run.csv", "printed_comparison.csv",
-        "problems.csv", "settings.yaml"]
+        "problems.csv", "settings.yaml", "tables"]
+    assert sorted(p.name for p in (out / "tables").iterdir()) == [
+        "averages_smc-ss.csv", "averages_smc.csv", "trials_bow.csv", "trials_circular.csv",
+        "trials_straight.csv"]
+    table7 = pd.read_csv(out / "tables" / "averages_smc-ss.csv", index_col=0)
+    assert table7.loc["Straight-line", "SMC-SS: RMS e_theta (deg), (%)"] == "2.47, +47.15"
 
 
 def test_existing_results_are_never_overwritten(tmp_path: Path) -> None:
