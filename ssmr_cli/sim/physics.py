@@ -74,13 +74,11 @@ from ssmr_cli.model.kinematics import (
     vehicle_slip,
     wheel_speeds,
 )
-from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
+from ssmr_cli.robot.base import TruthState
+from ssmr_cli.sim.base import SimModelBase
 from ssmr_cli.sim.ground import GroundField
 from ssmr_cli.sim.sensors import (
     GRAVITY_MPS2,
-    GpsModel,
-    ImuModel,
-    NoiseSource,
     SensorNoise,
     specific_force,
 )
@@ -222,10 +220,8 @@ def patch_thrust(k: float, kc: float) -> float:
     return 1.0 - (1.0 - math.exp(-x)) / x
 
 
-class PhysicsSim:
+class PhysicsSim(SimModelBase):
     """Deterministic for a given seed; advanced by the caller in multiples of ``dt_s``."""
-
-    dt_s = 0.01
 
     def __init__(
         self,
@@ -257,13 +253,7 @@ class PhysicsSim:
             rolling_coeff=gp.rolling_coeff * float(rng.uniform(1 - param_band, 1 + param_band)),
             slope_dir_rad=self.ground.slope_dir_rad,
         )
-        self._noise = NoiseSource(np.random.default_rng([seed, 1]))
-        nz = noise or SensorNoise()
-        self.imu = ImuModel(nz, self._noise)
-        self.gps = GpsModel(nz, self._noise, profile.gps_lever_m)
-        self._enc_noise = nz.encoder_radps
-        self._gps_every = round(1.0 / (nz.gps_rate_hz * self.dt_s))
-        self._imu_every = max(1, round(1.0 / (nz.imu_rate_hz * self.dt_s)))
+        self._init_sensors(seed, noise)
         # geometry: wheels FL, RL (left side), FR, RR (right side)
         self._ref_m = -profile.x0_m  # reference point ahead of the centre
         self._wheels = (
@@ -281,8 +271,6 @@ class PhysicsSim:
         #: effective rolling radius: lugs and sinkage make the wheel roll on a smaller radius
         #: than the nominal one the firmware (and Eq. 11) uses
         self._rad_eff = profile.wheel_radius_m * gp.rolling_radius_ratio
-        self.t_s = 0.0
-        self._k = 0
         # state at the centre of mass; the reference point is derived
         c0, s0 = math.cos(start[2]), math.sin(start[2])
         self.x = start[0] - self._ref_m * c0
@@ -296,8 +284,6 @@ class PhysicsSim:
         self._du = 0.0
         self._dv = 0.0
         self._dr = 0.0
-        self.v_cmd = 0.0
-        self.w_cmd = 0.0
         self._v_sp = 0.0
         self._w_sp = 0.0
         self.roll, self.pitch = self.ground.attitude(self.x, self.y, self.psi)
@@ -305,22 +291,8 @@ class PhysicsSim:
         self._update_ground()
         self._spec = (0.0, 0.0, GRAVITY_MPS2)
         self._rates = (0.0, 0.0, 0.0)
-        self.odom = [0.0, 0.0, 0.0]
-        self._imu_out: list[ImuSample] = []
-        self._gps_out: list[GpsFix] = []
-
-    # --- commands ------------------------------------------------------------------------
-    def command(self, v_mps: float, w_radps: float) -> None:
-        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
-        self.v_cmd = float(v_mps)
-        self.w_cmd = float(w_radps)
 
     # --- integration -----------------------------------------------------------------------
-    def advance(self, duration_s: float) -> None:
-        n = round(duration_s / self.dt_s)
-        for _ in range(n):
-            self._step()
-
     def _update_ground(self) -> None:
         roll, pitch = self.ground.attitude(self.x, self.y, self.psi)
         self.roll, self.pitch = roll, pitch
@@ -364,24 +336,12 @@ class PhysicsSim:
             dpitch + math.sin(self.roll) * r,
             math.cos(self.roll) * math.cos(self.pitch) * r,
         )
-        # wheel odometry (no-slip dead reckoning, as the robot's firmware does)
         v_i, w_i = no_slip_velocity(
             self.w_side[0], self.w_side[1], prof.wheel_radius_m, prof.track_m
         )
-        oth = self.odom[2] + 0.5 * dt * w_i
-        self.odom[0] += dt * v_i * math.cos(oth)
-        self.odom[1] += dt * v_i * math.sin(oth)
-        self.odom[2] += dt * w_i
-        self._k += 1
-        self.t_s = self._k * dt
-        if self._k % self._imu_every == 0:
-            xr, yr, th = self._ref_pose()
-            self._imu_out.append(
-                self.imu.sample(self.t_s, self.roll, self.pitch, th, self._rates, self._spec)
-            )
-        if self._k % self._gps_every == 0:
-            xr, yr, th = self._ref_pose()
-            self._gps_out.append(self.gps.fix(self.t_s, xr, yr, th))
+        self._dead_reckon(v_i, w_i)
+        xr, yr, th = self._ref_pose()
+        self._tick_sensors(xr, yr, th, self.roll, self.pitch, self._rates, self._spec)
 
     def _substep(self, h: float, wl_sp: float, wr_sp: float) -> None:
         b = self.body
@@ -545,24 +505,9 @@ class PhysicsSim:
         return self.x + d * math.cos(self.psi), self.y + d * math.sin(self.psi), self.psi
 
     # --- sensors -----------------------------------------------------------------------------
-    def drain_imu(self) -> list[ImuSample]:
-        out, self._imu_out = self._imu_out, []
-        return out
-
-    def drain_gps(self) -> list[GpsFix]:
-        out, self._gps_out = self._gps_out, []
-        return out
-
     def wheel_speeds(self) -> tuple[float, float]:
         """Encoder-measured wheel angular speeds (rad/s)."""
-        n = self._noise
-        return (
-            self.w_side[0] + self._enc_noise * n(),
-            self.w_side[1] + self._enc_noise * n(),
-        )
-
-    def odometry(self) -> tuple[float, float, float]:
-        return self.odom[0], self.odom[1], self.odom[2]
+        return self._encoder(self.w_side[0], self.w_side[1])
 
     def truth(self) -> TruthState:
         """The reference point (front-axle middle): pose and rigid-body velocity, body frame."""

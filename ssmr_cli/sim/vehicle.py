@@ -22,14 +22,9 @@ import numpy as np
 
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
-from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
-from ssmr_cli.sim.sensors import (
-    GpsModel,
-    ImuModel,
-    NoiseSource,
-    SensorNoise,
-    specific_force,
-)
+from ssmr_cli.robot.base import TruthState
+from ssmr_cli.sim.base import SimModelBase
+from ssmr_cli.sim.sensors import SensorNoise, specific_force
 from ssmr_cli.sim.terrain import SlipProcess, TerrainPreset
 
 
@@ -42,10 +37,8 @@ class TrueParams:
     slope_dir_rad: float
 
 
-class VehicleLevelSim:
+class VehicleLevelSim(SimModelBase):
     """Deterministic for a given seed; advanced by the caller in multiples of ``dt_s``."""
-
-    dt_s = 0.01
 
     def __init__(
         self,
@@ -66,16 +59,8 @@ class VehicleLevelSim:
             x0_m=float(profile.x0_m * rng.uniform(1 - x0_band, 1 + x0_band)),
             slope_dir_rad=float(rng.uniform(-math.pi, math.pi)),
         )
-        self._noise = NoiseSource(np.random.default_rng([seed, 1]))
+        self._init_sensors(seed, noise)
         self.slip = SlipProcess(terrain, np.random.default_rng([seed, 2]), self.dt_s)
-        nz = noise or SensorNoise()
-        self.imu = ImuModel(nz, self._noise)
-        self.gps = GpsModel(nz, self._noise, profile.gps_lever_m)
-        self._enc_noise = nz.encoder_radps
-        self._gps_every = round(1.0 / (nz.gps_rate_hz * self.dt_s))
-        self._imu_every = max(1, round(1.0 / (nz.imu_rate_hz * self.dt_s)))
-        self.t_s = 0.0
-        self._k = 0
         self.x, self.y, self.theta = start
         self.v_i = 0.0
         self.w_i = 0.0
@@ -91,24 +76,8 @@ class VehicleLevelSim:
         self._rough_r = 0.0
         self._rough_p = 0.0
         self._rates = (0.0, 0.0, 0.0)
-        self.v_cmd = 0.0
-        self.w_cmd = 0.0
-        self.odom = [0.0, 0.0, 0.0]
-        self._imu_out: list[ImuSample] = []
-        self._gps_out: list[GpsFix] = []
-
-    # --- commands ------------------------------------------------------------------------
-    def command(self, v_mps: float, w_radps: float) -> None:
-        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
-        self.v_cmd = float(v_mps)
-        self.w_cmd = float(w_radps)
 
     # --- integration -----------------------------------------------------------------------
-    def advance(self, duration_s: float) -> None:
-        n = round(duration_s / self.dt_s)
-        for _ in range(n):
-            self._step()
-
     def _step(self) -> None:
         dt = self.dt_s
         p = self.true.dynamics
@@ -147,27 +116,10 @@ class VehicleLevelSim:
         self.theta += dt * om
         self.v_x, self.v_y, self.w = v_x, v_y, om
         self.s_v, self.sigma_v = s_v, sigma
-        # wheel odometry (no-slip dead reckoning, as the robot's firmware does)
-        oth = self.odom[2] + 0.5 * dt * w
-        self.odom[0] += dt * v * math.cos(oth)
-        self.odom[1] += dt * v * math.sin(oth)
-        self.odom[2] += dt * w
+        self._dead_reckon(v, w)
         self._terrain_attitude(dt)
-        self._k += 1
-        self.t_s = self._k * dt
-        if self._k % self._imu_every == 0:
-            self._imu_out.append(
-                self.imu.sample(
-                    self.t_s,
-                    self.roll,
-                    self.pitch,
-                    self.theta,
-                    self._rates,
-                    specific_force(self.a_x, self.a_y, self.roll, self.pitch),
-                )
-            )
-        if self._k % self._gps_every == 0:
-            self._gps_out.append(self.gps.fix(self.t_s, self.x, self.y, self.theta))
+        spec = specific_force(self.a_x, self.a_y, self.roll, self.pitch)
+        self._tick_sensors(self.x, self.y, self.theta, self.roll, self.pitch, self._rates, spec)
 
     def _terrain_attitude(self, dt: float) -> None:
         tp = self.terrain
@@ -190,26 +142,11 @@ class VehicleLevelSim:
         )
 
     # --- sensors -----------------------------------------------------------------------------
-    def drain_imu(self) -> list[ImuSample]:
-        out, self._imu_out = self._imu_out, []
-        return out
-
-    def drain_gps(self) -> list[GpsFix]:
-        out, self._gps_out = self._gps_out, []
-        return out
-
     def wheel_speeds(self) -> tuple[float, float]:
         """Encoder-measured wheel angular speeds (rad/s)."""
         c = self.profile.c_m
         r = self.profile.wheel_radius_m
-        n = self._noise
-        return (
-            (self.v_i - c * self.w_i) / r + self._enc_noise * n(),
-            (self.v_i + c * self.w_i) / r + self._enc_noise * n(),
-        )
-
-    def odometry(self) -> tuple[float, float, float]:
-        return self.odom[0], self.odom[1], self.odom[2]
+        return self._encoder((self.v_i - c * self.w_i) / r, (self.v_i + c * self.w_i) / r)
 
     def truth(self) -> TruthState:
         return TruthState(self.x, self.y, self.theta, self.v_x, self.v_y, self.w)

@@ -1,0 +1,99 @@
+"""What every simulated vehicle model shares: the command latch, stepping in ``dt_s`` ticks,
+the IMU/GPS sample queues at their rates, firmware odometry, and the noise source.
+
+A model subclasses :class:`SimModelBase`, calls ``_init_sensors`` in its constructor, and in its
+``_step`` integrates one tick, then calls ``_dead_reckon`` and ``_tick_sensors``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.robot.base import GpsFix, ImuSample
+from ssmr_cli.sim.sensors import GpsModel, ImuModel, NoiseSource, SensorNoise
+
+
+class SimModelBase(ABC):
+    dt_s = 0.01
+
+    profile: RobotProfile
+    t_s: float
+    v_cmd: float
+    w_cmd: float
+
+    def _init_sensors(self, seed: int, noise: SensorNoise | None) -> None:
+        nz = noise or SensorNoise()
+        self._noise = NoiseSource(np.random.default_rng([seed, 1]))
+        self.imu = ImuModel(nz, self._noise)
+        self.gps = GpsModel(nz, self._noise, self.profile.gps_lever_m)
+        self._enc_noise = nz.encoder_radps
+        self._gps_every = round(1.0 / (nz.gps_rate_hz * self.dt_s))
+        self._imu_every = max(1, round(1.0 / (nz.imu_rate_hz * self.dt_s)))
+        self._k = 0
+        self.t_s = 0.0
+        self.v_cmd = 0.0
+        self.w_cmd = 0.0
+        self.odom = [0.0, 0.0, 0.0]
+        self._imu_out: list[ImuSample] = []
+        self._gps_out: list[GpsFix] = []
+
+    # --- commands ------------------------------------------------------------------------
+    def command(self, v_mps: float, w_radps: float) -> None:
+        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
+        self.v_cmd = float(v_mps)
+        self.w_cmd = float(w_radps)
+
+    def advance(self, duration_s: float) -> None:
+        for _ in range(round(duration_s / self.dt_s)):
+            self._step()
+
+    @abstractmethod
+    def _step(self) -> None:
+        """Integrate one tick of ``dt_s`` (each model its own physics)."""
+
+    # --- shared per-tick bookkeeping -------------------------------------------------------
+    def _dead_reckon(self, v_i: float, w_i: float) -> None:
+        """Wheel odometry (no-slip dead reckoning, as the robot's firmware does)."""
+        dt = self.dt_s
+        oth = self.odom[2] + 0.5 * dt * w_i
+        self.odom[0] += dt * v_i * math.cos(oth)
+        self.odom[1] += dt * v_i * math.sin(oth)
+        self.odom[2] += dt * w_i
+
+    def _tick_sensors(
+        self,
+        x: float,
+        y: float,
+        theta: float,
+        roll: float,
+        pitch: float,
+        rates: tuple[float, float, float],
+        spec: tuple[float, float, float],
+    ) -> None:
+        """Advance the clock one tick and queue the IMU (100 Hz) and GPS (5 Hz) samples due."""
+        self._k += 1
+        self.t_s = self._k * self.dt_s
+        if self._k % self._imu_every == 0:
+            self._imu_out.append(self.imu.sample(self.t_s, roll, pitch, theta, rates, spec))
+        if self._k % self._gps_every == 0:
+            self._gps_out.append(self.gps.fix(self.t_s, x, y, theta))
+
+    # --- sensors -----------------------------------------------------------------------------
+    def drain_imu(self) -> list[ImuSample]:
+        out, self._imu_out = self._imu_out, []
+        return out
+
+    def drain_gps(self) -> list[GpsFix]:
+        out, self._gps_out = self._gps_out, []
+        return out
+
+    def odometry(self) -> tuple[float, float, float]:
+        return self.odom[0], self.odom[1], self.odom[2]
+
+    def _encoder(self, wl_radps: float, wr_radps: float) -> tuple[float, float]:
+        n = self._noise
+        return wl_radps + self._enc_noise * n(), wr_radps + self._enc_noise * n()
