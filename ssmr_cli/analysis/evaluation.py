@@ -135,6 +135,10 @@ def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> E
         except DataError as exc:
             result.problems.append(Problem.from_error(folder, exc))
             continue
+        if row["run"] in result.tallies:
+            result.problems.append(Problem(str(folder), (
+                f"run name {row['run']!r} is already taken by another run folder; left out")))
+            continue
         rows.append(row)
         result.tallies[row["run"]] = (slip, skid)
     result.per_run = per_run_frame(rows)
@@ -207,11 +211,13 @@ def read_metrics_csv(path: Path | str) -> tuple[pd.DataFrame, list[Problem]]:
 def screen(
     per_run: pd.DataFrame, expected_manoeuvre: str | None
 ) -> tuple[pd.DataFrame, list[Problem]]:
-    """Leave out rows of another manoeuvre than ``expected_manoeuvre`` and repeats of a
-    (manoeuvre, controller, trial) already seen; each becomes a Problem naming the run."""
+    """Leave out rows of another manoeuvre than ``expected_manoeuvre``, repeats of a run name
+    and repeats of a (manoeuvre, controller, trial) already seen; each becomes a Problem
+    naming the run. Afterwards run names are unique."""
     problems: list[Problem] = []
     keep: list[bool] = []
     seen: dict[tuple[str, str, int], str] = {}
+    names: set[str] = set()
     for run, manoeuvre, controller, trial in zip(
         per_run["run"].astype(str), per_run["manoeuvre"].astype(str),
         per_run["controller"].astype(str), per_run["trial"].astype(int).tolist(), strict=True
@@ -222,6 +228,10 @@ def screen(
                 f"{expected_manoeuvre!r}; left out")))
             keep.append(False)
             continue
+        if run in names:
+            problems.append(Problem(run, "another input has the same run name; left out"))
+            keep.append(False)
+            continue
         key = (manoeuvre, controller, trial)
         if key in seen:
             problems.append(Problem(run, (
@@ -230,6 +240,7 @@ def screen(
             keep.append(False)
             continue
         seen[key] = run
+        names.add(run)
         keep.append(True)
     return per_run[keep].reset_index(drop=True), problems
 
@@ -240,9 +251,9 @@ def estimator_summary(
     """Estimator metrics pooled over all rows of all runs (Tables 9-10), per estimator kind:
     one row per manoeuvre and one ``all`` row. Only runs evaluated from logs (with tallies)
     that logged estimates count."""
-    with_estimates = {
-        run: t for run, t in tallies.items() if (t[0].n or t[1].n) and run in set(per_run["run"])
-    }
+    evaluated = set(per_run["run"])
+    with_estimates = {run: t for run, t in tallies.items()
+                      if (t[0].n or t[1].n) and run in evaluated}
     info = per_run.set_index("run")
     rows = []
     for kind in sorted({str(info.at[run, "estimator"]) for run in with_estimates}):

@@ -92,14 +92,29 @@ def test_bad_folders_are_problems_and_the_rest_is_evaluated(runs: list[Path],
 
 def test_expected_manoeuvre_and_repeated_trials(runs: list[Path], tmp_path: Path) -> None:
     again = write_synthetic_run(tmp_path / "more", "bow", "smc", 1, duration_s=5.0)
+    _meta(again, name="bow-smc-1-again")
     result = evaluate_inputs([*runs, again], [], EvaluationSettings(manoeuvre="bow"))
     assert sorted(result.per_run["run"]) == ["bow-smc-1", "bow-smc-2", "bow-smc-ss-1",
                                              "bow-smc-ss-2"]
     messages = [str(p) for p in result.problems]
     assert sum("manoeuvre is 'straight' but this evaluation is of 'bow'" in m
                for m in messages) == 4
-    assert ("bow-smc-1: same manoeuvre, controller and trial (bow, smc, trial 1) as run "
+    assert ("bow-smc-1-again: same manoeuvre, controller and trial (bow, smc, trial 1) as run "
             "'bow-smc-1'; left out") in messages
+
+
+def test_repeated_run_names_are_left_out(runs: list[Path], tmp_path: Path) -> None:
+    twin = write_synthetic_run(tmp_path / "elsewhere", "bow", "smc", 7, duration_s=5.0)
+    _meta(twin, name="bow-smc-1")
+    result = evaluate_folders([runs[4], twin], EvaluationSettings())
+    assert list(result.per_run["run"]) == ["bow-smc-1"]
+    assert result.problems[0].message == ("run name 'bow-smc-1' is already taken by another "
+                                          "run folder; left out")
+    csv = tmp_path / "m.csv"
+    result.per_run.assign(trial=9).to_csv(csv, index=False)
+    mixed = evaluate_inputs([runs[4]], [csv], EvaluationSettings())
+    assert len(mixed.per_run) == 1
+    assert str(mixed.problems[0]) == "bow-smc-1: another input has the same run name; left out"
 
 
 def test_window_past_the_end_is_a_problem(runs: list[Path]) -> None:
