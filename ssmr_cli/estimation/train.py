@@ -117,6 +117,8 @@ class TrainConfig(StrictModel):
     epochs: int = Field(30, ge=1)
     patience: int = Field(5, ge=1)
     learning_rate: float = Field(1e-3, gt=0.0)
+    #: mse, or huber (quadratic within 1 std of the label, linear beyond: heavy-tailed labels)
+    loss: Literal["mse", "huber"] = "mse"
     slip_batch_size: int = Field(SlipArch().batch_size, ge=1)
     skid_batch_size: int = Field(SkidArch().batch_size, ge=1)
     max_train_windows: int | None = Field(None, ge=1)
@@ -268,10 +270,12 @@ def predict(model: nn.Module, scaler: Scaler, x: np.ndarray, batch: int = 1024) 
 def fit_model(
     name: str, model: nn.Module, train: WindowSet, val: WindowSet, scaler: Scaler,
     batch_size: int, epochs: int, patience: int, learning_rate: float, seed: int,
-    progress: ProgressFn | None = None,
+    progress: ProgressFn | None = None, loss: Literal["mse", "huber"] = "mse",
 ) -> FitReport:
-    """Adam on the MSE of standardised labels; stops after ``patience`` epochs without a better
-    validation loss and restores the best weights."""
+    """Adam on the MSE (or Huber loss) of standardised labels; stops after ``patience`` epochs
+    without a better validation loss and restores the best weights."""
+    crit: nn.Module = nn.MSELoss(reduction="sum") if loss == "mse" else nn.HuberLoss(
+        reduction="sum", delta=1.0)
     x = torch.from_numpy(scaler.transform_x(train.x))
     y = torch.from_numpy(scaler.transform_y(train.y))
     xv = torch.from_numpy(scaler.transform_x(val.x))
@@ -292,17 +296,17 @@ def fit_model(
         for b in range(batches):
             idx = perm[b * batch_size:(b + 1) * batch_size]
             opt.zero_grad()
-            loss = torch.mean((model(x[idx]) - y[idx]) ** 2)
-            loss.backward()
+            batch_loss = crit(model(x[idx]), y[idx]) / len(idx)
+            batch_loss.backward()
             opt.step()
-            total += loss.item() * len(idx)
+            total += batch_loss.item() * len(idx)
             if progress is not None:
                 seen = min(n, (b + 1) * batch_size)
                 progress(ProgressEvent(name, epoch, epochs, b + 1, batches, total / seen))
         model.eval()
         with torch.inference_mode():
             val_loss = float(sum(
-                float(torch.sum((model(xv[i:i + 1024]) - yv[i:i + 1024]) ** 2))
+                float(crit(model(xv[i:i + 1024]), yv[i:i + 1024]))
                 for i in range(0, xv.shape[0], 1024)
             ) / max(1, xv.shape[0]))
         train_loss = total / n
@@ -385,10 +389,10 @@ def train_estimators(
         reports = {
             "slip": fit_model("slip", slip, sets["slip"]["train"], sets["slip"]["val"],
                               scalers["slip"], cfg.slip_batch_size, cfg.epochs, cfg.patience,
-                              cfg.learning_rate, cfg.seed, progress),
+                              cfg.learning_rate, cfg.seed, progress, cfg.loss),
             "skid": fit_model("skid", skid, sets["skid"]["train"], sets["skid"]["val"],
                               scalers["skid"], cfg.skid_batch_size, cfg.epochs, cfg.patience,
-                              cfg.learning_rate, cfg.seed, progress),
+                              cfg.learning_rate, cfg.seed, progress, cfg.loss),
         }
         rows: list[dict[str, Any]] = []
         for split in ("val", "test"):

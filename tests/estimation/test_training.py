@@ -88,7 +88,8 @@ def test_bad_config_values_are_rejected() -> None:
         TrainConfig(data=data, out=out, window=6)
 
 
-def test_two_epochs_reduce_the_loss() -> None:
+@pytest.mark.parametrize("loss", ["mse", "huber"])
+def test_two_epochs_reduce_the_loss(loss: str) -> None:
     # slip is a function of pitch in the synthetic runs: a few hundred windows suffice
     rows = [rows_from_log(synth_log(200, seed=s), f"r{s}", PIONEER_3AT, 10.0, 0.05, 1.0)
             for s in range(3)]
@@ -104,8 +105,11 @@ def test_two_epochs_reduce_the_loss() -> None:
     yv = torch.from_numpy(sc.transform_y(val.y))
     with torch.inference_mode():
         net.eval()
-        before = float(torch.mean((net(xv) - yv) ** 2))
-    report = fit_model("slip", net, train, val, sc, 32, 2, 5, 3e-3, 0)
+        pred = net(xv)
+        before = float(torch.nn.functional.mse_loss(pred, yv) if loss == "mse"
+                       else torch.nn.functional.huber_loss(pred, yv, delta=1.0))
+    report = fit_model("slip", net, train, val, sc, 32, 2, 5, 3e-3, 0,
+                       loss=loss)  # type: ignore[arg-type]
     assert report.epochs_run == 2
     assert report.best_val_loss < 0.7 * before
     assert report.history[1]["train_loss"] < report.history[0]["train_loss"]
