@@ -20,6 +20,7 @@ from ssmr_cli.estimation.train import (
     TrainConfig,
     assign_runs,
     fit_model,
+    load_train_config,
     run_training,
 )
 from ssmr_cli.model.geometry import PIONEER_3AT
@@ -136,3 +137,16 @@ def test_run_training_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
     # the same data and seed give the same hash; another log a different one
     again = run_training(cfg)
     assert again.checkpoint.data_sha256 == ck.data_sha256
+
+
+@pytest.mark.parametrize("name", ["warthog.yaml", "pioneer-sim.yaml"])
+def test_example_configs_load(repo: Path, name: str) -> None:
+    cfg = load_train_config(repo / "configs" / "train" / name)
+    assert cfg.window == 50 and cfg.period_samples == 2
+
+
+def test_misspelt_config_key_names_file_and_field(tmp_path: Path) -> None:
+    p = tmp_path / "t.yaml"
+    p.write_text("data: {train: [a], tets: [b]}\nout: {checkpoint: a, metrics_csv: b}\n")
+    with pytest.raises(ConfigError, match=r"t\.yaml: data\.tets: unknown key"):
+        load_train_config(p)

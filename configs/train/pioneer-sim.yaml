@@ -1,0 +1,21 @@
+# Train both estimators on a simulated campaign of the Pioneer 3-AT: every run folder under
+# runs/campaign/ (e.g. written by `ssmr drive ... -o runs/campaign` over terrains and seeds),
+# divided by run (seeded) into train / validation / test, so no window leaks between them.
+# Labels: the log's s_v and sigma_v_mps (the simulator's actual slip and skid).
+#   ssmr train configs/train/pioneer-sim.yaml
+# A checkpoint copied to ssmr_cli/estimation/checkpoints/pioneer-3at.pt is the one
+# `controller.estimator.kind: learned` uses when no checkpoint is given.
+robot: pioneer-3at
+data:
+  train: ["runs/campaign/*"]
+  split: {val: 0.15, test: 0.15, seed: 0}
+window: 50                      # samples (5 s at 10 Hz, one per 100 ms control cycle)
+rate_hz: 10.0
+period_s: 0.2                   # an estimate every 0.2 s (5 Hz, Fig. 16)
+slip_f1_threshold: 0.2          # F1 classes: s_v >= 0.2 is high slip
+epochs: 50
+patience: 5
+seed: 0
+out:
+  checkpoint: runs/models/pioneer-3at.pt
+  metrics_csv: runs/models/pioneer-3at-metrics.csv
