@@ -181,16 +181,15 @@ def trials_table(
         raise DataError(f"no runs of manoeuvre {manoeuvre!r}")
     controllers = ordered_controllers(of_m["controller"])
     avg = averages(of_m, metrics).set_index("controller")
+    values = {(str(c), int(t)): v for c, t, v in zip(
+        of_m["controller"], of_m["trial"], of_m[list(metrics)].to_numpy(dtype=float), strict=True)}
     rows = []
-    for trial in sorted(of_m["trial"].unique()):
-        cells = []
-        for m in metrics:
-            values = []
-            for c in controllers:
-                hit = of_m[(of_m["controller"] == c) & (of_m["trial"] == trial)]
-                values.append(_fmt(float(hit[m].iloc[0]), decimals) if len(hit) else "–")
-            cells.append(", ".join(values))
-        rows.append((str(trial), tuple(cells)))
+    for trial in sorted({int(t) for t in of_m["trial"]}):
+        cells = tuple(
+            ", ".join(_fmt(float(values[(c, trial)][j]), decimals) if (c, trial) in values
+                      else "–" for c in controllers)
+            for j in range(len(metrics)))
+        rows.append((str(trial), cells))
     rows.append(("Average", tuple(
         ", ".join(_fmt(to_float(avg.at[c, m]), decimals) for c in controllers) for m in metrics
     )))

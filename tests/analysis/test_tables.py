@@ -111,6 +111,12 @@ def test_trials_table_layout(paper: pd.DataFrame) -> None:
                                     "straight-line trajectory on grass terrain.")
 
 
+def test_trials_table_marks_a_missing_run(paper: pd.DataFrame) -> None:
+    table = tables.trials_table(paper[paper["run"] != "paper-bow-smc-ss-2"], "bow")
+    assert table.rows[1] == ("2", ("10.32, –", "14.66, –", "21.51, –", "35.13, –"))
+    assert table.rows[2][1][0] == "9.74, 6.83"
+
+
 def test_averages_tables_6_and_7(paper: pd.DataFrame) -> None:
     t6 = tables.averages_table(paper, "smc")
     assert t6.rows[0] == ("Straight-line", ("15.55", "26.89", "3.65", "4.68"))
