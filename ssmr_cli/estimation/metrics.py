@@ -7,7 +7,8 @@
   Pioneer's steady slip on grass in Sec. VI-A is about 20 %, so the threshold splits its runs
   into the moments that slip more and less than usual); F1 = 2PR/(P+R) in %, NaN when there
   is no positive in either the labels or the estimates.
-- Accuracy (skid): the share of windows where sign(sigma_hat) == sign(sigma), in %.
+- Accuracy (skid): the share of windows whose estimated direction is the actual one, the
+  direction being sigma >= 0 or sigma < 0 (as in :mod:`ssmr_cli.analysis.metrics`), in %.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ def f1_pct(y: npt.ArrayLike, y_hat: npt.ArrayLike, threshold: float = SLIP_F1_TH
 
 def sign_accuracy_pct(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> float:
     a, b = np.asarray(y, float), np.asarray(y_hat, float)
-    return float(100.0 * np.mean(np.sign(a) == np.sign(b))) if a.size else math.nan
+    return float(100.0 * np.mean((a >= 0) == (b >= 0))) if a.size else math.nan
 
 
 def slip_metrics(y: npt.ArrayLike, y_hat: npt.ArrayLike,

@@ -33,7 +33,8 @@ def test_f1_at_the_threshold_by_hand() -> None:
 
 
 def test_direction_accuracy_by_hand() -> None:
-    assert sign_accuracy_pct([0.01, -0.02, 0.03, -0.01], [0.02, 0.01, 0.0, -0.5]) == 50.0
+    # directions (>= 0): actual +, -, +, -; estimated +, +, + (0.0), -  -> 3 of 4
+    assert sign_accuracy_pct([0.01, -0.02, 0.03, -0.01], [0.02, 0.01, 0.0, -0.5]) == 75.0
 
 
 def test_units_of_the_tables() -> None:
