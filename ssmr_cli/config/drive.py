@@ -140,6 +140,8 @@ class RobotConfig(StrictModel):
     baudrate: int = Field(9600, gt=0)
     profile: str = "pioneer-3at"
     pose_source: Literal["truth", "fusion", "odometry"] = "truth"
+    #: over links: VEL + RVEL (1 mm/s, 1 deg/s resolution) or VEL2 (wheels, 20 mm/s)
+    command_mode: Literal["vel", "vel2"] = "vel"
     imu: LinkConfig | None = None
     gps: LinkConfig | None = None
 

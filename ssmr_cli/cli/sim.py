@@ -1,0 +1,50 @@
+"""``ssmr sim CONFIG.yaml``: serve the simulated Pioneer 3-AT, IMU and GPS over byte links."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+import yaml
+
+from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.sim import SimConfig
+
+EXAMPLE = """
+Examples:
+
+  ssmr sim configs/sim/grass.yaml          # robot on a pty and 127.0.0.1:8101, IMU + GPS on ptys
+
+  ssmr sim configs/sim/mobilesim.yaml      # robot only, on 127.0.0.1:8101 (like MobileSim)
+
+Then drive against it, e.g. with configs/sim/drive-tcp.yaml (robot.url: socket://127.0.0.1:8101).
+Stops on Ctrl-C (exit code 0) or, with exit_on_close: true, when the robot client sends CLOSE.
+"""
+
+
+def sim_command(
+    config: Annotated[Path, typer.Argument(help="Sim config (YAML), e.g. configs/sim/grass.yaml")],
+    seed: Annotated[int | None, typer.Option("--seed", help="Simulator seed")] = None,
+    terrain: Annotated[str | None, typer.Option("--terrain", help="Terrain preset")] = None,
+    exit_on_close: Annotated[
+        bool, typer.Option("--exit-on-close", help="Stop when the robot client sends CLOSE")
+    ] = False,
+) -> None:
+    """Serve the simulated robot (ARCOS), IMU (Xbus) and GPS (UBX) on ptys and/or TCP."""
+    with cli_errors():
+        overrides = {
+            "seed": seed,
+            "terrain": terrain,
+            "exit_on_close": True if exit_on_close else None,
+        }
+        cfg = load_config(config, SimConfig, overrides)
+        from ssmr_cli.sim.servers.run import serve
+
+        stats = serve(cfg, announce=lambda line: print(line, flush=True))
+        print(yaml.safe_dump({"stopped": stats}, sort_keys=False).rstrip(), flush=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sim", help=(sim_command.__doc__ or "") + "\n\n" + EXAMPLE)(sim_command)

@@ -1,0 +1,298 @@
+"""The Robot interface over byte links: a Pioneer (ARCOS) plus an optional Xsens IMU and
+u-blox GPS, each on its own port chosen by URL (``/dev/ttyUSB0``, ``socket://127.0.0.1:8101``,
+``simbytes://grass?seed=3``, ...).
+
+One cycle is one SIP (100 ms on a Pioneer): :meth:`LinksRobot.step` waits for the next SIP
+and meanwhile reads the IMU and GPS ports, so the Observation carries the IMU samples that
+arrived since the previous SIP (angles of the newest, rates and specific force averaged:
+:func:`ssmr_cli.sim.sensors.average_imu`) and the newest GPS fix (``gps_new`` when it arrived
+in this cycle). The three ports are multiplexed with ``select`` and read without blocking, so
+a SIP is handed to the drive loop as soon as its last byte is in.
+
+Time: ``t_s`` advances one SIP cycle per SIP (the robot's clock paces the run, not the host's
+receive jitter); after a corrupted ARCOS packet, when a SIP may have been lost, it advances by
+the receive-time gap in whole cycles instead. The first observation (the SIP after the
+handshake) carries no IMU or GPS data: what arrived during the handshake is discarded, as the
+in-process simulator's first observation has none either.
+
+Errors: a failed handshake is a :class:`HandshakeError` naming the port, the baud rate and
+the bytes received; no SIP for ``link_timeout_s`` (1 s) or a failing port is a
+:class:`LinkLostError`; an IMU or GPS silent for its ``timeout_s`` is a
+:class:`SensorTimeoutError` (a LinkLostError, so the run ends ``link_lost``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import select
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+from ssmr_cli.config.drive import RobotConfig
+from ssmr_cli.errors import ConfigError, LinkError
+from ssmr_cli.links.arcos.client import ArcosClient
+from ssmr_cli.links.arcos.units import SipState
+from ssmr_cli.links.transport import SerialLike, open_link
+from ssmr_cli.links.ubx.client import UbloxClient
+from ssmr_cli.links.xbus.client import XsensClient
+from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.robot.base import GpsFix, ImuSample, Observation
+from ssmr_cli.sim.sensors import average_imu
+
+#: the Pioneer's SIP cycle (ARCOS default; CONFIG ``sip_cycle``), s
+SIP_CYCLE_S = 0.1
+#: no valid SIP for this long is a lost link, s (ARIA itself waits 8 s)
+LINK_TIMEOUT_S = 1.0
+#: longest single wait in step() before the loop looks at its deadlines again, s
+_WAIT_S = 0.02
+
+
+def _fileno(port: SerialLike) -> int | None:
+    try:
+        fd = port.fileno()  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError):
+        return None
+    return fd if isinstance(fd, int) and fd >= 0 else None
+
+
+class LinksRobot:
+    """A robot on serial/TCP links (see the module docstring). ``cfg.command_mode`` chooses
+    VEL + RVEL (body velocity, 1 mm/s and 1 deg/s resolution) or VEL2 (wheel velocities,
+    20 mm/s resolution)."""
+
+    def __init__(
+        self,
+        cfg: RobotConfig,
+        profile: RobotProfile,
+        *,
+        cycle_s: float = SIP_CYCLE_S,
+        link_timeout_s: float = LINK_TIMEOUT_S,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if cfg.pose_source == "truth":
+            raise ConfigError(
+                f"robot.pose_source: 'truth' needs the in-process simulator (sim://...), not "
+                f"{cfg.url!r}; use odometry, or fusion with robot.imu and robot.gps"
+            )
+        if cfg.pose_source == "fusion" and (cfg.imu is None or cfg.gps is None):
+            missing = " and ".join(k for k in ("imu", "gps") if getattr(cfg, k) is None)
+            raise ConfigError(
+                f"robot.pose_source: 'fusion' needs robot.{missing} (a url each); "
+                "a robot without them (MobileSim, AMRISim) drives with pose_source: odometry"
+            )
+        self.cfg = cfg
+        self.profile = profile
+        self.url = cfg.url
+        self.cycle_s = cycle_s
+        self.link_timeout_s = link_timeout_s
+        self._clock = clock
+        self._arcos: ArcosClient | None = None
+        self._imu: XsensClient | None = None
+        self._gps: UbloxClient | None = None
+        self._ports: list[SerialLike] = []
+        self._sensor_ports: list[SerialLike] = []
+        self._fds: list[int] = []
+        self._imu_buf: list[ImuSample] = []
+        self._fix: GpsFix | None = None
+        self._fix_new = False
+        self._t_first = 0.0
+        self._t_last = 0.0
+        self._n = 0
+        self._dropped = 0
+        self._theta: float | None = None
+        self._sips = 0
+        self._commands = 0
+        self._open = False
+        self._closed = False
+
+    # -- connection ----------------------------------------------------------------------
+    def open(self) -> Observation:
+        """Configure the IMU and GPS, handshake with the robot (SYNC, OPEN, CONFIG, ENABLE)
+        and return the observation of the first SIP."""
+        if self._closed or self._open:
+            raise LinkError(f"{self.url}: this robot connection was already opened")
+        cfg = self.cfg
+        try:
+            # sensors first: the robot's first SIP then starts the run without delay
+            if cfg.imu is not None:
+                port = self._port(cfg.imu.url, cfg.imu.baudrate)
+                self._imu = XsensClient(port, owns_port=True, timeout_s=cfg.imu.timeout_s)
+                self._imu.configure()
+            if cfg.gps is not None:
+                port = self._port(cfg.gps.url, cfg.gps.baudrate)
+                self._gps = UbloxClient(port, owns_port=True, timeout_s=cfg.gps.timeout_s)
+                self._gps.configure()
+            self._sensor_ports = list(self._ports)
+            port = self._port(cfg.url, cfg.baudrate)
+            self._arcos = ArcosClient(port, owns_port=True, link_timeout_s=self.link_timeout_s)
+            self._arcos.connect()
+            # from here on every read is non-blocking; step() waits in select()
+            for p in self._ports:
+                p.timeout = 0
+            fds = [_fileno(p) for p in self._ports]
+            self._fds = [fd for fd in fds if fd is not None] if None not in fds else []
+            sip = self._arcos.read_sip(timeout=self.link_timeout_s)
+            if sip is None:  # connect() saw one, so this cannot time out; be explicit anyway
+                raise LinkError(f"{self._arcos.name}: no SIP after the handshake")
+            self._drain_sensors()
+            self._imu_buf.clear()
+            self._fix, self._fix_new = None, False
+        except BaseException:
+            self.close()
+            raise
+        self._open = True
+        self._t_first = self._t_last = sip.t_s
+        self._dropped = self._arcos.stats().packets_dropped
+        return self._observe(sip)
+
+    def _port(self, url: str, baudrate: int) -> SerialLike:
+        port = open_link(url, baudrate)
+        self._ports.append(port)
+        return port
+
+    def _require(self) -> ArcosClient:
+        if not self._open or self._arcos is None or self._closed:
+            raise LinkError(f"{self.url}: the robot is not open (call open() first)")
+        return self._arcos
+
+    # -- cycles --------------------------------------------------------------------------
+    def step(self) -> Observation:
+        """Wait for the next SIP (reading the IMU and GPS meanwhile) and return the cycle."""
+        arcos = self._require()
+        while True:
+            sip = arcos.read_sip(timeout=0)
+            if sip is not None:
+                break
+            self._pump_sensors()
+            self._wait()
+        self._drain_sensors()
+        return self._observe(sip)
+
+    def _wait(self) -> None:
+        if not self._fds:
+            time.sleep(0.001)
+            return
+        with contextlib.suppress(InterruptedError, OSError, ValueError):
+            select.select(self._fds, [], [], _WAIT_S)
+
+    def _pump_sensors(self) -> None:
+        """One non-blocking read of each sensor port (keeps their silence checks current)."""
+        if self._imu is not None and (sample := self._imu.read_sample(timeout=0)) is not None:
+            self._imu_buf.append(sample)
+        if self._gps is not None and (fix := self._gps.read_fix(timeout=0)) is not None:
+            self._fix, self._fix_new = fix, True
+
+    def _drain_sensors(self) -> None:
+        """Read the sensor ports until nothing more is waiting."""
+        for _ in range(100_000):
+            before = (len(self._imu_buf), self._fix)
+            self._pump_sensors()
+            if (len(self._imu_buf), self._fix) == before and not self._sensor_bytes_waiting():
+                return
+
+    def _sensor_bytes_waiting(self) -> bool:
+        for port in self._sensor_ports:
+            try:
+                if port.in_waiting:
+                    return True
+            except (OSError, ValueError):
+                return False
+        return False
+
+    def _observe(self, sip: SipState) -> Observation:
+        assert self._arcos is not None
+        dropped = self._arcos.stats().packets_dropped
+        if self._sips == 0:
+            self._n = 0
+        elif dropped != self._dropped:  # a SIP may have been lost: trust the receive clock
+            self._n += max(1, round((sip.t_s - self._t_last) / self.cycle_s))
+        else:
+            self._n += 1
+        self._dropped = dropped
+        self._t_last = sip.t_s
+        self._sips += 1
+        t = self._n * self.cycle_s
+        # the SIP heading is wrapped to [-pi, pi); report it continuous like the firmware's
+        if self._theta is None:
+            self._theta = sip.theta_rad
+        else:
+            self._theta += math.remainder(sip.theta_rad - self._theta, 2.0 * math.pi)
+        r = self.profile.wheel_radius_m
+        imu = average_imu(self._imu_buf)
+        self._imu_buf = []
+        if imu is not None:
+            imu = replace(imu, t_s=imu.t_s - self._t_first)
+        fix = self._fix
+        if fix is not None:
+            fix = replace(fix, t_s=fix.t_s - self._t_first)
+        new, self._fix_new = self._fix_new, False
+        return Observation(
+            t_s=t,
+            wheel_l_radps=sip.left_mps / r,
+            wheel_r_radps=sip.right_mps / r,
+            odom_x_m=sip.x_m,
+            odom_y_m=sip.y_m,
+            odom_theta_rad=self._theta,
+            imu=imu,
+            gps=fix,
+            gps_new=new,
+        )
+
+    # -- commands ------------------------------------------------------------------------
+    def command(self, v_mps: float, w_radps: float) -> None:
+        """Body velocity (m/s, rad/s) until the next command; the client repeats it as the
+        keep-alive while it waits for SIPs."""
+        arcos = self._require()
+        self._commands += 1
+        if self.cfg.command_mode == "vel2":
+            c = self.profile.c_m
+            arcos.set_wheel_velocities(v_mps - c * w_radps, v_mps + c * w_radps)
+        else:
+            arcos.set_velocity(v_mps, w_radps)
+
+    def stop(self) -> None:
+        """Zero velocity; never raises (on a dead link the attempt is all there is)."""
+        if self._arcos is None or self._closed:
+            return
+        with contextlib.suppress(LinkError, OSError, ValueError):
+            self._arcos.stop()
+
+    def close(self) -> None:
+        """Zero velocity, ENABLE 0 and CLOSE, and close every port; idempotent."""
+        if self._closed:
+            return
+        self.stop()
+        self._closed = True
+        self._open = False
+        for client in (self._arcos, self._imu, self._gps):
+            if client is not None:
+                with contextlib.suppress(Exception):
+                    client.close()
+        for port in self._ports:  # ports whose client was never built (a failed open)
+            with contextlib.suppress(Exception):
+                port.close()
+
+    def stats(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "backend": "links",
+            "sips": self._sips,
+            "commands": self._commands,
+            "command_mode": self.cfg.command_mode,
+        }
+        links: list[tuple[str, Any, str]] = [("robot", self._arcos, self.cfg.url)]
+        if self.cfg.imu is not None:
+            links.append(("imu", self._imu, self.cfg.imu.url))
+        if self.cfg.gps is not None:
+            links.append(("gps", self._gps, self.cfg.gps.url))
+        for key, client, url in links:
+            entry: dict[str, Any] = {"url": url}
+            if client is not None:
+                entry.update(client.stats().as_dict())
+            out[key] = entry
+        if self._arcos is not None and self._arcos.identity is not None:
+            ident = self._arcos.identity
+            out["robot"]["identity"] = f"{ident.name} ({ident.robot_class} {ident.subclass})"
+        return out

@@ -1,0 +1,205 @@
+"""ARCOS server: the Pioneer 3-AT's controller as ARIA, p2os and our ArcosClient see it.
+
+Protocol facts from ``/work/shared/reference/arcos.md``. Connection states:
+
+``idle`` --SYNC0--> ``sync1`` --SYNC1--> ``sync2`` --SYNC2--> ``ready`` --OPEN--> ``open``
+
+Each SYNC is echoed with a packet of the same number; the SYNC2 echo carries the robot's name,
+class ``Pioneer`` and subclass ``p3at-sh``. A SYNC0 restarts the sequence from any
+not-yet-open state; anything else before OPEN (ARIA's ``WMS2\\r`` and CLOSE bursts, stray
+bytes) is ignored. OPEN starts a robot session in the :class:`SimWorld` and a SIP every 100 ms
+of simulated time, the first at once (the state at t = 0). While open: CONFIG (int 1) -> one
+CONFIG packet, ENABLE 1/0, VEL (mm/s), RVEL (deg/s), VEL2 (wheels, Vel2Divisor units), SETV,
+SETRV (maximum velocities), STOP, ESTOP (both: zero velocity at once), SETO (odometry to 0,0,0),
+PULSE (byte-identical to SYNC0: keep-alive); SETA, SETRA, BATTERYINFO, GYRO, HOSTBAUD, ENCODER
+and unknown commands are accepted and change nothing. CLOSE (= SYNC2's bytes) ends the session.
+Every command feeds the watchdog (the world stops the motors 2 s after the last one).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ssmr_cli.links.arcos.codec import (
+    ARCOS_FRAME,
+    Cmd,
+    Command,
+    ConfigPacket,
+    SyncReply,
+    vel2_unpack,
+)
+from ssmr_cli.links.arcos.units import P3AT_SH, ArcosUnits, make_sip
+from ssmr_cli.links.framing import PacketError, StreamFramer
+from ssmr_cli.sim.servers.world import SimWorld
+
+
+def default_config_packet(name: str, watchdog_ms: int = 2000) -> ConfigPacket:
+    """The CONFIG reply of a p3at-sh with ARCOS defaults (velocities in mm/s and deg/s)."""
+    return ConfigPacket(
+        robot_type="Pioneer", subtype="p3at-sh", serial_number="SSMR-SIM", reserved=0,
+        rot_vel_top=300, trans_vel_top=1200, rot_acc_top=300, trans_acc_top=1000,
+        pwm_max=1000, name=name, sip_cycle=100, host_baud=0, aux_baud=0, gripper=0,
+        front_sonar=0, rear_sonar=0, low_battery=110, rev_count=16570, watchdog=watchdog_ms,
+        normal_mpacs=0, stall_val=255, stall_count=0, joy_vel=300, joy_rot_vel=50,
+        rot_vel_max=300, trans_vel_max=1200, rot_acc=100, rot_decel=100, rot_kp=40,
+        rot_kv=20, rot_ki=0, trans_acc=300, trans_decel=300, trans_kp=40, trans_kv=20,
+        trans_ki=0, front_bumps=0, rear_bumps=0, charger=0, sonar_cycle=40, autobaud=2,
+        gyro_type=0, drift_factor=0, aux2_baud=0, aux3_baud=0, ticks_mm=128,
+        shutdown_volts=105, firmware_version="ssmr-sim 1.0",
+    )  # fmt: skip
+
+
+@dataclass
+class ArcosServerStats:
+    commands: int = 0
+    sips: int = 0
+    sessions: int = 0
+    bytes_skipped: int = 0
+    #: SIPs whose cycle got its first motion command only after the cycle's first step was
+    #: integrated (the command then acts 10 ms late: a lock-step miss)
+    late_commands: int = 0
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+class ArcosServer:
+    """ARCOS protocol logic over a :class:`SimWorld`: ``receive`` answers, ``tick`` streams."""
+
+    def __init__(
+        self,
+        world: SimWorld,
+        *,
+        name: str = "ssmr-sim",
+        units: ArcosUnits = P3AT_SH,
+    ) -> None:
+        self.world = world
+        self.name = name
+        self.units = units
+        self.state = "idle"
+        self.stats = ArcosServerStats()
+        self._framer = StreamFramer(ARCOS_FRAME)
+        self._v_mmps = 0.0
+        self._w_degps = 0.0
+        self._v_max_mmps = units.max_velocity_mmps
+        self._w_max_degps = units.max_rot_velocity_degps
+        self._awaiting_command = False
+        self._steps_since_sip = 0
+        #: set when a CLOSE ended the session (the host closes a TCP connection then)
+        self.closed_by_client = False
+
+    # -- bytes in ------------------------------------------------------------------------
+    def receive(self, data: bytes) -> bytes:
+        """Feed bytes from the client; returns the immediate answers (sync echoes, CONFIG,
+        the first SIP after OPEN)."""
+        out = bytearray()
+        for frame in self._framer.feed(data):
+            try:
+                command = Command.decode(frame)
+            except PacketError:
+                continue
+            out += self._answer(command)
+        self.stats.bytes_skipped = self._framer.stats.bytes_skipped
+        return bytes(out)
+
+    def _count(self, key: str) -> None:
+        self.stats.counts[key] = self.stats.counts.get(key, 0) + 1
+
+    def _answer(self, command: Command) -> bytes:
+        n = command.number
+        if self.state != "open":
+            if n == 0:
+                self.state = "sync1"
+                return SyncReply(0).encode()
+            if n == 1 and self.state == "sync1":
+                self.state = "sync2"
+                return SyncReply(1).encode()
+            if n == 2 and self.state == "sync2":
+                self.state = "ready"
+                return SyncReply(2, self.name, "Pioneer", self.units.subclass).encode()
+            if n == Cmd.OPEN and self.state == "ready":
+                return self._open()
+            return b""
+        self.stats.commands += 1
+        self.world.touch()
+        try:
+            name = Cmd(n).name
+        except ValueError:
+            name = f"cmd{n}"
+        self._count(name)
+        arg = command.arg if isinstance(command.arg, int) else 0
+        if n == Cmd.CLOSE:
+            self.end_session(by_client=True)
+        elif n == Cmd.CONFIG:
+            return default_config_packet(self.name, round(self.world.watchdog_s * 1000)).encode()
+        elif n == Cmd.ENABLE:
+            self.world.set_motors(bool(arg))
+        elif n == Cmd.VEL:
+            self._v_mmps = float(arg)
+            self._motion()
+        elif n == Cmd.RVEL:
+            self._w_degps = float(arg)
+            self._motion()
+        elif n == Cmd.VEL2:
+            left, right = vel2_unpack(arg)
+            vl, vr = self.units.vel2_mps(left), self.units.vel2_mps(right)
+            track = self.world.profile.track_m
+            self._v_mmps = 500.0 * (vl + vr)
+            self._w_degps = math.degrees((vr - vl) / track)
+            self._motion()
+        elif n in (Cmd.STOP, Cmd.ESTOP):
+            self._v_mmps = self._w_degps = 0.0
+            self._motion()
+        elif n == Cmd.SETV:
+            self._v_max_mmps = float(min(abs(arg), self.units.max_velocity_mmps))
+        elif n == Cmd.SETRV:
+            self._w_max_degps = float(min(abs(arg), self.units.max_rot_velocity_degps))
+        elif n == Cmd.SETO:
+            self.world.reset_odometry()
+        return b""
+
+    def _motion(self) -> None:
+        v = max(-self._v_max_mmps, min(self._v_max_mmps, self._v_mmps)) / 1000.0
+        w = math.radians(max(-self._w_max_degps, min(self._w_max_degps, self._w_degps)))
+        self.world.set_velocity(v, w)
+        if self._awaiting_command:
+            self._awaiting_command = False
+            if self._steps_since_sip > 0:
+                self.stats.late_commands += 1
+
+    def _open(self) -> bytes:
+        self.state = "open"
+        self.closed_by_client = False
+        self.world.start_session()
+        self.stats.sessions += 1
+        self._v_mmps = self._w_degps = 0.0
+        self._v_max_mmps = self.units.max_velocity_mmps
+        self._w_max_degps = self.units.max_rot_velocity_degps
+        return self._sip()
+
+    def end_session(self, *, by_client: bool = False) -> None:
+        """CLOSE, or the client went away: stop streaming and drop the session."""
+        if self.state == "open":
+            self.world.end_session()
+        self.state = "idle"
+        self.closed_by_client = by_client
+        self._awaiting_command = False
+
+    # -- streaming -----------------------------------------------------------------------
+    def tick(self, sip_due: bool) -> bytes:
+        """After each world step: the SIP when one is due."""
+        if self.state != "open":
+            return b""
+        self._steps_since_sip += 1
+        return self._sip() if sip_due else b""
+
+    def _sip(self) -> bytes:
+        x, y, th, left, right = self.world.robot_state()
+        rot = (right - left) / self.world.profile.track_m
+        sip = make_sip(
+            self.units, x_m=x, y_m=y, theta_rad=th, left_mps=left, right_mps=right,
+            motors_enabled=self.world.motors, rot_vel_radps=rot,
+        )  # fmt: skip
+        self.stats.sips += 1
+        self._awaiting_command = True
+        self._steps_since_sip = 0
+        return sip.encode()

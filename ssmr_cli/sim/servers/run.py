@@ -1,0 +1,71 @@
+"""Build a :class:`SimHost` from a :class:`SimConfig` and serve it until Ctrl-C / CLOSE."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Callable
+from types import FrameType
+from typing import Any
+
+from ssmr_cli.config.sim import SimConfig, parse_host_port
+from ssmr_cli.errors import LinkError
+from ssmr_cli.links.ubx.geodesy import LocalEnu
+from ssmr_cli.sim.servers.host import SimHost
+from ssmr_cli.sim.servers.world import SimWorld
+
+
+def build_host(cfg: SimConfig) -> SimHost:
+    """The world and its servers with every configured channel open (ptys, listeners).
+
+    Raises :class:`LinkError` naming the address when a TCP port cannot be bound."""
+    world = SimWorld(cfg.terrain, cfg.seed, cfg.model, watchdog_s=cfg.watchdog_s)
+    o = cfg.origin
+    host = SimHost(
+        world,
+        origin=LocalEnu(o.lat_deg, o.lon_deg, o.height_m),
+        robot_name=cfg.robot_name,
+        exit_on_close=cfg.exit_on_close,
+    )
+    try:
+        for name in ("robot", "imu", "gps"):
+            ep = getattr(cfg, name)
+            if ep is None:
+                continue
+            if ep.pty:
+                host.add_pty(name)
+            if ep.tcp is not None:
+                addr, port = parse_host_port(ep.tcp)
+                try:
+                    host.add_tcp(name, addr, port)
+                except OSError as exc:
+                    raise LinkError(f"{name}.tcp: cannot listen on {ep.tcp}: {exc}") from exc
+    except BaseException:
+        host.close()
+        raise
+    return host
+
+
+def serve(cfg: SimConfig, announce: Callable[[str], None] = print) -> dict[str, Any]:
+    """Serve until Ctrl-C, SIGTERM or (``exit_on_close``) the robot's CLOSE; returns the
+    host's counters. ``announce`` gets one line per link (``robot pty /dev/pts/5``) and then
+    ``ready``."""
+    host = build_host(cfg)
+    if cfg.verbose:
+        host.log = lambda msg: print(f"ssmr sim: {msg}", file=sys.stderr, flush=True)
+
+    def _terminate(_signum: int, _frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        for link in host.links:
+            announce(f"{link.device} {link.kind} {link.url}")
+        announce("ready")
+        host.serve()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        host.close()
+        signal.signal(signal.SIGTERM, previous)
+    return host.describe()
