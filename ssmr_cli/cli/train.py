@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.progress import (
@@ -16,7 +16,9 @@ from rich.progress import (
 )
 
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.estimation.train import ProgressEvent, load_train_config, run_training
+
+if TYPE_CHECKING:  # torch is imported only when the command runs (start-up time)
+    from ssmr_cli.estimation.train import ProgressEvent
 
 HELP = """Train the slip (CNN-LSTM-AE) and undesired-skid (CNN-LSTM) estimators from run folders.
 
@@ -43,6 +45,8 @@ def register(app: typer.Typer) -> None:
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     ) -> None:
         with cli_errors():
+            from ssmr_cli.estimation.train import load_train_config, run_training
+
             cfg = load_train_config(config)
             if epochs is not None:
                 cfg.epochs = epochs
