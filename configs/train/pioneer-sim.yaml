@@ -1,5 +1,5 @@
 # Train both estimators on a simulated campaign of the Pioneer 3-AT: every run folder under
-# runs/campaign/ (e.g. written by `ssmr drive ... -o runs/campaign` over terrains and seeds),
+# runs/campaign/ (written by `ssmr campaign configs/campaign/training-grass.yaml`),
 # divided by run (seeded) into train / validation / test, so no window leaks between them.
 # Labels: the log's s_v and sigma_v_mps (the simulator's actual slip and skid).
 #   ssmr train configs/train/pioneer-sim.yaml
@@ -13,8 +13,10 @@ window: 50                      # samples (5 s at 10 Hz, one per 100 ms control 
 rate_hz: 10.0
 period_s: 0.2                   # an estimate every 0.2 s (5 Hz, Fig. 16)
 slip_f1_threshold: 0.2          # F1 classes: s_v >= 0.2 is high slip
-epochs: 50
-patience: 5
+epochs: 20
+patience: 4
+max_train_windows: 8000          # a seeded sample of the training windows (CPU time)
+threads: 2
 seed: 0
 out:
   checkpoint: runs/models/pioneer-3at.pt

@@ -29,7 +29,7 @@ def _root(
 
 
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
-COMMANDS: tuple[str, ...] = ("drive", "sim", "train", "evaluate", "stats", "plot")
+COMMANDS: tuple[str, ...] = ("drive", "campaign", "sim", "train", "evaluate", "stats", "plot")
 
 for _name in COMMANDS:
     try:

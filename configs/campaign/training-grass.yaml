@@ -1,0 +1,11 @@
+# Training campaign for the shipped estimators: simulated Pioneer 3-AT on grass, all three
+# manoeuvres, SMC and SMC-SS (oracle compensation, so the commands cover both controllers'
+# behaviour), seeds 100-115 -- disjoint from the evaluation seeds 0-9.
+#   ssmr campaign configs/campaign/training-grass.yaml      (-> runs/campaign/)
+#   ssmr train configs/train/pioneer-sim.yaml
+manoeuvres: [straight, circular, bow]
+controllers: [smc, smc-ss]
+estimator: oracle
+terrains: [grass]
+seeds: [100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114, 115]
+output_dir: ../../runs/campaign
