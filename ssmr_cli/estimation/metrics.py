@@ -1,5 +1,8 @@
 """Estimator metrics as in Tables 9-10: MAE, SMAPE, F1 (slip) and direction accuracy (skid).
 
+The formulas live once, in :mod:`ssmr_cli.analysis.metrics` (the tallies ``ssmr evaluate``
+uses); these are the array-level views training uses.
+
 - MAE = mean |y_hat - y|, reported in % of slip ratio (slip) and mm/s (skid) as the paper does.
 - SMAPE = 100/N * sum 2|y_hat - y| / (|y| + |y_hat|), in % (0..200); a term with
   |y| + |y_hat| = 0 (both exactly zero) counts as 0.
@@ -13,10 +16,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
+
+from ssmr_cli.analysis.metrics import confusion_tally, regression_tally
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -24,44 +27,38 @@ FloatArray = npt.NDArray[np.float64]
 SLIP_F1_THRESHOLD = 0.2
 
 
+def _arrays(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    return np.asarray(y, float), np.asarray(y_hat, float)
+
+
 def mae(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> float:
-    a, b = np.asarray(y, float), np.asarray(y_hat, float)
-    return float(np.mean(np.abs(b - a))) if a.size else math.nan
+    return regression_tally(*_arrays(y, y_hat)).mae
 
 
 def smape_pct(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> float:
-    a, b = np.asarray(y, float), np.asarray(y_hat, float)
-    if a.size == 0:
-        return math.nan
-    den = np.abs(a) + np.abs(b)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        terms = np.where(den > 0, 2.0 * np.abs(b - a) / den, 0.0)
-    return float(100.0 * terms.mean())
+    return regression_tally(*_arrays(y, y_hat)).smape_pct
 
 
 def f1_pct(y: npt.ArrayLike, y_hat: npt.ArrayLike, threshold: float = SLIP_F1_THRESHOLD) -> float:
-    a, b = np.asarray(y, float) >= threshold, np.asarray(y_hat, float) >= threshold
-    tp = int(np.sum(a & b))
-    fp = int(np.sum(~a & b))
-    fn = int(np.sum(a & ~b))
-    if tp + fp + fn == 0:
-        return math.nan
-    return 100.0 * 2 * tp / (2 * tp + fp + fn)
+    a, b = _arrays(y, y_hat)
+    return confusion_tally(a >= threshold, b >= threshold).f1_pct
 
 
 def sign_accuracy_pct(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> float:
-    a, b = np.asarray(y, float), np.asarray(y_hat, float)
-    return float(100.0 * np.mean((a >= 0) == (b >= 0))) if a.size else math.nan
+    a, b = _arrays(y, y_hat)
+    return confusion_tally(a >= 0, b >= 0).accuracy_pct
 
 
 def slip_metrics(y: npt.ArrayLike, y_hat: npt.ArrayLike,
                  threshold: float = SLIP_F1_THRESHOLD) -> dict[str, float]:
     """Table 9's columns: MAE (%), SMAPE (%), F1 (%)."""
-    return {"mae": 100.0 * mae(y, y_hat), "smape_pct": smape_pct(y, y_hat),
-            "f1_pct": f1_pct(y, y_hat, threshold)}
+    a, b = _arrays(y, y_hat)
+    t = regression_tally(a, b) + confusion_tally(a >= threshold, b >= threshold)
+    return {"mae": 100.0 * t.mae, "smape_pct": t.smape_pct, "f1_pct": t.f1_pct}
 
 
 def skid_metrics(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> dict[str, float]:
     """Table 10's columns: MAE (mm/s), SMAPE (%), direction accuracy (%)."""
-    return {"mae": 1000.0 * mae(y, y_hat), "smape_pct": smape_pct(y, y_hat),
-            "accuracy_pct": sign_accuracy_pct(y, y_hat)}
+    a, b = _arrays(y, y_hat)
+    t = regression_tally(a, b) + confusion_tally(a >= 0, b >= 0)
+    return {"mae": 1000.0 * t.mae, "smape_pct": t.smape_pct, "accuracy_pct": t.accuracy_pct}
