@@ -23,9 +23,14 @@ the bytes received; no SIP for ``link_timeout_s`` (1 s) or a failing port is a
 
 from __future__ import annotations
 
+import array
 import contextlib
+import fcntl
 import math
+import os
 import select
+import socket
+import termios
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -48,6 +53,70 @@ SIP_CYCLE_S = 0.1
 LINK_TIMEOUT_S = 1.0
 #: longest single wait in step() before the loop looks at its deadlines again, s
 _WAIT_S = 0.02
+
+
+class _Port:
+    """A pyserial port whose ``in_waiting`` is the kernel's count of readable bytes
+    (FIONREAD on its descriptor). pyserial's ``socket://`` only ever says 0 or 1 there, which
+    makes the packet link read a socket one byte per call: a GPS epoch would then take
+    milliseconds to read. Everything else goes to the wrapped port."""
+
+    def __init__(self, port: SerialLike, fd: int) -> None:
+        self._port = port
+        self._fd = fd
+
+    @property
+    def port(self) -> str | None:
+        return self._port.port
+
+    @property
+    def baudrate(self) -> int:
+        return self._port.baudrate
+
+    @property
+    def timeout(self) -> float | None:
+        return self._port.timeout
+
+    @timeout.setter
+    def timeout(self, value: float | None) -> None:
+        self._port.timeout = value
+
+    @property
+    def in_waiting(self) -> int:
+        buf = array.array("i", [0])
+        try:
+            fcntl.ioctl(self._fd, termios.FIONREAD, buf)
+        except OSError:
+            return self._port.in_waiting
+        return int(buf[0])
+
+    def fileno(self) -> int:
+        return self._fd
+
+    def read(self, size: int = 1) -> bytes:
+        return self._port.read(size)
+
+    def write(self, data: bytes, /) -> int | None:
+        return self._port.write(data)
+
+    def flush(self) -> None:
+        self._port.flush()
+
+    def close(self) -> None:
+        self._port.close()
+
+
+def _no_delay(fd: int) -> None:
+    """TCP_NODELAY on a socket descriptor (nothing for a tty). Without it Nagle's algorithm
+    holds a small command back until the previous one is acknowledged, and with delayed ACKs
+    the first VEL after ENABLE leaves up to 40 ms late."""
+    try:
+        sock = socket.socket(fileno=os.dup(fd))
+    except OSError:
+        return
+    with sock, contextlib.suppress(OSError):
+        if sock.family in (socket.AF_INET, socket.AF_INET6):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
 
 def _fileno(port: SerialLike) -> int | None:
@@ -105,6 +174,10 @@ class LinksRobot:
         self._theta: float | None = None
         self._sips = 0
         self._commands = 0
+        #: host receive time (``clock()``) of the latest SIP, for latency measurements
+        self.last_sip_rx_s = math.nan
+        #: what the last stop() achieved ("sent", or why not), for run.yaml
+        self.stop_result = "not attempted"
         self._open = False
         self._closed = False
 
@@ -150,6 +223,10 @@ class LinksRobot:
 
     def _port(self, url: str, baudrate: int) -> SerialLike:
         port = open_link(url, baudrate)
+        fd = _fileno(port)
+        if fd is not None:
+            _no_delay(fd)
+            port = _Port(port, fd)
         self._ports.append(port)
         return port
 
@@ -212,7 +289,7 @@ class LinksRobot:
         else:
             self._n += 1
         self._dropped = dropped
-        self._t_last = sip.t_s
+        self._t_last = self.last_sip_rx_s = sip.t_s
         self._sips += 1
         t = self._n * self.cycle_s
         # the SIP heading is wrapped to [-pi, pi); report it continuous like the firmware's
@@ -257,8 +334,15 @@ class LinksRobot:
         """Zero velocity; never raises (on a dead link the attempt is all there is)."""
         if self._arcos is None or self._closed:
             return
-        with contextlib.suppress(LinkError, OSError, ValueError):
+        if self._arcos.units is None:
+            self.stop_result = "not connected"
+            return
+        try:
             self._arcos.stop()
+        except (LinkError, OSError, ValueError) as exc:
+            self.stop_result = f"failed: {exc}"
+        else:
+            self.stop_result = "sent"
 
     def close(self) -> None:
         """Zero velocity, ENABLE 0 and CLOSE, and close every port; idempotent."""
@@ -281,6 +365,7 @@ class LinksRobot:
             "sips": self._sips,
             "commands": self._commands,
             "command_mode": self.cfg.command_mode,
+            "stop": self.stop_result,
         }
         links: list[tuple[str, Any, str]] = [("robot", self._arcos, self.cfg.url)]
         if self.cfg.imu is not None:
