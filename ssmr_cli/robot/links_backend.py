@@ -69,9 +69,17 @@ class _Port:
     def port(self) -> str | None:
         return self._port.port
 
+    @port.setter
+    def port(self, value: str | None) -> None:
+        self._port.port = value
+
     @property
     def baudrate(self) -> int:
         return self._port.baudrate
+
+    @baudrate.setter
+    def baudrate(self, value: int) -> None:
+        self._port.baudrate = value
 
     @property
     def timeout(self) -> float | None:
