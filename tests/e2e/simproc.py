@@ -51,7 +51,7 @@ class SimProcess:
     def _read_stdout(self) -> None:
         assert self.proc.stdout is not None
         for raw in self.proc.stdout:
-            line = raw.strip()
+            line = raw.rstrip("\r\n")
             self.lines.append(line)
             self._queue.put(line)
         self._queue.put(None)
