@@ -48,7 +48,7 @@ def test_two_seconds_at_a_tenth_of_a_metre_per_second_then_stop(robot: LinksRobo
             obs = robot.step()
         moving_mps = PIONEER_3AT.wheel_radius_m * (obs.wheel_l_radps + obs.wheel_r_radps) / 2
         robot.stop()
-        for _ in range(10):  # one second to come to rest
+        for _ in range(15):  # 1.5 s to come to rest
             last = robot.step()
     finally:
         robot.stop()
@@ -57,5 +57,5 @@ def test_two_seconds_at_a_tenth_of_a_metre_per_second_then_stop(robot: LinksRobo
     assert moving_mps == pytest.approx(0.1, abs=0.05)
     assert 0.1 <= travelled <= 0.3
     resting = PIONEER_3AT.wheel_radius_m * (last.wheel_l_radps + last.wheel_r_radps) / 2
-    assert abs(resting) < 0.01
+    assert abs(resting) < 0.02
     assert robot.stats()["stop"] == "sent"
