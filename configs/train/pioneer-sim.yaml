@@ -17,6 +17,7 @@ epochs: 20
 patience: 4
 max_train_windows: 8000          # a seeded sample of the training windows (CPU time)
 threads: 2
+pad_start: true                  # the robot stands still before each run: pad the first window
 seed: 0
 out:
   checkpoint: runs/models/pioneer-3at.pt

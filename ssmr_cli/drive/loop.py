@@ -66,7 +66,7 @@ def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
         return OracleEstimator(robot)
     from ssmr_cli.estimation.online import load_learned_estimator
 
-    return load_learned_estimator(c.estimator.checkpoint, robot.profile)
+    return load_learned_estimator(c.estimator.checkpoint, robot.profile, cycle_s=robot.cycle_s)
 
 
 def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:

@@ -24,6 +24,7 @@ from ssmr_cli.estimation.features import (
     log_features,
     log_labels,
     moving_mask,
+    rest_row,
 )
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.runs.reader import load_run
@@ -102,6 +103,27 @@ def load_run_rows(
                    columns=TRAINING_COLUMNS)
     return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
                          max_abs_slip, slip_min_speed_mps)
+
+
+def pad_start(rows: RunRows, window: int, rate_hz: float) -> RunRows:
+    """Prepend ``window - 1`` rest rows (:func:`~ssmr_cli.estimation.features.rest_row`)
+    before the run's first row with features, without labels, so windows can end from that
+    row on, as the online estimator's first windows do."""
+    valid = np.isfinite(rows.features).all(axis=1)
+    if not valid.any() or window < 2:
+        return rows
+    first = int(np.argmax(valid))
+    n_pad = window - 1
+    pad = np.repeat(rest_row(rows.features[first])[None, :], n_pad, axis=0)
+    dt = 1.0 / rate_hz
+    t_pad = rows.t_s[first] - dt * np.arange(n_pad, 0, -1)
+    nan = np.full(n_pad, np.nan)
+    return RunRows(
+        rows.name, np.concatenate([t_pad, rows.t_s[first:]]),
+        np.concatenate([pad, rows.features[first:]]),
+        np.concatenate([nan, rows.s_v[first:]]), np.concatenate([nan, rows.sigma_v_mps[first:]]),
+        rows.label_source, {**rows.meta, "padded_rows": n_pad},
+    )
 
 
 def split_run_rows(rows: RunRows, tail_fraction: float) -> tuple[RunRows, RunRows]:

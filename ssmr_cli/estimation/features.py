@@ -154,3 +154,18 @@ def moving_mask(
     )
     return rim >= min_wheel_speed_mps
 
+
+
+def rest_row(first_row: FloatArray) -> FloatArray:
+    """The feature row of the robot standing still before a run starts: the first measured
+    row (attitude, gyro bias, gravity) with zero command and zero change of yaw.
+
+    A run starts at rest, so its history before t = 0 is known: padding the first window with
+    copies of this row lets the estimators answer from the first cycles, in the start-up
+    transient where slip is highest (Sec. VI-A), instead of after a full window. Training pads
+    each run the same way (``pad_start``), so the models have seen such windows."""
+    row = np.array(first_row, dtype=float, copy=True)
+    row[SKID_FEATURES.index("v_cmd_mps")] = 0.0
+    row[SKID_FEATURES.index("w_cmd_radps")] = 0.0
+    row[SKID_FEATURES.index("dyaw_rad")] = 0.0
+    return row

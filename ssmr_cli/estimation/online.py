@@ -27,7 +27,7 @@ from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation.base import Estimate
 from ssmr_cli.estimation.checkpoint import Checkpoint, check_compatible, load_checkpoint
 from ssmr_cli.estimation.dataset import GAP_FACTOR
-from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows
+from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows, rest_row
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.robot.base import Observation
 
@@ -110,6 +110,9 @@ class LearnedEstimator:
         self._prev_yaw: float | None = None
         self._last: Estimate | None = None
         self.resets = 0
+        #: pad the run's first window with rest rows, as the models were trained
+        self.pad_start = bool(ckpt.extra.get("pad_start", False))
+        self._started = False
 
     @classmethod
     def from_checkpoint(cls, path: Path | str, profile: RobotProfile, cycle_s: float,
@@ -149,6 +152,12 @@ class LearnedEstimator:
             self.resets += 1
             self.reset()
             return None
+        if self.pad_start and not self._started:
+            # the run starts at rest: its history before the first row is the rest row
+            rest = rest_row(row)
+            for _ in range(self.ckpt.window - 1):
+                self._engine.push(rest)
+        self._started = True
         out = self._engine.push(row)
         if out is not None:
             self._last = Estimate(s_v=out[0], sigma_v_mps=out[1])

@@ -39,6 +39,7 @@ from ssmr_cli.estimation.dataset import (
     WindowSet,
     build_windows,
     load_run_rows,
+    pad_start,
     split_run_rows,
 )
 from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
@@ -122,6 +123,9 @@ class TrainConfig(StrictModel):
     slip_batch_size: int = Field(SlipArch().batch_size, ge=1)
     skid_batch_size: int = Field(SkidArch().batch_size, ge=1)
     max_train_windows: int | None = Field(None, ge=1)
+    #: pad each run's start with rest rows (the robot stood still before t = 0), so the
+    #: models see, and the online estimator can answer, the first windows of a run
+    pad_start: bool = False
     seed: int = 0
     threads: int = Field(1, ge=1)
 
@@ -247,7 +251,7 @@ def _load(folders: list[Path], cfg: TrainConfig) -> list[RunRows]:
                 f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "
                 "previous row for the command and the change of yaw)"
             )
-        rows.append(r)
+        rows.append(pad_start(r, cfg.window, cfg.rate_hz) if cfg.pad_start else r)
     return rows
 
 
@@ -410,6 +414,7 @@ def train_estimators(
         robot=robot_geometry(cfg.profile), rate_hz=cfg.rate_hz, window=cfg.window,
         period_samples=stride, data_sha256=data_hash,
         extra={
+            "pad_start": cfg.pad_start,
             "train_config": cfg.model_dump(mode="json"),
             "windows": counts,
             "runs": {"train": [r.name for r in train_rows], "val": [r.name for r in val_rows],

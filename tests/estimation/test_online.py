@@ -26,8 +26,18 @@ def observations(log: pd.DataFrame) -> list[tuple[Observation, float, float]]:
     """(obs_k, command of row k-1) as the drive loop hands them to the estimator."""
     out = []
     for k, r in enumerate(log.itertuples(index=False)):
-        imu = ImuSample(r.t_s, r.roll_rad, r.pitch_rad, r.yaw_rad, r.gyro_x_radps,
-                        r.gyro_y_radps, r.gyro_z_radps, r.acc_x_mps2, r.acc_y_mps2, r.acc_z_mps2)
+        imu = ImuSample(
+            r.t_s,
+            r.roll_rad,
+            r.pitch_rad,
+            r.yaw_rad,
+            r.gyro_x_radps,
+            r.gyro_y_radps,
+            r.gyro_z_radps,
+            r.acc_x_mps2,
+            r.acc_y_mps2,
+            r.acc_z_mps2,
+        )
         obs = Observation(r.t_s, r.wheel_l_radps, r.wheel_r_radps, 0.0, 0.0, 0.0, imu=imu)
         prev = log.iloc[k - 1] if k else log.iloc[0] * 0.0
         out.append((obs, float(prev["v_cmd_mps"]), float(prev["w_cmd_radps"])))
@@ -91,15 +101,19 @@ def test_gap_or_missing_imu_resets_the_window(checkpoint: Checkpoint) -> None:
     est2 = LearnedEstimator(checkpoint, PIONEER_3AT, 0.1)
     for o in obs[:60]:
         est2.update(*o)
-    jumped = Observation(late.t_s + 1.0, late.wheel_l_radps, late.wheel_r_radps, 0, 0, 0,
-                         imu=late.imu)
+    jumped = Observation(
+        late.t_s + 1.0, late.wheel_l_radps, late.wheel_r_radps, 0, 0, 0, imu=late.imu
+    )
     assert est2.update(jumped, 0.0, 0.0) is None
     assert est2.describe()["resets"] == 1
 
 
 def test_bad_construction_is_a_model_error(checkpoint: Checkpoint, tmp_path: Path) -> None:
-    with pytest.raises(ModelError, match=r"trained at 10 Hz \(one sample every 0\.1 s\) but "
-                                         r"the robot cycle is 0\.05 s"):
+    with pytest.raises(
+        ModelError,
+        match=r"trained at 10 Hz \(one sample every 0\.1 s\) but "
+        r"the robot cycle is 0\.05 s",
+    ):
         LearnedEstimator(checkpoint, PIONEER_3AT, 0.05)
     with pytest.raises(ModelError, match="trained for another robot"):
         LearnedEstimator(checkpoint, WARTHOG, 0.1)
@@ -109,6 +123,29 @@ def test_bad_construction_is_a_model_error(checkpoint: Checkpoint, tmp_path: Pat
     est = load_learned_estimator(tmp_path / "m.pt", PIONEER_3AT, 0.1)
     assert est.describe()["checkpoint_sha256"] == checkpoint.file_sha256
     assert est.describe()["checkpoint"] == str(tmp_path / "m.pt")
-    with pytest.raises(ModelError, match="no checkpoint given and none shipped for robot "
-                                         "'warthog'"):
+    with pytest.raises(
+        ModelError, match="no checkpoint given and none shipped for robot 'warthog'"
+    ):
         load_learned_estimator(None, WARTHOG)
+
+
+def test_padded_start_equals_the_padded_training_windows(checkpoint: Checkpoint) -> None:
+    """With ``pad_start`` (the robot stood still before the run) the estimator answers from the
+    first feature row, with the numbers the models give on the padded training windows."""
+    from ssmr_cli.estimation.dataset import pad_start
+
+    checkpoint.extra["pad_start"] = True
+    log = synth_log(30)
+    est = LearnedEstimator(checkpoint, PIONEER_3AT, 0.1)
+    got = [est.update(*o) for o in observations(log)]
+    assert got[0] is None and got[1] is not None  # row 0 has no change of yaw yet
+    rows = pad_start(rows_from_log(log, "x", PIONEER_3AT, 10.0, 0.0, 1e9), 50, 10.0)
+    assert rows.meta["padded_rows"] == 49 and len(rows) == 49 + 29
+    assert np.isnan(rows.s_v[:49]).all()
+    np.testing.assert_array_equal(rows.features[:49, :2], 0.0)  # standing still: no command
+    skid_w = build_windows([rows], "sigma_v_mps", 11, 50, 10.0, stride=2)
+    skid_ref = predict(checkpoint.skid, checkpoint.skid_scaler, skid_w.x)
+    first_end = int(skid_w.end_row[0])
+    log_row = first_end - 49 + 1  # padded index -> log row
+    assert got[log_row] is not None
+    assert got[log_row].sigma_v_mps == pytest.approx(skid_ref[0], abs=1e-5)
