@@ -19,13 +19,16 @@ import yaml
 class SimProcess:
     """``ssmr sim CONFIG`` in a child process; ``links[(device, kind)]`` is the printed URL."""
 
-    def __init__(self, config: dict[str, Any], tmp_path: Path, ready_s: float = 20.0) -> None:
+    def __init__(
+        self, config: dict[str, Any], tmp_path: Path, ready_s: float = 20.0, nice: int = 0
+    ) -> None:
         path = tmp_path / "sim.yaml"
         path.write_text(yaml.safe_dump(config), encoding="utf-8")
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "ssmr_cli.cli.main", "sim", str(path)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            preexec_fn=(lambda: os.nice(nice)) if nice else None,
         )  # fmt: skip
         self.links: dict[tuple[str, str], str] = {}
         self.lines: list[str] = []
