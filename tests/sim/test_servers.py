@@ -4,6 +4,7 @@ the lock-step world and watchdog, the host over a real pty, and ``ssmr sim`` its
 from __future__ import annotations
 
 import math
+import socket
 import time
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from ssmr_cli.config.sim import SimConfig
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.links.arcos.client import ArcosClient
 from ssmr_cli.links.arcos.codec import (
+    ARCOS_FRAME,
     SYNC0,
     SYNC1,
     SYNC2,
@@ -25,6 +27,7 @@ from ssmr_cli.links.arcos.codec import (
     SyncReply,
     decode_robot_packet,
 )
+from ssmr_cli.links.arcos.units import P3AT_SH
 from ssmr_cli.links.framing import StreamFramer
 from ssmr_cli.links.transport import open_link
 from ssmr_cli.links.ubx.client import UbloxClient
@@ -54,8 +57,6 @@ ORIGIN = LocalEnu(47.3769, 8.5417, 410.0)
 
 
 def _packets(data: bytes) -> list[object]:
-    from ssmr_cli.links.arcos.codec import ARCOS_FRAME
-
     return [decode_robot_packet(f) for f in StreamFramer(ARCOS_FRAME).feed(data)]
 
 
@@ -338,3 +339,66 @@ def test_ctrl_c_stops_ssmr_sim_cleanly(tmp_path: Path) -> None:
         code, out, err = sim.finish()
     assert code == 0, err
     assert out.startswith("stopped:") and "sessions: 0" in out
+
+
+def test_an_aria_style_client_connects_over_tcp_and_drives_with_vel2() -> None:
+    """ARIA's sequence from the fact sheet, as raw bytes on a socket: junk and CLOSE bursts,
+    SYNC0-1-2, OPEN 1, CONFIG 1, BATTERYINFO, PULSE, ENABLE 1, VEL2 with PULSE keep-alives,
+    then ENABLE 0 and CLOSE."""
+    host = SimHost(SimWorld("asphalt", 0), origin=ORIGIN)
+    url = host.add_tcp("robot", "127.0.0.1", 0)
+    host.start()
+    port = int(url.rsplit(":", 1)[1])
+    framer = StreamFramer(ARCOS_FRAME)
+    got: list[object] = []
+
+    def read_until(pred: object, timeout_s: float = 2.0) -> object:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            for p in got:
+                if pred(p):  # type: ignore[operator]
+                    got.remove(p)
+                    return p
+            sock.settimeout(max(0.01, end - time.monotonic()))
+            try:
+                data = sock.recv(4096)
+            except TimeoutError:
+                continue
+            got.extend(decode_robot_packet(f) for f in framer.feed(data))
+        raise AssertionError(f"nothing matched within {timeout_s} s; got {got[-3:]}")
+
+    try:
+        with socket.create_connection(("127.0.0.1", port)) as sock:
+            sock.sendall(b"WMS2\r" + Command(Cmd.CLOSE).encode() * 5)
+            for i, sync in enumerate((SYNC0, SYNC1, SYNC2)):
+                sock.sendall(sync.encode())
+                reply = read_until(lambda p, i=i: isinstance(p, SyncReply) and p.seq == i)
+            assert isinstance(reply, SyncReply) and reply.subclass == "p3at-sh"
+            sock.sendall(Command(Cmd.OPEN, 1).encode() + Command(Cmd.CONFIG, 1).encode())
+            config = read_until(lambda p: isinstance(p, ConfigPacket), timeout_s=1.0)
+            assert isinstance(config, ConfigPacket) and config.name == "ssmr-sim"
+            sock.sendall(
+                Command(Cmd.BATTERYINFO, 1).encode() + Command(Cmd.PULSE).encode()
+                + Command(Cmd.ENABLE, 1).encode() + Command.vel2(10, 10).encode()
+            )  # fmt: skip
+            sips = []
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 1.5:
+                sip = read_until(lambda p: isinstance(p, Sip))
+                assert isinstance(sip, Sip)
+                sips.append(sip)
+                sock.sendall(Command(Cmd.PULSE).encode())
+            sock.sendall(Command(Cmd.ENABLE, 0).encode() + Command(Cmd.CLOSE).encode())
+            assert 12 <= len(sips) <= 17  # 100 ms SIPs
+            last = sips[-1]
+            assert last.motors_enabled and last.moving
+            assert last.vel_l == pytest.approx(P3AT_SH.vel2_mps(10) * 1000, rel=0.35)
+            assert last.x > 100  # mm: it drove forward
+            assert abs(last.vel_l - last.vel_r) < 20  # straight
+            end = time.monotonic() + 2.0
+            while host.arcos.state == "open" and time.monotonic() < end:
+                time.sleep(0.01)
+    finally:
+        host.stop()
+    assert host.arcos.state == "idle" and host.arcos.stats.sessions == 1
+    assert host.arcos.stats.counts["BATTERYINFO"] == 1 and host.world.watchdog_trips == 0
