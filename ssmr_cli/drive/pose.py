@@ -79,6 +79,7 @@ class FusionPose:
         self._t: float | None = None
         self._t0 = 0.0
         self._theta = start_theta_rad
+        self._w_imu = 0.0
         self._origin: tuple[float, float] | None = None
         self._hist: deque[tuple[float, float, float]] = deque(maxlen=6)
         self._dr = 0.0  # dead-reckoned path length
@@ -87,16 +88,19 @@ class FusionPose:
     def update(self, obs: Observation) -> Pose:
         prof = self.profile
         if obs.imu is None:
-            if self._t is not None and obs.t_s - self._t0 > 1.0:
+            if self._yaw0 is None and self._t is not None and obs.t_s - self._t0 > 1.0:
                 raise ConfigError("robot.pose_source: 'fusion' needs an IMU (robot.imu or sim://)")
-            # before the first IMU sample (the cycle the link opens): hold the last heading
+            # no sample in this cycle: the cycle the link opens, or, on a real serial link, a
+            # sample that arrived after its SIP (it counts in the next cycle). Hold the last
+            # heading and rate; the next sample's absolute yaw puts the heading right again.
             theta = self._theta
-            w_imu = 0.0
+            w_imu = self._w_imu
         else:
             if self._yaw0 is None:
                 self._yaw0 = obs.imu.yaw_rad
             theta = self._theta0 + math.remainder(obs.imu.yaw_rad - self._yaw0, 2 * math.pi)
             w_imu = obs.imu.gyro_z_radps
+        self._w_imu = w_imu
         self._theta = theta
         r = prof.wheel_radius_m
         v_ix = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0

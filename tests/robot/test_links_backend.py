@@ -193,3 +193,28 @@ def test_in_process_byte_path_matches_the_in_process_simulator() -> None:
             assert a.imu.yaw_rad == pytest.approx(b.imu.yaw_rad, abs=1e-5)
             assert a.imu.gyro_z_radps == pytest.approx(b.imu.gyro_z_radps, abs=1e-5)
     assert sum(a.gps_new for a, _ in pairs) == 7  # t = 0.2, 0.4, ..., 1.4 s
+
+
+def test_fusion_pose_rides_through_a_cycle_without_an_imu_sample() -> None:
+    """On a real link an IMU sample can arrive just after its SIP and count in the next
+    cycle, leaving one cycle without a sample: the fusion pose holds heading and rate for it
+    (an IMU that never sent anything is still an error)."""
+    from ssmr_cli.drive.pose import FusionPose
+    from ssmr_cli.robot.base import ImuSample, Observation
+
+    def obs(t: float, yaw: float | None) -> Observation:
+        imu = None if yaw is None else ImuSample(t, 0, 0, yaw, 0, 0, 0.2, 0, 0, 9.81)
+        return Observation(t, 2.0, 2.0, 0.0, 0.0, 0.0, imu=imu)
+
+    pose = FusionPose(PIONEER_3AT)
+    pose.update(obs(0.0, None))
+    for k in range(1, 20):
+        pose.update(obs(0.1 * k, 0.02 * k))
+    gap = pose.update(obs(2.0, None))
+    assert gap.theta_rad == pytest.approx(0.02 * 18) and gap.w_radps == pytest.approx(0.2)
+    after = pose.update(obs(2.1, 0.02 * 21))
+    assert after.theta_rad == pytest.approx(0.02 * 20)  # aligned to the first yaw, 0.02
+    never = FusionPose(PIONEER_3AT)
+    with pytest.raises(ConfigError, match="'fusion' needs an IMU"):
+        for k in range(15):
+            never.update(obs(0.1 * k, None))
