@@ -1,0 +1,70 @@
+"""SMC-SS with the shipped learned estimators on simulated grass (issue 5, "Done means"):
+seeds 0-2 were never used in training (configs/campaign/training-grass.yaml uses 100-115)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from ssmr_cli.analysis.metrics import EstimatorSpec, skid_tally, slip_tally
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive.loop import drive
+
+from ..conftest import TRAJECTORIES
+
+SEEDS = (0, 1, 2)
+
+
+def _run(manoeuvre: str, tmp_path: Path, seed: int, controller: str) -> Path:
+    cfg = load_config(TRAJECTORIES / f"{manoeuvre}.yaml", DriveConfig, {
+        "output_dir": str(tmp_path), "seed": seed, "controller.kind": controller,
+        "controller.estimator.kind": "learned"})  # fmt: skip
+    res = drive(cfg)
+    assert res.ended == "completed", res.message
+    return res.path
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str, int], Path]:
+    tmp = tmp_path_factory.mktemp("learned")
+    return {
+        (m, c, s): _run(m, tmp, s, c)
+        for m in ("straight", "circular", "bow") for c in ("smc", "smc-ss") for s in SEEDS
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])
+def test_learned_smc_ss_beats_smc_for_every_seed(campaign, manoeuvre: str) -> None:  # type: ignore[no-untyped-def]
+    for seed in SEEDS:
+        smc = pd.read_csv(campaign[(manoeuvre, "smc", seed)] / "log.csv")
+        ss = pd.read_csv(campaign[(manoeuvre, "smc-ss", seed)] / "log.csv")
+        assert ss.dis_m.mean() < smc.dis_m.mean(), (manoeuvre, seed)
+        meta = yaml.safe_load((campaign[(manoeuvre, "smc-ss", seed)] / "run.yaml").read_text())
+        assert meta["estimator"]["kind"] == "learned"
+        assert len(meta["estimator"]["checkpoint_sha256"]) == 64
+        # estimates from the third cycle on: cycle 0 has no IMU sample yet, cycle 1 no change
+        # of yaw; the first window is padded with the rest row, not waited for
+        assert ss.s_v_hat.iloc[2:].notna().all()
+
+
+def test_held_out_estimator_errors_within_the_papers(campaign) -> None:  # type: ignore[no-untyped-def]
+    """Pooled over the nine SMC-SS runs: slip MAE <= 7.06 pp and skid MAE <= 12.35 mm/s
+    (the paper's Tables 9-10 on its robot)."""
+    spec = EstimatorSpec()
+    slip = skid = None
+    for (_, c, _), path in campaign.items():
+        if c != "smc-ss":
+            continue
+        log = pd.read_csv(path / "log.csv")
+        a, b = slip_tally(log, spec), skid_tally(log, spec)
+        slip = a if slip is None else slip + a
+        skid = b if skid is None else skid + b
+    assert slip is not None and skid is not None
+    assert slip.n > 3000 and np.isfinite(slip.mae)
+    assert 100.0 * slip.mae <= 7.06
+    assert 1000.0 * skid.mae <= 12.35
