@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ipaddress
-from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -73,7 +72,6 @@ class SimConfig(StrictModel):
     allow_remote: bool = False
     #: print session events on stderr
     verbose: bool = True
-    clock: Literal["realtime"] = "realtime"
 
     @field_validator("terrain")
     @classmethod

@@ -402,3 +402,30 @@ def test_an_aria_style_client_connects_over_tcp_and_drives_with_vel2() -> None:
         host.stop()
     assert host.arcos.state == "idle" and host.arcos.stats.sessions == 1
     assert host.arcos.stats.counts["BATTERYINFO"] == 1 and host.world.watchdog_trips == 0
+
+
+@pytest.mark.parametrize("kind", ["pty", "tcp"])
+def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> None:
+    host = SimHost(SimWorld("grass", 5), origin=ORIGIN)
+    url = host.add_pty("robot") if kind == "pty" else host.add_tcp("robot", "127.0.0.1", 0)
+    host.start()
+    firsts = []
+    try:
+        for _ in range(2):
+            with ArcosClient(open_link(url), owns_port=True) as client:
+                client.connect()
+                sip = client.read_sip(timeout=1.0)
+                assert sip is not None
+                firsts.append((sip.x_m, sip.y_m, sip.theta_rad))
+                client.set_velocity(0.5, 0.3)
+                for _ in range(5):
+                    last = client.read_sip(timeout=1.0)
+                assert last is not None and last.x_m > 0.01
+            end = time.monotonic() + 2.0
+            while host.arcos.state == "open" and time.monotonic() < end:
+                time.sleep(0.01)
+            assert host.arcos.state == "idle" and not host.world.active
+    finally:
+        host.stop()
+    assert host.arcos.stats.sessions == 2
+    assert firsts[0] == firsts[1] == (0.0, 0.0, 0.0)  # each session starts the world at t = 0

@@ -73,6 +73,7 @@ class SimWorld:
         if model not in MODELS:
             raise ValueError(f"unknown model {model!r}; expected one of {sorted(MODELS)}")
         self.terrain, self.seed, self.model, self.profile = terrain, seed, model, profile
+        self._dt = float(MODELS[model].dt_s)
         self.sip_every = sip_every
         self.watchdog_s = watchdog_s
         self.sim: VehicleModel | None = None
@@ -93,13 +94,8 @@ class SimWorld:
 
     @property
     def t_s(self) -> float:
+        """Simulated time of the running session, s."""
         return self.k * self._dt
-
-    @property
-    def _dt(self) -> float:
-        from ssmr_cli.sim import MODELS
-
-        return float(MODELS[self.model].dt_s)
 
     def start_session(self) -> None:
         from ssmr_cli.sim import MODELS
