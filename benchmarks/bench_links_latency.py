@@ -9,6 +9,13 @@ the moment the cycle's VEL + RVEL have been written: the drain of the IMU and GP
 pose filter, the controller, one log row and the write. Prints the median, p99 and maximum in
 milliseconds (target: p99 <= 2 ms), and the server's count of commands that missed the 10 ms
 lock-step window.
+
+Measured (2 cores, AMD EPYC, Python 3.11.7, a machine shared with other jobs; 30 s runs):
+ptys median 0.37 ms, p99 1.15 ms, max 1.2 ms; TCP median 0.97 ms, p99 1.44 ms (client at
+``nice -n -10``). While another process kept both cores busy (load average 1.8-1.9), the
+default priority gave ptys median 0.41 ms but p99 4.7 ms: the tail is the scheduler's time
+slice, and ``nice -n -10 python benchmarks/bench_links_latency.py`` brought p99 back to
+1.19 ms under the same load. Cycles with a GPS epoch cost about 0.6 ms more (UBX parsing).
 """
 
 from __future__ import annotations
