@@ -30,7 +30,8 @@ from ssmr_cli.links.arcos.codec import (
     vel2_unpack,
 )
 from ssmr_cli.links.arcos.units import P3AT_SH, ArcosUnits, make_sip
-from ssmr_cli.links.framing import PacketError, StreamFramer
+from ssmr_cli.links.framing import StreamFramer
+from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.sim.servers.world import SimWorld
 
 
@@ -91,15 +92,9 @@ class ArcosServer:
     def receive(self, data: bytes) -> bytes:
         """Feed bytes from the client; returns the immediate answers (sync echoes, CONFIG,
         the first SIP after OPEN)."""
-        out = bytearray()
-        for frame in self._framer.feed(data):
-            try:
-                command = Command.decode(frame)
-            except PacketError:
-                continue
-            out += self._answer(command)
+        out = answer_frames(self._framer, data, Command.decode, self._answer)
         self.stats.bytes_skipped = self._framer.stats.bytes_skipped
-        return bytes(out)
+        return out
 
     def _count(self, key: str) -> None:
         self.stats.counts[key] = self.stats.counts.get(key, 0) + 1

@@ -354,8 +354,9 @@ class SimHost:
     def _tick(self) -> None:
         out = self.world.step()
         self.stats.ticks += 1
-        imu = self.xsens.samples(out.imu) if out.imu else b""
-        gps = self.ublox.fixes(out.gps) if out.gps else b""
+        served = {ch.device for ch in self._channels}
+        imu = self.xsens.samples(out.imu) if out.imu and "imu" in served else b""
+        gps = self.ublox.fixes(out.gps) if out.gps and "gps" in served else b""
         sip = self.arcos.tick(out.sip_due)
         for ch in self._channels:
             if ch.device == "imu":

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import struct
 
-from ssmr_cli.links.framing import PacketError, StreamFramer
+from ssmr_cli.links.framing import StreamFramer
 from ssmr_cli.links.ubx.codec import (
     CARR_FIXED,
     CARR_FLOAT,
@@ -32,6 +32,7 @@ from ssmr_cli.links.ubx.codec import (
 )
 from ssmr_cli.links.ubx.geodesy import LocalEnu
 from ssmr_cli.robot.base import GpsFix, TruthState
+from ssmr_cli.sim.servers.framed import answer_frames
 
 _CARR = {"fixed": CARR_FIXED, "float": CARR_FLOAT, "none": CARR_NONE}
 #: the simulated receiver's solution period
@@ -53,15 +54,12 @@ class UbloxServer:
         self._framer = StreamFramer(UBX_FRAME)
 
     def receive(self, data: bytes) -> bytes:
-        out = bytearray()
-        for frame in self._framer.feed(data):
-            try:
-                message = UbxFrame.decode(frame)
-            except PacketError:
-                continue
-            if message.cls_id == CFG:
-                out += encode_ack(CFG, message.msg_id, ok=self._configure(message))
-        return bytes(out)
+        return answer_frames(self._framer, data, UbxFrame.decode, self._answer)
+
+    def _answer(self, message: UbxFrame) -> bytes:
+        if message.cls_id != CFG:
+            return b""
+        return encode_ack(CFG, message.msg_id, ok=self._configure(message))
 
     def _configure(self, message: UbxFrame) -> bool:
         p = message.payload

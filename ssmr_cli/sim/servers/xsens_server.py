@@ -38,6 +38,7 @@ from ssmr_cli.links.xbus.codec import (
 )
 from ssmr_cli.robot.base import ImuSample
 from ssmr_cli.sim.sensors import GRAVITY_MPS2
+from ssmr_cli.sim.servers.framed import answer_frames
 
 #: DeviceID of the simulated MTi-3 (product code 0x0330xxxx as the MTi-3 family reports)
 DEVICE_ID = 0x03300001
@@ -122,14 +123,7 @@ class XsensServer:
         return OutputConfiguration(tuple(applied))
 
     def receive(self, data: bytes) -> bytes:
-        out = bytearray()
-        for frame in self._framer.feed(data):
-            try:
-                message = XbusMessage.decode(frame)
-            except PacketError:
-                continue
-            out += self._answer(message)
-        return bytes(out)
+        return answer_frames(self._framer, data, XbusMessage.decode, self._answer)
 
     def _answer(self, message: XbusMessage) -> bytes:
         mid = message.mid
