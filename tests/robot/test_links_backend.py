@@ -218,3 +218,18 @@ def test_fusion_pose_rides_through_a_cycle_without_an_imu_sample() -> None:
     with pytest.raises(ConfigError, match="'fusion' needs an IMU"):
         for k in range(15):
             never.update(obs(0.1 * k, None))
+
+
+@pytest.mark.parametrize(
+    ("url", "match"),
+    [
+        ("simbytes://grass?seed=1&colour=red", r"unknown parameter\(s\) \['colour'\]"),
+        ("simbytes://grass?seed=1&link=lidar", r"link must be one of \('robot', 'imu', 'gps'\)"),
+    ],
+)
+def test_bad_simbytes_urls_name_the_problem(url: str, match: str) -> None:
+    from ssmr_cli.errors import LinkError
+
+    robot = LinksRobot(_cfg(url), PIONEER_3AT)
+    with pytest.raises(LinkError, match=rf"cannot open simbytes://.*{match}"):
+        robot.open()

@@ -429,3 +429,15 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
         host.stop()
     assert host.arcos.stats.sessions == 2
     assert firsts[0] == firsts[1] == (0.0, 0.0, 0.0)  # each session starts the world at t = 0
+
+
+def test_a_taken_port_is_a_link_error_naming_the_address() -> None:
+    from ssmr_cli.errors import LinkError
+    from ssmr_cli.sim.servers.run import build_host
+
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        port = taken.getsockname()[1]
+        cfg = validate(SimConfig, {"robot": {"tcp": f"127.0.0.1:{port}"}, "imu": None,
+                                   "gps": None}, "s")  # fmt: skip
+        with pytest.raises(LinkError, match=rf"robot\.tcp: cannot listen on 127\.0\.0\.1:{port}"):
+            build_host(cfg)
