@@ -9,7 +9,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from ssmr_cli.errors import DataError
+from ssmr_cli.runs.writer import fresh_folder
 
 #: Parent of the default result folders (the repository's output-only ``runs/``).
 RESULTS_ROOT = Path("runs")
@@ -20,20 +20,6 @@ def default_output(command: str, config: Path) -> Path:
     command's name: ``evaluate-paper.yaml`` -> ``runs/evaluate-paper``)."""
     stem = config.stem
     return RESULTS_ROOT / (stem if stem.startswith(command) else f"{command}-{stem}")
-
-
-def fresh_folder(requested: Path, attempts: int = 1000) -> Path:
-    """Create ``requested``, or if it exists the first free ``requested-2``, ``-3``...; the
-    folder is created atomically, so two commands started together cannot share one."""
-    requested.parent.mkdir(parents=True, exist_ok=True)
-    for i in range(1, attempts + 1):
-        candidate = requested if i == 1 else requested.with_name(f"{requested.name}-{i}")
-        try:
-            candidate.mkdir()
-        except FileExistsError:
-            continue
-        return candidate
-    raise DataError(f"{requested}: no free folder name after {attempts} tries")
 
 
 def write_csvs(folder: Path, frames: Mapping[str, pd.DataFrame]) -> list[Path]:

@@ -12,7 +12,7 @@ from typing import Any, TextIO
 
 import yaml
 
-from ssmr_cli.errors import ConfigError
+from ssmr_cli.errors import ConfigError, DataError
 from ssmr_cli.runs.schema import LOG_FILE, META_FILE
 
 
@@ -20,21 +20,27 @@ def now_iso() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def create_run_dir(root: Path, base: str) -> Path:
-    """Make ``root/base`` (or ``base-2``, ``base-3``, ... if taken); never reuses a folder."""
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"output_dir: cannot create {root}: {exc}") from None
-    for i in range(1, 10000):
-        name = base if i == 1 else f"{base}-{i}"
-        path = root / name
+def fresh_folder(requested: Path, attempts: int = 10000) -> Path:
+    """Create ``requested``, or if it exists the first free ``requested-2``, ``-3``...; each
+    folder is created atomically (mkdir), so two commands started together cannot share one,
+    and an existing folder is never reused."""
+    requested.parent.mkdir(parents=True, exist_ok=True)
+    for i in range(1, attempts + 1):
+        candidate = requested if i == 1 else requested.with_name(f"{requested.name}-{i}")
         try:
-            path.mkdir()
+            candidate.mkdir()
         except FileExistsError:
             continue
-        return path
-    raise ConfigError(f"output_dir: {root}: no free run name for {base!r}")
+        return candidate
+    raise DataError(f"{requested}: no free folder name after {attempts} tries")
+
+
+def create_run_dir(root: Path, base: str) -> Path:
+    """A fresh run folder ``root/base`` (or ``base-2``, ...)."""
+    try:
+        return fresh_folder(root / base)
+    except OSError as exc:
+        raise ConfigError(f"output_dir: cannot create {root / base}: {exc}") from None
 
 
 def _fmt(v: Any) -> str:
