@@ -140,6 +140,9 @@ class RobotConfig(StrictModel):
     baudrate: int = Field(9600, gt=0)
     profile: str = "pioneer-3at"
     pose_source: Literal["truth", "fusion", "odometry"] = "truth"
+    #: standstill before the run starts, s: the fusion pose averages its GPS fixes for the
+    #: run's origin (not logged; the run's t = 0 is the end of it)
+    settle_s: float = Field(2.0, ge=0.0, le=60.0)
     #: over links: VEL + RVEL (1 mm/s, 1 deg/s resolution) or VEL2 (wheels, 20 mm/s)
     command_mode: Literal["vel", "vel2"] = "vel"
     imu: LinkConfig | None = None

@@ -120,6 +120,13 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     r, tw = profile.wheel_radius_m, profile.track_m
     try:
         obs = robot.open()
+        if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
+            robot.command(0.0, 0.0)
+            t_settle = obs.t_s + cfg.robot.settle_s
+            while obs.t_s < t_settle - 1e-9:
+                pose_src.settle(obs)
+                obs = robot.step()
+            pose_src.settle(obs)
         t0 = obs.t_s
         for k in range(n_cycles):
             t = obs.t_s - t0

@@ -9,9 +9,11 @@ from. The name of the source goes into run.yaml.
   offset does not matter), yaw rate = IMU gyro z; between fixes the position is dead-reckoned
   with the wheels' no-slip speed v_Ix along the IMU heading; each 5 Hz GPS fix (antenna on the
   front axle: the lever arm L is removed along the current heading) pulls the position with a
-  gain ``k_gps`` (1 = reset to the fix). Speed v = GPS-corrected dead-reckoning speed: v_Ix
-  scaled by the ratio of GPS-measured to dead-reckoned displacement over the last second,
-  which captures longitudinal slip.
+  gain ``k_gps`` (1 = reset to the fix). The run's frame origin is the mean of the fixes taken
+  while the robot stands still for ``robot.settle_s`` before the run (default 2 s: 10 fixes, so
+  the origin's noise is a third of one fix's), or the first fix if there is no standstill.
+  Speed v = GPS-corrected dead-reckoning speed: v_Ix scaled by the ratio of GPS-measured to
+  dead-reckoned displacement over the last second, which captures longitudinal slip.
 """
 
 from __future__ import annotations
@@ -42,9 +44,16 @@ class PoseSource(Protocol):
 
     def update(self, obs: Observation) -> Pose: ...
 
+    def settle(self, obs: Observation) -> None:
+        """Take an observation from the standstill before the run (robot.settle_s)."""
+        ...
+
 
 class TruthPose:
     name = "truth"
+
+    def settle(self, obs: Observation) -> None:
+        """Nothing to calibrate."""
 
     def update(self, obs: Observation) -> Pose:
         tr = obs.truth
@@ -58,6 +67,9 @@ class OdometryPose:
 
     def __init__(self, profile: RobotProfile) -> None:
         self.profile = profile
+
+    def settle(self, obs: Observation) -> None:
+        """Nothing to calibrate: odometry starts where the robot stands."""
 
     def update(self, obs: Observation) -> Pose:
         r, c = self.profile.wheel_radius_m, self.profile.c_m
@@ -84,6 +96,28 @@ class FusionPose:
         self._hist: deque[tuple[float, float, float]] = deque(maxlen=6)
         self._dr = 0.0  # dead-reckoned path length
         self._scale = 1.0
+        self._settle: list[tuple[float, float]] = []
+
+    def settle(self, obs: Observation) -> None:
+        """Feed an observation taken while the robot stands still before the run: the run's
+        frame origin becomes the mean of these GPS fixes (one fix's noise would otherwise
+        stay in every position of the run as a constant offset), and the heading reference the
+        newest IMU yaw."""
+        if obs.imu is not None:
+            self._yaw0 = obs.imu.yaw_rad
+        if obs.gps_new and obs.gps is not None:
+            th = self._theta0
+            self._settle.append(
+                (
+                    obs.gps.east_m - self.profile.gps_lever_m * math.cos(th),
+                    obs.gps.north_m - self.profile.gps_lever_m * math.sin(th),
+                )
+            )
+            n = len(self._settle)
+            self._origin = (
+                sum(p[0] for p in self._settle) / n,
+                sum(p[1] for p in self._settle) / n,
+            )
 
     def update(self, obs: Observation) -> Pose:
         prof = self.profile

@@ -162,3 +162,17 @@ def test_interrupted_run_stops_robot_and_keeps_log(
     assert len(log) == 50 and log.t_s.is_monotonic_increasing
     meta = yaml.safe_load((res.path / "run.yaml").read_text())
     assert meta["ended"] == ended and meta["rows"] == 50 and meta["exit_code"] == code
+
+
+def test_fusion_pose_settles_its_origin_before_the_run(tmp_path: Path) -> None:
+    """GPS+IMU+odometry fusion on asphalt: the origin is the mean of the standstill's fixes, so
+    the fused pose stays within ~1.5 cm of the truth; the log starts at t = 0 after it."""
+    errs = {}
+    for settle in (0.0, 2.0):
+        cfg = _cfg("circular", tmp_path, **{"robot.url": "sim://asphalt?seed=0",
+                   "robot.pose_source": "fusion", "robot.settle_s": settle})  # fmt: skip
+        log = _log(loop.drive(cfg))
+        assert log.t_s.iloc[0] == 0.0 and len(log) == 451
+        assert log.x_true_m.iloc[0] == pytest.approx(0.0, abs=1e-9)
+        errs[settle] = float(np.hypot(log.x_m - log.x_true_m, log.y_m - log.y_true_m).mean())
+    assert errs[2.0] < 0.02 < errs[0.0]

@@ -58,7 +58,7 @@ def _in_process(
             m.setattr(loop, "open_robot", open_rounded)
         cfg = DriveConfig.model_validate(
             {"manoeuvre": manoeuvre, "name": name, "output_dir": str(tmp_path / "runs"),
-             "robot": {"url": f"sim://grass?seed={SEED}", "pose_source": pose}}
+             "robot": {"url": f"sim://grass?seed={SEED}", "pose_source": pose, "settle_s": 0.0}}
         )  # fmt: skip
         result = drive(cfg)
     assert result.ended == "completed"
@@ -93,7 +93,7 @@ def test_drive_over_three_links_matches_the_in_process_simulator(
     with SimProcess(_sim_config(kind), tmp_path) as sim:
         cfg = DriveConfig.model_validate(
             {"manoeuvre": CIRCLE, "name": f"links-{kind}", "output_dir": str(tmp_path / "runs"),
-             "robot": {"url": sim.url("robot", kind), "pose_source": "fusion",
+             "robot": {"url": sim.url("robot", kind), "pose_source": "fusion", "settle_s": 0.0,
                        "imu": {"url": sim.url("imu", kind)},
                        "gps": {"url": sim.url("gps", kind)}}}
         )  # fmt: skip
@@ -138,7 +138,7 @@ def test_killing_the_server_mid_run_ends_the_run_link_lost(kind: str, tmp_path: 
         runs = tmp_path / "runs"
         config = {
             "manoeuvre": CIRCLE, "name": "lost", "output_dir": str(runs),
-            "robot": {"url": sim.url("robot", kind), "pose_source": "fusion",
+            "robot": {"url": sim.url("robot", kind), "pose_source": "fusion", "settle_s": 0.0,
                       "imu": {"url": sim.url("imu", kind)}, "gps": {"url": sim.url("gps", kind)}},
         }  # fmt: skip
         path = tmp_path / "drive.yaml"
