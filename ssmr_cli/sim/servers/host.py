@@ -24,6 +24,7 @@ import select
 import socket
 import threading
 import tty
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -39,8 +40,8 @@ OUT_LIMIT_BYTES = 65536
 DEVICES = ("robot", "imu", "gps")
 
 
-class _Channel:
-    """One connected byte stream to a client."""
+class _Channel(ABC):
+    """One connected byte stream to a client (a pty, a TCP connection)."""
 
     kind = "channel"
 
@@ -51,15 +52,17 @@ class _Channel:
         self.dropped_bytes = 0
         self.closed = False
 
+    @abstractmethod
     def fileno(self) -> int:
-        raise NotImplementedError
+        """The descriptor to select on."""
 
+    @abstractmethod
     def recv(self) -> bytes | None:
         """Bytes from the client; None when nothing is there; b"" when it went away."""
-        raise NotImplementedError
 
+    @abstractmethod
     def _write(self, data: bytes) -> int:
-        raise NotImplementedError
+        """Write what the OS takes now; returns the count."""
 
     def send(self, data: bytes) -> None:
         if self.closed or not data:
