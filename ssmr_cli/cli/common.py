@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import TypeVar
 
 import typer
 
 from ssmr_cli.errors import SsmrError
-
-T = TypeVar("T")
 
 
 @contextmanager
@@ -22,8 +19,3 @@ def cli_errors() -> Iterator[None]:
     except SsmrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise typer.Exit(code=exc.exit_code) from None
-
-
-def run_cli(fn: Callable[[], T]) -> T:
-    with cli_errors():
-        return fn()

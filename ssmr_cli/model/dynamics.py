@@ -43,11 +43,6 @@ class DynamicParams:
 
 NOMINAL = DynamicParams()
 
-#: The model's acceleration limits in its reference implementation (m/s^2, rad/s^2).
-ACCEL_LIMIT_MPS2 = 0.3
-ANG_ACCEL_LIMIT_RADPS2 = 1.745
-
-
 def mu_dot(
     v_mps: float, w_radps: float, v_r: float, w_r: float, p: DynamicParams
 ) -> tuple[float, float]:
@@ -55,10 +50,3 @@ def mu_dot(
     dv = (p.c3 / p.c1) * w_radps * w_radps - (p.c4 / p.c1) * v_mps + v_r / p.c1
     dw = -(p.c5 / p.c2) * v_mps * w_radps - (p.c6 / p.c2) * w_radps + w_r / p.c2
     return dv, dw
-
-
-def drift_terms(v_mps: float, w_radps: float, p: DynamicParams) -> tuple[float, float]:
-    """The drift f = (f_v, f_w) of Eq. 30, i.e. mu_dot with zero command."""
-    return (p.c3 / p.c1) * w_radps * w_radps - (p.c4 / p.c1) * v_mps, (
-        -(p.c5 / p.c2) * v_mps * w_radps - (p.c6 / p.c2) * w_radps
-    )

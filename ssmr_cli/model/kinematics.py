@@ -81,14 +81,6 @@ def body_velocity_with_slip(
     return v_ix_mps * (1.0 - s_v), w_i_radps + sigma_v_mps / x0_m
 
 
-def pose_rate(
-    theta_rad: float, v_x_mps: float, w_radps: float, x0_m: float
-) -> tuple[float, float, float]:
-    """World-frame rate of the pose, Eq. 18: q_dot = R(q) mu."""
-    c, s = math.cos(theta_rad), math.sin(theta_rad)
-    return v_x_mps * c + x0_m * w_radps * s, v_x_mps * s - x0_m * w_radps * c, w_radps
-
-
 def wrap_angle(a: float) -> float:
     """Wrap an angle to (-pi, pi]."""
     w = math.remainder(a, 2.0 * math.pi)

@@ -39,18 +39,6 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "x_true_m", "y_true_m", "theta_true_rad", "vx_true_mps", "vy_true_mps", "w_true_radps",
 )
 
-#: Columns that may be empty (written as an empty field) in a row.
-OPTIONAL_COLUMNS: frozenset[str] = frozenset(
-    {"s_v_hat", "sigma_v_hat_mps", "s_v", "sigma_v_mps", *TRUTH_COLUMNS}
-)
-
-#: Columns the estimators need from a log (inputs and labels), see ssmr_cli.estimation.
-ESTIMATOR_INPUT_COLUMNS: tuple[str, ...] = (
-    "v_cmd_mps", "w_cmd_radps", "roll_rad", "pitch_rad",
-    "gyro_x_radps", "gyro_y_radps", "gyro_z_radps",
-    "acc_x_mps2", "acc_y_mps2", "acc_z_mps2", "yaw_rad",
-)
-
 #: Columns evaluate needs to compute tracking metrics.
 TRACKING_COLUMNS: tuple[str, ...] = ("t_s", "e_x_m", "e_y_m", "e_theta_rad", "dis_m")
 

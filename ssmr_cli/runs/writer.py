@@ -13,7 +13,7 @@ from typing import Any, TextIO
 import yaml
 
 from ssmr_cli.errors import ConfigError, DataError
-from ssmr_cli.runs.schema import LOG_FILE, META_FILE
+from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE
 
 
 def now_iso() -> str:
@@ -86,6 +86,8 @@ class RunWriter:
         os.replace(tmp, self.path / META_FILE)
 
     def close(self, ended: str, exit_code: int, message: str = "", **extra: Any) -> None:
+        if ended not in END_STATES:
+            raise ValueError(f"unknown end state {ended!r}; expected one of {END_STATES}")
         if self._fh is not None:
             self._fh.flush()
             os.fsync(self._fh.fileno())

@@ -14,7 +14,7 @@ from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.drive import loop
 from ssmr_cli.robot.sim_backend import SimRobot
-from ssmr_cli.runs.schema import BASE_COLUMNS, TRUTH_COLUMNS
+from ssmr_cli.runs.schema import BASE_COLUMNS, META_KEYS, TRUTH_COLUMNS
 
 from ..conftest import TRAJECTORIES
 
@@ -91,7 +91,7 @@ def test_log_schema_and_run_yaml(tmp_path: Path) -> None:
     assert meta["estimator"]["kind"] == "oracle"
     assert meta["pose_source"] == "truth" and meta["rows"] == 451
     assert meta["config"]["manoeuvre"]["duration_s"] == 45
-    assert {"package_version", "start_time", "end_time", "robot_url"} <= set(meta)
+    assert set(META_KEYS) <= set(meta)
 
 
 def test_same_seed_same_log(tmp_path: Path) -> None:
