@@ -7,9 +7,11 @@ from. The name of the source goes into run.yaml.
 * ``fusion``: RTK-GPS + IMU + wheel odometry, a complementary filter:
   heading = IMU yaw (aligned to the initial heading at the first sample, so a magnetic or ENU
   offset does not matter), yaw rate = IMU gyro z; between fixes the position is dead-reckoned
-  with the wheels' no-slip speed v_Ix along the IMU heading; each 5 Hz GPS fix (antenna on the
-  front axle: the lever arm L is removed along the current heading) pulls the position with a
-  gain ``k_gps`` (1 = reset to the fix). The run's frame origin is the mean of the fixes taken
+  with the wheels' no-slip speed v_Ix along the IMU heading; each 5 Hz GPS fix (the lever arm
+  from the tracked point to the antenna is removed along the current heading) is compared with
+  the filter's position at the fix's measurement time (RTK fixes arrive ~100 ms late) and pulls
+  the present position by that difference with a gain ``k_gps`` (1 = reset to the fix).
+  The run's frame origin is the mean of the fixes taken
   while the robot stands still for ``robot.settle_s`` before the run (default 2 s: 10 fixes, so
   the origin's noise is a third of one fix's), or the first fix if there is no standstill.
   Speed v = GPS-corrected dead-reckoning speed: v_Ix scaled by the ratio of GPS-measured to
@@ -97,6 +99,8 @@ class FusionPose:
         self._dr = 0.0  # dead-reckoned path length
         self._scale = 1.0
         self._settle: list[tuple[float, float]] = []
+        #: recent (t, x, y) of the filter, to apply a late fix where the robot was then
+        self._past: deque[tuple[float, float, float]] = deque(maxlen=20)
 
     def settle(self, obs: Observation) -> None:
         """Feed an observation taken while the robot stands still before the run: the run's
@@ -154,8 +158,15 @@ class FusionPose:
                 self._origin = (gx - self._x, gy - self._y)
             gx -= self._origin[0]
             gy -= self._origin[1]
-            self._x += self.k_gps * (gx - self._x)
-            self._y += self.k_gps * (gy - self._y)
+            # the fix was measured at gps.t_s (RTK latency ~100 ms): compare it with where the
+            # filter had the robot then, and shift the present estimate by the difference
+            px, py = self._x, self._y
+            for t_p, x_p, y_p in reversed(self._past):
+                if t_p <= obs.gps.t_s + 1e-9:
+                    px, py = x_p, y_p
+                    break
+            self._x += self.k_gps * (gx - px)
+            self._y += self.k_gps * (gy - py)
             self._hist.append((gx, gy, self._dr))
             if len(self._hist) == self._hist.maxlen:
                 x0, y0, d0 = self._hist[0]
@@ -163,6 +174,7 @@ class FusionPose:
                 dead = self._dr - d0
                 if dead > 0.05:
                     self._scale = min(max(moved / dead, 0.0), 1.2)
+        self._past.append((obs.t_s, self._x, self._y))
         return Pose(self._x, self._y, theta, v, w_imu)
 
 

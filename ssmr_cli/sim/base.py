@@ -1,5 +1,6 @@
 """What every simulated vehicle model shares: the command latch, stepping in ``dt_s`` ticks,
-the IMU/GPS sample queues at their rates, firmware odometry, and the noise source.
+the IMU/GPS sample queues at their rates (GPS with its latency), firmware odometry, and the
+noise source.
 
 A model subclasses :class:`SimModelBase`, calls ``_init_sensors`` in its constructor, and in its
 ``_step`` integrates one tick, then calls ``_dead_reckon`` and ``_tick_sensors``.
@@ -40,6 +41,9 @@ class SimModelBase(ABC):
         self.odom = [0.0, 0.0, 0.0]
         self._imu_out: list[ImuSample] = []
         self._gps_out: list[GpsFix] = []
+        #: fixes measured but not yet delivered (latency), oldest first
+        self._gps_pending: list[GpsFix] = []
+        self._gps_latency = nz.gps_latency_s
 
     # --- commands ------------------------------------------------------------------------
     def command(self, v_mps: float, w_radps: float) -> None:
@@ -80,7 +84,12 @@ class SimModelBase(ABC):
         if self._k % self._imu_every == 0:
             self._imu_out.append(self.imu.sample(self.t_s, roll, pitch, theta, rates, spec))
         if self._k % self._gps_every == 0:
-            self._gps_out.append(self.gps.fix(self.t_s, x, y, theta))
+            self._gps_pending.append(self.gps.fix(self.t_s, x, y, theta))
+        # deliver fixes whose latency has passed (GpsFix.t_s stays the measurement time)
+        while self._gps_pending and (
+            self._gps_pending[0].t_s + self._gps_latency <= self.t_s + 1e-9
+        ):
+            self._gps_out.append(self._gps_pending.pop(0))
 
     # --- sensors -----------------------------------------------------------------------------
     def drain_imu(self) -> list[ImuSample]:

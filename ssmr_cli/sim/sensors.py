@@ -26,6 +26,8 @@ class SensorNoise:
     encoder_radps: float = 0.02
     imu_rate_hz: float = 100.0
     gps_rate_hz: float = 5.0
+    #: a fix reaches the host this long after its measurement (C94-M8P RTK: ~100 ms)
+    gps_latency_s: float = 0.1
 
 
 class NoiseSource:

@@ -143,7 +143,9 @@ def test_sensors_rates_and_gravity_at_rest() -> None:
     sim = PhysicsSim(PRESETS["asphalt"], 0, slope_rad=0.0)
     sim.advance(1.0)
     imu, gps = sim.drain_imu(), sim.drain_gps()
-    assert len(imu) == 100 and len(gps) == 5  # 100 Hz IMU, 5 Hz GPS
+    # 100 Hz IMU; 5 Hz GPS, the fix measured at 1.0 s still in its ~100 ms latency
+    assert len(imu) == 100 and len(gps) == 4
+    assert [f.t_s for f in gps] == pytest.approx([0.2, 0.4, 0.6, 0.8])
     np.testing.assert_allclose(np.mean([s.acc_z_mps2 for s in imu]), GRAVITY_MPS2, atol=0.02)
     np.testing.assert_allclose(np.mean([s.acc_x_mps2 for s in imu]), 0.0, atol=0.02)
     assert sim.drain_imu() == []

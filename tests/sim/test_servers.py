@@ -256,7 +256,8 @@ def test_nav_messages_put_the_fix_at_its_local_position() -> None:
     fixes = [f for _ in range(200) for f in world.step().gps]
     gps = UbloxServer(ORIGIN)
     frames = StreamFramer(UBX_FRAME).feed(gps.fixes(fixes))
-    assert len(frames) == 2 * len(fixes) == 20
+    # 10 fixes measured in 2 s; the last is still in its ~100 ms latency
+    assert len(frames) == 2 * len(fixes) == 18
     for (fix, truth), pvt_f, hp_f in zip(fixes, frames[::2], frames[1::2], strict=True):
         pvt, hp = parse_ubx(pvt_f), parse_ubx(hp_f)
         assert pvt.iTOW == hp.iTOW and pvt.carrSoln == 2 and pvt.fixType == 3
