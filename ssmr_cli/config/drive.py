@@ -93,6 +93,7 @@ class CompensationConfig(StrictModel):
     s_v_min: float = Field(-0.5, ge=-1.0, le=0.0)
     s_v_max: float = Field(0.8, ge=0.0, lt=1.0)
     sigma_max_mps: float = Field(0.2, gt=0, le=1.0)
+    slip_min_speed_mps: float = Field(0.05, ge=0, le=0.5)
 
     @field_validator("x0_m")
     @classmethod
@@ -107,6 +108,7 @@ class CompensationConfig(StrictModel):
             self.s_v_min,
             self.s_v_max,
             self.sigma_max_mps,
+            self.slip_min_speed_mps,
         )
 
 

@@ -5,7 +5,9 @@ the sign of Eq. 14 fixed as in ssmr_cli.model.kinematics). To obtain omega = ome
 must be commanded omega_I = omega_r - sigma_v / x0. Eq. 54 as printed (+) would double the
 disturbance instead of cancelling it. Eq. 53 inverts Eq. 12 as printed.
 
-Guards: s_v is clamped to [s_min, s_max] with s_max < 1 (so 1 / (1 - s_v) stays finite), and a
+Guards: s_v is clamped to [s_min, s_max] with s_max < 1 (so 1 / (1 - s_v) stays finite); below
+a commanded speed of ``slip_min_speed_mps`` the slip is not compensated (the slip ratio is
+undefined as the speed goes to zero, as when the bow's reference turns on the spot); a
 non-finite estimate means no compensation for that step (reported as ``skipped``).
 """
 
@@ -21,6 +23,9 @@ class CompensationSettings:
     s_v_min: float = -0.5
     s_v_max: float = 0.8
     sigma_max_mps: float = 0.2
+    #: below this commanded speed the slip ratio is not compensated: Eq. 10 is undefined as
+    #: v_Ix -> 0 (turning on the spot) and the estimators have no labels there
+    slip_min_speed_mps: float = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,7 +43,8 @@ def compensate(
         return Compensated(v_r_mps, w_r_radps, True)
     s = min(max(s_v, cfg.s_v_min), cfg.s_v_max)
     sig = min(max(sigma_v_mps, -cfg.sigma_max_mps), cfg.sigma_max_mps)
-    return Compensated(v_r_mps / (1.0 - s), w_r_radps - sig / cfg.x0_m, False)
+    v_c = v_r_mps / (1.0 - s) if abs(v_r_mps) >= cfg.slip_min_speed_mps else v_r_mps
+    return Compensated(v_c, w_r_radps - sig / cfg.x0_m, False)
 
 
 def clip(x: float, limit: float) -> float:

@@ -3,8 +3,12 @@
 Derivation decisions (the paper's equations are not fully consistent; each choice is tested
 in tests/control/test_smc.py):
 
-* Error dynamics (Eq. 26) and h1, h2 (Eqs. 33-34) are re-derived from Eqs. 18, 24 and 30 with
-  the controller's nominal ICR x0_hat (default 0, Sec. IV-C). The coefficient of w_r in
+* Error dynamics (Eq. 26) and h1, h2 (Eqs. 33-34) are re-derived from Eqs. 18, 24 and 30. Eq. 26
+  has two kinds of x0: the reference's (the w_d x0 terms, from the virtual robot that generates
+  q_d: ``x0_ref_m``) and the robot's ((x0 - eps1) w). For the robot's the controller keeps its
+  nominal x0_hat (default 0, Sec. IV-C) in the equivalent control, and uses the measured
+  lateral velocity, when there is one, in the error derivative (Eq. 25), which is Eq. 26 with
+  the robot's actual x0. The coefficient of w_r in
   ds1/dt is eps2/c2 (Eq. 31); Eq. 46's 1/c1 is a typo.
 * Equivalent control (Eqs. 37-38). h2 is affine in d = x0_hat - eps1:
   h2 = A + d (f_w + lambda2 w), so w_hat = -c2 h2 / d = -c2 (f_w + lambda2 w) - c2 A / d, singular
@@ -61,6 +65,8 @@ class SmcGains:
     x0_min_m: float = -0.15
     x0_max_m: float = 0.15
     x0_hat_m: float = 0.0
+    #: x0 of the ideal virtual robot that generates the reference (Eq. 18), m
+    x0_ref_m: float = 0.0
     #: regularisation width of the equivalent control near x0_hat - eps1 = 0, m
     delta_m: float = 0.05
     #: relative uncertainty band of c1..c6 used for the switching-gain bounds
@@ -110,9 +116,15 @@ def smc_step(
     gains: SmcGains,
     params: DynamicParams = NOMINAL,
     vy_mps: float | None = None,
+    x0_ref_m: float | None = None,
+    x0_robot_m: float | None = None,
 ) -> SmcOutput:
     """One SMC step: pose (x, y, theta) and measured body velocity (v, w) of the robot, the
-    reference point and its derivatives -> commanded (v_r, w_r). Pure; SI units."""
+    reference point and its derivatives -> commanded (v_r, w_r). Pure; SI units.
+
+    ``vy_mps``: the measured lateral velocity of the regulated point (None: -x0_hat w);
+    ``x0_ref_m`` / ``x0_robot_m`` override the gains' x0 of the reference's virtual robot and of
+    the robot's regulated point (see ssmr_cli.control.tracking)."""
     g = gains
     p = params
     cth, sth = math.cos(theta_rad), math.sin(theta_rad)
@@ -122,11 +134,13 @@ def smc_step(
     e1 = cth * ex + sth * ey
     e2 = -sth * ex + cth * ey
     c3, s3 = math.cos(e3), math.sin(e3)
-    x0 = g.x0_hat_m
-    d = x0 - e1
+    # the virtual robot's x0: the reference-side terms of Eq. 26
+    x0 = g.x0_ref_m if x0_ref_m is None else x0_ref_m
+    x0_rob = g.x0_robot_m if x0_robot_m is None else x0_robot_m
+    d = g.x0_hat_m - e1
     # Eq. 26; with a measured lateral velocity, Eq. 25 with it (= Eq. 26 with the robot's
     # actual x0 = -v_y / w in place of the nominal x0_hat).
-    vy = -x0 * w_radps if vy_mps is None else vy_mps
+    vy = -g.x0_hat_m * w_radps if vy_mps is None else vy_mps
     de1 = w_radps * e2 + v_d * c3 + w_d * x0 * s3 - v_mps
     de2 = -e1 * w_radps - vy + v_d * s3 - w_d * x0 * c3
     # Eq. 27
@@ -139,13 +153,7 @@ def smc_step(
     # Eq. 33 (h1) and Eq. 34 split as h2 = a2 + d (f_w + lambda2 w)
     common1 = v_d * (-dw_err * s3 + g.lambda1 * c3) + dv_d * c3 + dw_d * x0 * s3
     common1 += w_d * (x0 * dw_err * c3 + g.lambda1 * x0 * s3)
-    h1 = (
-        f_w * e2
-        + w_radps * (-w_radps * e1 + v_d * s3 - w_d * x0 * c3 + w_radps * x0 + g.lambda1 * e2)
-        - g.lambda1 * v_mps
-        - f_v
-        + common1
-    )
+    h1 = f_w * e2 + w_radps * (de2 + g.lambda1 * e2) - g.lambda1 * v_mps - f_v + common1
     a2 = (
         -w_radps * de1
         + dv_d * s3
@@ -175,7 +183,7 @@ def smc_step(
     c2_bar = p.c2 * (1 + b)
     # Eq. 43; the direction of the correction follows the sign of the authority of w on s2:
     # -d/c2 directly and v_d cos(eps3) through the heading (reversing flips it).
-    auth = v_d * c3 - (g.x0_robot_m - e1) * g.authority_per_s
+    auth = v_d * c3 - (x0_rob - e1) * g.authority_per_s
     direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
     w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
     w_r = _clip(w_hat + w_bar, g.w_max_radps)

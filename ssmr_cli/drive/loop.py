@@ -19,7 +19,7 @@ import numpy as np
 from ssmr_cli import __version__
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control.compensation import clip, compensate
-from ssmr_cli.control.smc import smc_step
+from ssmr_cli.control.tracking import track_step
 from ssmr_cli.drive.pose import make_pose_source
 from ssmr_cli.errors import LinkLostError, SsmrError
 from ssmr_cli.estimation.base import SlipSkidEstimator
@@ -82,7 +82,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     # The robot starts at the origin with heading 0; e = q_d - q (Eq. 23) gives the start of the
     # desired trajectory (Eq. 60).
     traj = DesiredTrajectory(
-        cfg.manoeuvre.build(), cfg.manoeuvre.duration_s, (ie.e_x_m, ie.e_y_m, ie.e_theta_rad)
+        cfg.manoeuvre.build(),
+        cfg.manoeuvre.duration_s,
+        (ie.e_x_m, ie.e_y_m, ie.e_theta_rad),
+        x0_m=profile.x0_m,  # the ideal virtual robot is this robot (ssmr_cli.control.tracking)
     )
     robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
     simulated = hasattr(robot, "actual_slip")
@@ -134,10 +137,9 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
                 break
             pose = pose_src.update(obs)
             ref = traj.at(t)
-            out = smc_step(
-                pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps,
-                ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
-                ref.dv_mps2, ref.dw_radps2, gains, NOMINAL, pose.vy_mps,
+            out = track_step(
+                pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps, pose.vy_mps,
+                ref, gains, NOMINAL, profile.x0_m,
             )  # fmt: skip
             s_hat = sig_hat = math.nan
             skipped: bool | None = None

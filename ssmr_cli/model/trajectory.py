@@ -1,7 +1,10 @@
 """Desired trajectories: the ideal (no-slip) virtual robot of Eq. 18 driven by v_d(t), w_d(t).
 
-The virtual robot uses x0 = 0 (a unicycle, the controller's nominal x0_hat, Sec. IV-C), so
-Eq. 18 reduces to x' = v cos th, y' = v sin th, th' = w. Constant-velocity manoeuvres are
+Eq. 18 with the virtual robot's x0: its reference point has body velocity (v, -x0 w), i.e. it
+is the point at distance -x0 ahead of a unicycle driven by (v, w), so the trajectory is a
+unicycle's (x' = v cos th, y' = v sin th, th' = w) plus that body-frame offset. The virtual
+robot has the real robot's x0 (ssmr_cli.control.tracking explains why). Constant-velocity
+manoeuvres are
 integrated in closed form; for time-varying ones theta_d(t) is analytic and x_d, y_d are
 integrated on a 1 ms grid (trapezoid with the Euler-Maclaurin correction, O(h^4)), then
 interpolated (cubic Hermite) with the analytic velocities.
@@ -68,10 +71,18 @@ class DesiredTrajectory:
         duration_s: float,
         start: tuple[float, float, float] = (0.0, 0.0, 0.0),
         step_s: float = 1e-3,
+        x0_m: float = 0.0,
     ) -> None:
         self.manoeuvre = manoeuvre
         self.duration_s = float(duration_s)
-        self.start = start
+        #: the reference point lies ``lead_m`` ahead of the unicycle that is integrated
+        self.lead_m = -x0_m
+        # ``start`` is the reference point's initial pose; integrate the unicycle behind it
+        self.start = (
+            start[0] - self.lead_m * math.cos(start[2]),
+            start[1] - self.lead_m * math.sin(start[2]),
+            start[2],
+        )
         self._step = step_s
         self._table: np.ndarray | None = None
         if not manoeuvre.constant:
@@ -140,6 +151,9 @@ class DesiredTrajectory:
                 + h11 * vb * math.sin(thb)
             )
             th = float(self._theta(t))
+        if self.lead_m:
+            x += self.lead_m * math.cos(th)
+            y += self.lead_m * math.sin(th)
         return ReferencePoint(x, y, th, v, w, dv, dw)
 
 

@@ -5,7 +5,7 @@ The force-based wheel-terrain model is a separate, swappable vehicle model; this
 the two vehicle-level quantities of Eq. 16 directly, which is what a controller study needs.
 
 Process (per 10 ms step, OU = Ornstein-Uhlenbeck noise with time constant tau):
-  s_v     = base + k_turn |w_I| + k_acc |dv_I/dt| + k_slow * exp(-|v_I| / v_slow) + OU_s
+  s_v     = base + k_turn |w_I| + k_acc LP(|dv_I/dt|) + k_slow * exp(-|v_I| / v_slow) + OU_s
   sigma_v = k_skid * w_I * |v_I| / v_ref + OU_sigma + bursts  (m/s)
 clamped to [-0.2, 0.95] and [-0.15, 0.15] m/s. Values are chosen so that grass shows the
 magnitudes the paper reports on its field (s_v ~ 20 % cruising, higher when accelerating and
@@ -44,7 +44,7 @@ PRESETS: dict[str, TerrainPreset] = {
     for p in (
         TerrainPreset("asphalt", 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
         TerrainPreset(
-            "grass", 0.15, 0.15, 0.2, 0.5, 0.04, 1.5, 0.02, 0.004, 1.0, 0.04, 0.012, 0.02, 0.03
+            "grass", 0.15, 0.15, 0.2, 0.5, 0.04, 1.5, 0.03, 0.005, 1.0, 0.05, 0.016, 0.02, 0.03
         ),
         TerrainPreset(
             "gravel", 0.12, 0.2, 0.4, 0.3, 0.05, 0.8, 0.05, 0.015, 0.5, 0.08, 0.03, 0.03, 0.02
@@ -66,6 +66,10 @@ def get_preset(name: str) -> TerrainPreset:
         raise KeyError(f"unknown terrain {name!r}; expected one of {sorted(PRESETS)}") from None
 
 
+#: time constant of the acceleration term of the slip process, s
+ACC_TAU_S = 0.5
+
+
 class SlipProcess:
     """Seeded (s_v, sigma_v) generator; call ``step`` every dt with the no-slip motion."""
 
@@ -83,6 +87,8 @@ class SlipProcess:
         self._q_s = preset.slip_noise * math.sqrt(1 - self._a_s**2)
         self._q_k = preset.skid_noise_mps * math.sqrt(1 - self._a_k**2)
         self._v_prev = 0.0
+        self._acc_f = 0.0
+        self._a_acc = 1.0 - math.exp(-dt_s / ACC_TAU_S)
 
     def _normal(self) -> float:
         if not self._buf:
@@ -96,6 +102,9 @@ class SlipProcess:
         p = self.p
         acc = (v_i - self._v_prev) / self.dt
         self._v_prev = v_i
+        # slip builds up with the traction demand over the soil's response time, not with
+        # each 10 ms wiggle of the wheel speed: |dv/dt| low-passed over ACC_TAU_S
+        self._acc_f += self._a_acc * (min(abs(acc), 1.0) - self._acc_f)
         if p.slip_noise == 0.0 and p.slip_base == 0.0 and p.skid_noise_mps == 0.0:
             return 0.0, 0.0
         self._ou_s = self._a_s * self._ou_s + self._q_s * self._normal()
@@ -104,7 +113,7 @@ class SlipProcess:
         s = (
             p.slip_base
             + p.slip_turn_per_radps * abs(w_i)
-            + p.slip_acc_per_mps2 * min(abs(acc), 1.0)
+            + p.slip_acc_per_mps2 * self._acc_f
             + p.slip_slow * math.exp(-speed / 0.05) * min(abs(w_i) / 0.1, 1.0)
             + self._ou_s
         )

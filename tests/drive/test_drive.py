@@ -29,7 +29,7 @@ def _log(result: loop.RunResult) -> pd.DataFrame:
     return pd.read_csv(result.path / "log.csv")
 
 
-@pytest.mark.parametrize("manoeuvre", ["straight", "circular"])
+@pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_smc_converges_on_asphalt(manoeuvre: str, seed: int, tmp_path: Path) -> None:
     res = loop.drive(_cfg(manoeuvre, tmp_path, **{"robot.url": "sim://asphalt", "seed": seed}))
@@ -43,14 +43,14 @@ def test_smc_converges_on_asphalt(manoeuvre: str, seed: int, tmp_path: Path) -> 
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_smc_bow_on_asphalt(seed: int, tmp_path: Path) -> None:
-    """The bow's last 10 s follow the cusp at 94.2 s; the residual there is seed-dependent
-    (README, "Known limits"): below 3 cm on these seeds, and within 1 cm at the end."""
+def test_bow_keeps_its_heading_through_the_cusps(seed: int, tmp_path: Path) -> None:
+    """Reversing after each cusp the SMC regulates the mirror point behind the turning centre
+    (ssmr_cli.control.tracking): the robot drives backwards with the reference instead of
+    turning round (|e_theta| would reach ~pi)."""
     log = _log(loop.drive(_cfg("bow", tmp_path, **{"robot.url": "sim://asphalt", "seed": seed})))
-    last = log[log.t_s > log.t_s.max() - 10.0]
-    assert last.dis_m.mean() < 0.03
-    assert log.dis_m.iloc[-5:].mean() < 0.01
-    assert np.isfinite(log.v_cmd_mps).all()
+    after_start = log[log.t_s > 10.0]
+    assert after_start.e_theta_rad.abs().max() < 0.5
+    assert (log.v_cmd_mps < -0.05).any()  # it does reverse
 
 
 @pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])

@@ -36,3 +36,25 @@ def test_circle_closes_after_one_period() -> None:
 def test_straight_line() -> None:
     p = DesiredTrajectory(Manoeuvre("straight", 0.3), 45.0, (0.3, 0.1, 0.0)).at(10.0)
     assert (p.x_m, p.y_m, p.theta_rad) == pytest.approx((3.3, 0.1, 0.0))
+
+
+def test_virtual_robot_with_x0_moves_its_point_sideways_when_turning_on_the_spot() -> None:
+    """Eq. 18 with x0 = -L: the reference point is L ahead of a unicycle; at the bow's cusp
+    (v_d = 0) it moves sideways at L w_d, and t = 0 is the given start."""
+    lead = 0.135
+    traj = DesiredTrajectory(BOW, 110.0, (0.3, 0.1, 0.0), x0_m=-lead)
+    p0 = traj.at(0.0)
+    assert (p0.x_m, p0.y_m) == pytest.approx((0.3, 0.1))
+    plain = DesiredTrajectory(BOW, 110.0, (0.3 - lead, 0.1, 0.0))
+    for t in (10.0, 31.4159, 77.7):
+        p, q = traj.at(t), plain.at(t)
+        np.testing.assert_allclose(
+            [p.x_m, p.y_m],
+            [q.x_m + lead * math.cos(q.theta_rad), q.y_m + lead * math.sin(q.theta_rad)],
+            atol=1e-12,
+        )
+    h = 1e-4
+    cusp = 10 * math.pi
+    a, b = traj.at(cusp - h), traj.at(cusp + h)
+    speed = math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) / (2 * h)
+    assert speed == pytest.approx(lead * abs(traj.at(cusp).w_radps), rel=1e-3)
