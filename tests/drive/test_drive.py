@@ -176,3 +176,11 @@ def test_fusion_pose_settles_its_origin_before_the_run(tmp_path: Path) -> None:
         assert log.x_true_m.iloc[0] == pytest.approx(0.0, abs=1e-9)
         errs[settle] = float(np.hypot(log.x_m - log.x_true_m, log.y_m - log.y_true_m).mean())
     assert errs[2.0] < 0.02 < errs[0.0]
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])
+def test_smc_converges_on_asphalt_with_the_physics_model(manoeuvre: str, tmp_path: Path) -> None:
+    url = "sim://asphalt?model=physics&seed=1"
+    log = _log(loop.drive(_cfg(manoeuvre, tmp_path, **{"robot.url": url})))
+    last = log[log.t_s > log.t_s.max() - 10.0]
+    assert last.dis_m.mean() < 0.01
