@@ -10,12 +10,12 @@ default simulator, log writing included.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import tempfile
 import time
 from pathlib import Path
+
+from machine import machine_line
 
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
@@ -55,15 +55,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--robot", default="sim://grass")
     a = ap.parse_args()
-    cpu = next(
-        (
-            ln.split(":", 1)[1].strip()
-            for ln in Path("/proc/cpuinfo").read_text().splitlines()
-            if ln.startswith("model name")
-        ),
-        platform.processor(),
-    )
-    print(f"machine: {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}")
+    print(machine_line())
     print(f"SMC step: median {bench_step():.2f} us")
     print(f"bow run with SMC on {a.robot}: {bench_bow(a.robot, a.repeats):.0f}x real time")
 

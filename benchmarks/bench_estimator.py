@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
+from machine import cpu_name
 
 from ssmr_cli.estimation.checkpoint import Checkpoint, load_checkpoint, robot_geometry
 from ssmr_cli.estimation.dataset import Scaler, WindowSet
@@ -116,15 +117,6 @@ def bench_training(window: int, n_windows: int) -> dict[str, float]:
     return out
 
 
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def main() -> None:

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from machine import cpu_name
 from typer.testing import CliRunner
 
 from ssmr_cli.analysis.synthetic import run_meta, synthetic_log, write_run
@@ -86,14 +87,6 @@ def time_in_process(config: Path, out: Path) -> float:
     return elapsed
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def main() -> None:
@@ -110,7 +103,7 @@ def main() -> None:
         cold = [time_subprocess(config, root / f"cli-{i}") for i in range(a.repeats)]
         warm = [time_in_process(config, root / f"lib-{i}") for i in range(a.repeats)]
         rows = sum(1 for _ in (root / "cli-0" / "per_run.csv").open()) - 1
-    print(f"machine: {cpu_model()}, {os.cpu_count()} CPUs (nproc), Python "
+    print(f"machine: {cpu_name()}, {os.cpu_count()} CPUs (nproc), Python "
           f"{platform.python_version()}")
     print(f"input: {a.runs} runs x 1100 rows ({size_mb:.0f} MB of logs); {rows} runs evaluated")
     print(f"ssmr evaluate, fresh process (start-up included): median {statistics.median(cold):.2f}"

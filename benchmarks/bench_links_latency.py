@@ -36,6 +36,8 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from machine import cpu_name  # noqa: E402
+
 import ssmr_cli.drive.loop as loop  # noqa: E402
 from ssmr_cli.config.drive import DriveConfig, RobotConfig  # noqa: E402
 from ssmr_cli.model.geometry import PROFILES  # noqa: E402
@@ -88,14 +90,6 @@ def run(
     return robots[0].latencies[1:], yaml.safe_load(out)["stopped"]
 
 
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def main() -> None:
