@@ -95,11 +95,15 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)
     out_root = Path(cfg.output_dir)
-    path = create_run_dir(out_root, run_name(cfg, terrain, seed))
+    try:
+        path = create_run_dir(out_root, run_name(cfg, terrain, seed))
+    except BaseException:
+        robot.close()
+        raise
     try:
         estimator = make_estimator(cfg, robot)
     except BaseException:
-        path.rmdir()
+        path.rmdir()  # nothing was written: a bad estimator config leaves no run behind
         robot.close()
         raise
     meta: dict[str, Any] = {
