@@ -184,3 +184,14 @@ def test_smc_converges_on_asphalt_with_the_physics_model(manoeuvre: str, tmp_pat
     log = _log(loop.drive(_cfg(manoeuvre, tmp_path, **{"robot.url": url})))
     last = log[log.t_s > log.t_s.max() - 10.0]
     assert last.dis_m.mean() < 0.01
+
+
+def test_a_missing_checkpoint_is_an_error_and_leaves_no_run(tmp_path: Path) -> None:
+    from ssmr_cli.errors import ModelError
+
+    cfg = _cfg("straight", tmp_path / "out", **{
+        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
+        "controller.estimator.checkpoint": str(tmp_path / "nope.pt")})  # fmt: skip
+    with pytest.raises(ModelError, match=r"nope\.pt: checkpoint not found"):
+        loop.drive(cfg)
+    assert list((tmp_path / "out").iterdir()) == []
