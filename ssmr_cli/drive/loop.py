@@ -14,8 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ssmr_cli import __version__
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control.compensation import clip, compensate
@@ -25,7 +23,7 @@ from ssmr_cli.errors import LinkLostError, SsmrError
 from ssmr_cli.estimation.base import SlipSkidEstimator
 from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
-from ssmr_cli.model.kinematics import slip_labels
+from ssmr_cli.model.kinematics import no_slip_velocity, undesired_skid, vehicle_slip
 from ssmr_cli.model.trajectory import DesiredTrajectory
 from ssmr_cli.robot.base import Robot
 from ssmr_cli.robot.factory import open_robot
@@ -163,12 +161,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
             tr = obs.truth
             if simulated:
                 s_v, sigma_v = robot.actual_slip()  # type: ignore[attr-defined]
-            elif tr is not None:
-                sv_a, sg_a = slip_labels(
-                    np.array([obs.wheel_l_radps]), np.array([obs.wheel_r_radps]),
-                    np.array([tr.vx_mps]), np.array([tr.vy_mps]), r, tw, profile.x0_m,
-                )  # fmt: skip
-                s_v, sigma_v = float(sv_a[0]), float(sg_a[0])
+            elif tr is not None:  # a backend with a velocity reference: Eqs. 10-15
+                v_ix, w_i = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, r, tw)
+                s_v = vehicle_slip(v_ix, tr.vx_mps)
+                sigma_v = undesired_skid(w_i, tr.vy_mps, profile.x0_m)
             else:
                 s_v = sigma_v = math.nan
             imu = obs.imu
