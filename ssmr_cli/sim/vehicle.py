@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
+from ssmr_cli.model.dynamics import NOMINAL, DynamicParams, mu_dot
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
 from ssmr_cli.robot.base import TruthState
 from ssmr_cli.sim.base import SimModelBase
@@ -84,11 +84,8 @@ class VehicleLevelSim(SimModelBase):
         prof = self.profile
         v, w = self.v_i, self.w_i
         # Eq. 30 (low-level loop), explicit midpoint
-        dv = (p.c3 / p.c1) * w * w - (p.c4 / p.c1) * v + self.v_cmd / p.c1
-        dw = -(p.c5 / p.c2) * v * w - (p.c6 / p.c2) * w + self.w_cmd / p.c2
-        vm, wm = v + 0.5 * dt * dv, w + 0.5 * dt * dw
-        dv = (p.c3 / p.c1) * wm * wm - (p.c4 / p.c1) * vm + self.v_cmd / p.c1
-        dw = -(p.c5 / p.c2) * vm * wm - (p.c6 / p.c2) * wm + self.w_cmd / p.c2
+        dv, dw = mu_dot(v, w, self.v_cmd, self.w_cmd, p)
+        dv, dw = mu_dot(v + 0.5 * dt * dv, w + 0.5 * dt * dw, self.v_cmd, self.w_cmd, p)
         v += dt * dv
         w += dt * dw
         # wheel-speed saturation of the motors
