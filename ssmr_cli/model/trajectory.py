@@ -98,13 +98,16 @@ class DesiredTrajectory:
         m = self.manoeuvre
         th = self._theta(t)
         v = m.v0_mps + m.va_mps * np.sin(m.freq_radps * t)
-        out = np.empty((n, 3))
+        # columns: x, y, theta and the node rates x', y' used by the interpolation
+        out = np.empty((n, 5))
         dv = m.va_mps * m.freq_radps * np.cos(m.freq_radps * t)
         w = m.w0_radps + m.wa_radps * np.cos(m.freq_radps * t)
         c, s = np.cos(th), np.sin(th)
         out[:, 0] = self.start[0] + _cumulative(v * c, dv * c - v * w * s, h)
         out[:, 1] = self.start[1] + _cumulative(v * s, dv * s + v * w * c, h)
         out[:, 2] = th
+        out[:, 3] = v * c
+        out[:, 4] = v * s
         return out
 
     def _theta(self, t: np.ndarray | float) -> np.ndarray | float:
@@ -130,27 +133,19 @@ class DesiredTrajectory:
             tab = self._table
             i = min(max(int(t / h), 0), len(tab) - 2)
             tau = (t - i * h) / h
-            ta, tb = i * h, (i + 1) * h
-            va = self.manoeuvre.velocity(ta)[0]
-            vb = self.manoeuvre.velocity(tb)[0]
-            tha, thb = float(tab[i, 2]), float(tab[i + 1, 2])
+            a, b = tab[i].tolist(), tab[i + 1].tolist()
             h00 = 2 * tau**3 - 3 * tau**2 + 1
             h10 = (tau**3 - 2 * tau**2 + tau) * h
             h01 = -2 * tau**3 + 3 * tau**2
             h11 = (tau**3 - tau**2) * h
-            x = (
-                h00 * float(tab[i, 0])
-                + h10 * va * math.cos(tha)
-                + h01 * float(tab[i + 1, 0])
-                + h11 * vb * math.cos(thb)
+            x = h00 * a[0] + h10 * a[3] + h01 * b[0] + h11 * b[3]
+            y = h00 * a[1] + h10 * a[4] + h01 * b[1] + h11 * b[4]
+            m = self.manoeuvre  # theta_d(t) in closed form (scalar math: the hot path)
+            th = (
+                self.start[2]
+                + m.w0_radps * t
+                + m.wa_radps / m.freq_radps * math.sin(m.freq_radps * t)
             )
-            y = (
-                h00 * float(tab[i, 1])
-                + h10 * va * math.sin(tha)
-                + h01 * float(tab[i + 1, 1])
-                + h11 * vb * math.sin(thb)
-            )
-            th = float(self._theta(t))
         if self.lead_m:
             x += self.lead_m * math.cos(th)
             y += self.lead_m * math.sin(th)
