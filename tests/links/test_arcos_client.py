@@ -36,7 +36,10 @@ def test_connect_drive_and_close(transport: str) -> None:
         )  # fmt: skip
         assert client.units is P3AT_SH
         assert client.config is not None and client.config.name == "rover"
-        # SYNC0, SYNC1, SYNC2, OPEN 1, CONFIG 1, ENABLE 1 (fact sheet, "Connection handshake")
+        # SYNC0, SYNC1, SYNC2, OPEN 1, CONFIG 1, ENABLE 1 (fact sheet, "Connection handshake");
+        # SIPs already stream after OPEN, so connect() may return before the fake robot's
+        # thread has read ENABLE: wait for it to have read six commands
+        assert eventually(lambda: len(robot.commands) >= 6)
         assert robot.commands[:6] == [
             Command(0), Command(1), Command(2), Command(Cmd.OPEN, 1),
             Command(Cmd.CONFIG, 1), Command(Cmd.ENABLE, 1),
