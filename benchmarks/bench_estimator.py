@@ -11,14 +11,24 @@ Timing does not depend on the weight values, so untrained models are fine. Repor
   all the pushes between two estimates (the work per estimate is spread over them), and the
   push that produces the estimate on its own;
 - the largest difference between the two engines' estimates (must be <= 1e-5);
+- the hardware bound: this core's single-thread GEMM peak (torch.mm 512x512x512, GMAC/s),
+  the multiply-adds one estimator period needs (streaming, no padding) and their ratio, the
+  shortest a period can take at that peak;
+- the fast engine's numba compilation: the first push in a new process with an empty cache
+  (cold) and with the cache the cold run wrote (cached);
 - training: seconds per epoch for each model on synthetic windows with Table 1 batch sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import platform
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 
@@ -29,7 +39,7 @@ from machine import cpu_name
 from ssmr_cli.estimation.checkpoint import Checkpoint, load_checkpoint, robot_geometry
 from ssmr_cli.estimation.dataset import Scaler, WindowSet
 from ssmr_cli.estimation.fast import StreamingEngine
-from ssmr_cli.estimation.networks import SkidNet, SlipNet
+from ssmr_cli.estimation.networks import SkidNet, SlipNet, sequence_length
 from ssmr_cli.estimation.online import TorchEngine
 from ssmr_cli.estimation.train import fit_model
 from ssmr_cli.model.geometry import PIONEER_3AT
@@ -104,6 +114,66 @@ def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
     return out
 
 
+def gemm_peak_gmacs(n: int = 512, repeats: int = 20) -> float:
+    """Single-thread torch.mm of n x n by n x n: the multiply-add rate this core sustains."""
+    a, b, c = torch.randn(n, n), torch.randn(n, n), torch.empty(n, n)
+    ms = median_ms(lambda: torch.mm(a, b, out=c), repeats, warmup=3)
+    return n ** 3 / (ms * 1e-3) / 1e9
+
+
+def macs_per_period(ck: Checkpoint) -> int:
+    """Multiply-adds of one estimator period in the streaming scheme (true sizes, no padding):
+    per sample, each model's new convolution columns, its first LSTM's input projection (shared
+    by all in-flight windows) and every in-flight window's recurrent products; per estimate,
+    the slip decoder (input projection once, recurrence over the sequence) and the heads."""
+    p = ck.period_samples
+    total = 0
+    for net in (ck.slip, ck.skid):
+        c1, c2 = net.front.conv1, net.front.conv2
+        n = math.ceil(sequence_length(net.arch, ck.window) / p)
+        h1, h2 = net.arch.lstm_units
+        per_sample = (c1.out_channels * c1.in_channels * c1.kernel_size[0]
+                      + c2.out_channels * c2.in_channels * c2.kernel_size[0]
+                      + 4 * h1 * c2.out_channels + n * 4 * h1 * h1)
+        if isinstance(net, SkidNet):
+            per_sample += n * 4 * h2 * (h1 + h2)
+        total += p * per_sample
+    seq = sequence_length(ck.slip.arch, ck.window)
+    he, hd = ck.slip.arch.lstm_units
+    total += 4 * hd * he + seq * 4 * hd * hd
+    for layer in (ck.slip.dense, ck.slip.out, ck.skid.dense1, ck.skid.dense2, ck.skid.out):
+        total += layer.in_features * layer.out_features
+    return total
+
+
+_FIRST_PUSH = """
+import sys, time
+import numpy as np
+sys.path.insert(0, {bench_dir!r})
+from bench_estimator import random_checkpoint
+from ssmr_cli.estimation.fast import StreamingEngine
+engine = StreamingEngine(random_checkpoint({window}, {period}))
+t0 = time.perf_counter()
+engine.push(np.zeros(11))
+print(time.perf_counter() - t0)
+"""
+
+
+def numba_compile_s(window: int, period: int) -> tuple[float, float]:
+    """(cold, cached) seconds of the fast engine's first push, each in a new process: numba
+    compiling into an empty cache directory, then loading what it wrote."""
+    code = _FIRST_PUSH.format(bench_dir=os.path.dirname(os.path.abspath(__file__)),
+                              window=window, period=period)
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            run = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                 capture_output=True, text=True)
+            out.append(float(run.stdout.split()[-1]))
+    return out[0], out[1]
+
+
 def bench_training(window: int, n_windows: int) -> dict[str, float]:
     rng = np.random.default_rng(2)
     x = rng.normal(size=(n_windows, window, 11)).astype(np.float32)
@@ -127,6 +197,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=300)
     ap.add_argument("--train-windows", type=int, default=2000)
     ap.add_argument("--no-training", action="store_true")
+    ap.add_argument("--no-compile", action="store_true",
+                    help="skip timing numba's compilation (two subprocesses, ~10 s)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     ck = (load_checkpoint(args.checkpoint) if args.checkpoint
@@ -139,6 +211,13 @@ def main() -> None:
     print(f"streaming engine, one estimator period:    {res['stream_period_ms']:.3f} ms "
           f"(the push that emits the estimate: {res['stream_estimate_push_ms']:.3f} ms)")
     print(f"max |streaming - torch| over the estimates: {res['max_abs_diff']:.2e}")
+    peak, macs = gemm_peak_gmacs(), macs_per_period(ck)
+    print(f"hardware bound: GEMM peak {peak:.1f} GMAC/s (torch.mm 512^3, 1 thread); "
+          f"{macs / 1e6:.2f} M multiply-adds per period -> >= {macs / peak / 1e6:.3f} ms")
+    if not args.no_compile:
+        cold, cached = numba_compile_s(ck.window, ck.period_samples)
+        print(f"numba compilation (first push, new process): cold {cold:.2f} s, "
+              f"cached {cached:.2f} s")
     if not args.no_training:
         tr = bench_training(ck.window, args.train_windows)
         print(f"training, {args.train_windows} windows, one epoch: slip "

@@ -1,5 +1,5 @@
 """Streaming inference of both estimators: the same numbers as the torch models, less work per
-estimate.
+estimate, one compiled (numba) call per feature row.
 
 Windows overlap: with a 50-sample window and an estimate every 2 samples, consecutive windows
 share 48 samples. This engine exploits it exactly (no approximation):
@@ -11,15 +11,23 @@ share 48 samples. This engine exploits it exactly (no approximation):
   and not yet ended: sequence length / period of them) see the same new column at the same
   sample, so they are advanced together, one step per sample: one (windows x units) matrix
   product per layer instead of one matrix-vector product per window and time step. The first
-  layer's input projection is shared by all of them;
-- the slip model's decoder reads the code of a finished window repeated over time, so it runs
-  when a window ends (torch's LSTM kernel, one call).
+  layer's input projection is shared by all of them; the skid model's second layer reads each
+  window's [h1 | h2] row with one product;
+- the slip model's decoder reads the code of a finished window repeated over time, so its
+  input projection is computed once and only its recurrence runs, when a window ends.
 
-The per-window result is the torch model's up to float32 rounding (tested to 1e-5). Matrix
-products and the sigmoid/tanh of the gate matrices run in torch (its BLAS follows
-``torch.set_num_threads``; numpy's OpenBLAS would start its own threads, which on a busy CPU
-made a period 25x slower); the small element-wise operations are numpy's (cheaper calls), on
-the same memory.
+The work is then ~4.9 M multiply-adds per 2-sample period (``benchmarks/bench_estimator.py``
+prints it with this core's GEMM peak: at least ~0.22 ms here), most of it the skid model's
+second LSTM. At these sizes torch's and numpy's per-call overhead was most of the time (~50
+calls per sample), so the engine compiles both models into one operation table run by
+:func:`ssmr_cli.estimation.kernels.push` (see there: the loops, the activations, compile
+time). Padding for whole AVX2 vectors is exact: extra inputs meet zero weights, and the slip
+LSTMs' extra units (44 -> 48, 50 -> 56) have zero weights and bias, so their state stays 0.
+
+The per-window result is the torch model's up to float32 rounding (tested to 1e-5): products
+summed in another order, tanh/sigmoid within 1e-6; the input scaling is exactly
+Scaler.transform_x's (float64 arithmetic, then float32). Single-threaded whatever
+``torch.set_num_threads`` says.
 """
 
 from __future__ import annotations
@@ -31,244 +39,146 @@ import numpy.typing as npt
 import torch
 from torch import nn
 
+from ssmr_cli.estimation import kernels as K
 from ssmr_cli.estimation.checkpoint import Checkpoint
 from ssmr_cli.estimation.dataset import Scaler
-from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
-from ssmr_cli.estimation.networks import (
-    SkidNet,
-    SlipNet,
-    _ConvFront,
-    lstm_param,
-    sequence_length,
-)
+from ssmr_cli.estimation.networks import _ConvFront, lstm_param, sequence_length
 
 F32 = npt.NDArray[np.float32]
+
+#: blocks of ``ws`` and the recurrent inputs are padded to whole AVX2 vectors (zero weights)
+_LANES = 8
 
 
 def _np(t: torch.Tensor) -> F32:
     return np.ascontiguousarray(t.detach().cpu().numpy().astype(np.float32))
 
 
-def _t(a: F32) -> torch.Tensor:
-    """A torch view of a float32 numpy array (same memory)."""
-    return torch.from_numpy(a)
+def _round_up(n: int) -> int:
+    return -(-n // _LANES) * _LANES
 
 
-def _lstm_weights(lstm: nn.LSTM) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """(W_ih, W_hh^T, b) with the gates reordered from torch's (i, f, g, o) to (i, f, o, g),
-    so that the three sigmoid gates are contiguous."""
-    h = lstm.hidden_size
-    order = np.r_[0:2 * h, 3 * h:4 * h, 2 * h:3 * h]
-    w_ih = _np(lstm_param(lstm, "weight_ih_l0"))[order]
-    w_hh = _np(lstm_param(lstm, "weight_hh_l0"))[order]
-    b = np.add(_np(lstm_param(lstm, "bias_ih_l0")), _np(lstm_param(lstm, "bias_hh_l0")))[order]
-    return (_t(np.ascontiguousarray(w_ih)), _t(np.ascontiguousarray(w_hh.T)),
-            _t(np.ascontiguousarray(b)))
-
-
-def _linear(layer: nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
-    return _t(_np(layer.weight)), _t(_np(layer.bias))
-
-
-class _Front:
-    """Both convolutions, one new output column per sample."""
-
-    def __init__(self, front: _ConvFront, scaler: Scaler, n_features: int) -> None:
-        c1, c2 = front.conv1, front.conv2
-        self.k1, self.k2 = int(c1.kernel_size[0]), int(c2.kernel_size[0])
-        # Conv1d weight (out, in, k) -> (out, k*in) to match a (k, in) buffer flattened by rows
-        self.w1 = _t(np.ascontiguousarray(
-            _np(c1.weight).transpose(0, 2, 1).reshape(c1.out_channels, -1)))
-        self.b1 = _t(_np(c1.bias))  # type: ignore[arg-type]
-        self.w2 = _t(np.ascontiguousarray(
-            _np(c2.weight).transpose(0, 2, 1).reshape(c2.out_channels, -1)))
-        self.b2 = _t(_np(c2.bias))  # type: ignore[arg-type]
-        self.mean = np.asarray(scaler.x_mean, dtype=np.float32)
-        self.std = np.asarray(scaler.x_std, dtype=np.float32)
-        self.n_features = n_features
-        self.rows = np.zeros((self.k1, n_features), np.float32)
-        self.cols1 = np.zeros((self.k2, c1.out_channels), np.float32)
-        self.col1_new = np.zeros(c1.out_channels, np.float32)
-        self.col2 = np.zeros(c2.out_channels, np.float32)
-        self._rows_t, self._cols1_t = _t(self.rows).view(-1), _t(self.cols1).view(-1)
-        self._col1_new_t, self.col2_t = _t(self.col1_new), _t(self.col2)
-        self.count = 0
-
-    def reset(self) -> None:
-        self.count = 0
-
-    def push(self, row: npt.NDArray[np.float64]) -> bool:
-        """Take a feature row; True once ``col2_t`` holds a new column of the second
-        convolution (False while the buffers fill)."""
-        self.rows[:-1] = self.rows[1:]
-        # as Scaler.transform_x: float64 arithmetic, then float32
-        self.rows[-1] = (row[:self.n_features] - self.mean) / self.std
-        self.count += 1
-        if self.count < self.k1:
-            return False
-        torch.addmv(self.b1, self.w1, self._rows_t, out=self._col1_new_t)
-        self.cols1[:-1] = self.cols1[1:]
-        np.maximum(self.col1_new, 0.0, out=self.cols1[-1])
-        if self.count < self.k1 + self.k2 - 1:
-            return False
-        torch.addmv(self.b2, self.w2, self._cols1_t, out=self.col2_t)
-        np.maximum(self.col2, 0.0, out=self.col2)
-        return True
-
-
-class _Layer:
-    """One LSTM layer's state for ``n`` in-flight windows, with preallocated work buffers.
-
-    ``h`` may be a view into a wider buffer (the next layer's input), so a stacked layer reads
-    [h1 | h2] with one matrix product."""
-
-    def __init__(self, lstm: nn.LSTM, n: int, h_view: F32 | None = None) -> None:
-        self.w_ih, self.w_hh_t, self.b = _lstm_weights(lstm)
-        hd = lstm.hidden_size
-        self.hd = hd
-        self.h: F32 = h_view if h_view is not None else np.zeros((n, hd), np.float32)
-        self.c: F32 = np.zeros((n, hd), np.float32)
-        self.g: F32 = np.zeros((n, 4 * hd), np.float32)
-        self.gx: F32 = np.zeros(4 * hd, np.float32)
-        self.tmp: F32 = np.zeros((n, hd), np.float32)
-        self.h_t, self.g_t, self.gx_t = _t(self.h), _t(self.g), _t(self.gx)
-        self._sig = self.g_t[:, :3 * hd]
-        self._tanh = self.g_t[:, 3 * hd:]
-        self._c_t = _t(self.c)
-        self._tmp_t = _t(self.tmp)
-        self.i, self.f, self.o, self.gg = (self.g[:, :hd], self.g[:, hd:2 * hd],
-                                           self.g[:, 2 * hd:3 * hd], self.g[:, 3 * hd:])
-
-    def zero(self, slot: int) -> None:
-        self.h[slot] = 0.0
-        self.c[slot] = 0.0
-
-    def step_shared_input(self, u: torch.Tensor) -> None:
-        """One step of every window with the same input column ``u``."""
-        torch.addmv(self.b, self.w_ih, u, out=self.gx_t)
-        torch.addmm(self.gx_t, self.h_t, self.w_hh_t, out=self.g_t)
-        self.cell()
-
-    def cell(self) -> None:
-        """Finish a step from the pre-activations in ``g``."""
-        self._sig.sigmoid_()
-        self._tanh.tanh_()
-        np.multiply(self.c, self.f, out=self.c)
-        np.multiply(self.i, self.gg, out=self.tmp)
-        np.add(self.c, self.tmp, out=self.c)
-        torch.tanh(self._c_t, out=self._tmp_t)
-        np.multiply(self.o, self.tmp, out=self.h)
-
-
-class _Streams:
-    """In-flight bookkeeping shared by both models: which slot starts, which window ends."""
-
-    def __init__(self, seq_len: int, first_col: int, period: int) -> None:
-        self.seq_len = seq_len
-        self.first_col = first_col  # sample index (from 0) of the first conv column
-        self.period = period
-        self.n = math.ceil(seq_len / period)
-
-    def starting_slot(self, sample: int) -> int | None:
-        r = sample - self.first_col
-        return (r // self.period) % self.n if r >= 0 and r % self.period == 0 else None
-
-    def ending_slot(self, sample: int) -> int | None:
-        r = sample - self.first_col - self.seq_len + 1
-        return (r // self.period) % self.n if r >= 0 and r % self.period == 0 else None
-
-
-class _Stream:
-    """What both models' streams share: the convolutions, the slot bookkeeping and the linear
-    output layer."""
-
-    def __init__(self, front: _Front, seq_len: int, period: int, out: nn.Linear,
-                 scaler: Scaler) -> None:
-        self.front = front
-        self.seq_len = seq_len
-        self.streams = _Streams(seq_len, front.k1 + front.k2 - 2, period)
-        self.w_o = _np(out.weight)[0]
-        self.b_o = float(out.bias.detach()[0])
-        self.y_mean, self.y_std = scaler.y_mean, scaler.y_std
-
-    def reset(self) -> None:
-        self.front.reset()
-
-    def output(self, z: F32) -> float:
-        """The linear output layer, back in label units."""
-        return float(np.dot(z, self.w_o) + self.b_o) * self.y_std + self.y_mean
-
-
-def _dense_relu(w: torch.Tensor, b: torch.Tensor, x: torch.Tensor, out: F32) -> F32:
-    torch.addmv(b, w, x, out=_t(out))
-    np.maximum(out, 0.0, out=out)
+def _padded(w: F32, cols: int) -> F32:
+    out = np.zeros((w.shape[0], cols), np.float32)
+    out[:, :w.shape[1]] = w
     return out
 
 
-class _SlipStream(_Stream):
-    def __init__(self, net: SlipNet, scaler: Scaler, window: int, period: int) -> None:
-        super().__init__(_Front(net.front, scaler, len(SLIP_FEATURES)),
-                         sequence_length(net.arch, window), period, net.out, scaler)
-        self.enc = _Layer(net.encoder, self.streams.n)
-        dec = net.decoder
-        # torch's LSTM kernel called directly (the module's forward adds ~0.1 ms of checks)
-        self._dec_weights = [lstm_param(dec, n).detach() for n in
-                             ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0")]
-        self._dec_h0 = torch.zeros(1, 1, dec.hidden_size)
-        self.w_d, self.b_d = _linear(net.dense)
-        self.z = np.zeros(net.arch.dense_units, np.float32)
+class _Program:
+    """Lays out the flat float32 weights-and-state array ``ws`` and writes the operations (see
+    :mod:`~ssmr_cli.estimation.kernels`) and the int64 ``meta`` record of each model."""
 
-    def push(self, row: npt.NDArray[np.float64], sample: int) -> float | None:
-        if not self.front.push(row):
-            return None
-        start = self.streams.starting_slot(sample)
-        if start is not None:
-            self.enc.zero(start)
-        self.enc.step_shared_input(self.front.col2_t)
-        end = self.streams.ending_slot(sample)
-        if end is None:
-            return None
-        code = self.enc.h_t[end].view(1, 1, -1).expand(1, self.seq_len, -1).contiguous()
-        with torch.inference_mode():
-            # args after the weights: bias, layers, dropout, train, bidirectional, batch_first
-            _, h_dec, _ = torch._VF.lstm(code, (self._dec_h0, self._dec_h0),
-                                         self._dec_weights, True, 1, 0.0, False, False, True)
-        return self.output(_dense_relu(self.w_d, self.b_d, h_dec[-1, 0], self.z))
+    def __init__(self, period: int) -> None:
+        self.parts: list[F32] = []
+        self.size = 0
+        self.ops: list[list[int]] = []
+        self.meta = np.zeros(K.META_LEN, np.int64)
+        self.meta[K.PERIOD] = period
+        self.period = period
+        self._conv2: tuple[F32, int, int] | None = None
+
+    def _place(self, a: F32) -> int:
+        off = self.size
+        block = np.zeros(_round_up(a.size) + _LANES, np.float32)
+        block[:a.size] = a.ravel()
+        self.parts.append(block)
+        self.size += block.size
+        return off
+
+    def weight(self, a: F32 | torch.Tensor) -> int:
+        return self._place(_np(a) if isinstance(a, torch.Tensor) else np.asarray(a, np.float32))
+
+    def state(self, *shape: int) -> int:
+        return self._place(np.zeros(shape, np.float32))
+
+    def op(self, code: int, *args: int, slot: tuple[int, int, int] | None = None) -> None:
+        """``slot`` = (meta field, argument, row stride): the argument moves to that row."""
+        reg, fld, stride = slot if slot is not None else (-1, 0, 0)
+        self.ops.append([code, reg, fld, stride, *args, *[0] * (K.N_ARGS - len(args))])
+
+    def section(self, base: int, s: int, start: int) -> None:
+        """Section ``s`` of the model at ``base`` is ops[start:] (the ops written since)."""
+        self.meta[base + K.M_SECTIONS + 2 * s:base + K.M_SECTIONS + 2 * s + 2] = (
+            start, len(self.ops))
+
+    def lstm_step(self, gates: int, c: int, h: int, h_stride: int, h_col: int, n: int,
+                  hd: int, w: F32, bias: int, steps: int = 1) -> None:
+        """``steps`` steps of n windows: gates = bias + h[:, :k] @ w.T for w (4 hd, k), k a
+        multiple of 8, then the cell into h[:, h_col:h_col + hd]."""
+        k = w.shape[1]
+        assert w.shape[0] == 4 * hd and k % _LANES == 0 and k <= h_stride
+        self.op(K.OP_LSTM, gates, c, h, h_stride, h_col, n, hd,
+                self.weight(np.ascontiguousarray(w.T)), k, bias, steps)
+
+    def matvec(self, out: int, w: F32 | torch.Tensor, x: int, bias: int, relu: bool,
+               slot: tuple[int, int, int] | None = None) -> None:
+        w = _np(w) if isinstance(w, torch.Tensor) else w
+        self.op(K.OP_MATVEC, out, self.weight(w), w.shape[0], w.shape[1], x, bias, int(relu),
+                slot=slot)
+
+    def model(self, m: int, front: _ConvFront, scaler: Scaler, n_features: int,
+              seq: int) -> tuple[int, int]:
+        """Model ``m``'s meta record and its op sections A (the new row in) and B (the first
+        convolution's new column); returns (its meta base, its number of window slots)."""
+        base = K.MODEL0 + m * K.MODEL_LEN
+        c1, c2 = front.conv1, front.conv2
+        k1, k2 = int(c1.kernel_size[0]), int(c2.kernel_size[0])
+        o1 = int(c1.out_channels)
+        n = math.ceil(seq / self.period)
+        self.meta[base + K.M_K1], self.meta[base + K.M_K2] = k1, k2
+        self.meta[base + K.M_SEQ], self.meta[base + K.M_N] = seq, n
+        self.meta[base + K.M_FIRST] = k1 + k2 - 2  # sample index of the first conv column
+        rows, cols1 = self.state(k1, n_features), self.state(k2, o1)
+        mean = self.weight(np.asarray(scaler.x_mean, np.float32))
+        std = self.weight(np.asarray(scaler.x_std, np.float32))
+        start = len(self.ops)
+        self.op(K.OP_SHIFT, rows, k1 * n_features, n_features)
+        self.op(K.OP_SCALE, rows + (k1 - 1) * n_features, mean, std, n_features)
+        self.section(base, 0, start)
+        start = len(self.ops)
+        # Conv1d weight (out, in, k) -> (out, k*in) to match a (k, in) buffer flattened by rows
+        self.op(K.OP_SHIFT, cols1, k2 * o1, o1)
+        self.matvec(cols1 + (k2 - 1) * o1, _np(c1.weight).transpose(0, 2, 1).reshape(o1, -1),
+                    rows, self.weight(c1.bias), True)  # type: ignore[arg-type]
+        self.section(base, 1, start)
+        self._conv2 = (_np(c2.weight).transpose(0, 2, 1).reshape(int(c2.out_channels), -1),
+                       cols1, self.weight(c2.bias))  # type: ignore[arg-type]
+        return base, n
+
+    def conv2(self) -> int:
+        """The second convolution's new column (first op of section C); returns its offset."""
+        assert self._conv2 is not None, "model() first"
+        w, cols1, bias = self._conv2
+        col2 = self.state(w.shape[0])
+        self.matvec(col2, w, cols1, bias, True)
+        return col2
+
+    def lstm(self, lstm: nn.LSTM, n: int, hp: int) -> tuple[int, int, int]:
+        """State of an LSTM layer of ``hp`` units for n windows: (gate pre-activations, c,
+        bias)."""
+        b = _np(lstm_param(lstm, "bias_ih_l0")) + _np(lstm_param(lstm, "bias_hh_l0"))
+        return self.state(n, 4 * hp), self.state(n, hp), self.weight(_units(b, hp))
+
+    def array(self) -> F32:
+        return np.concatenate(self.parts)
 
 
-class _SkidStream(_Stream):
-    def __init__(self, net: SkidNet, scaler: Scaler, window: int, period: int) -> None:
-        super().__init__(_Front(net.front, scaler, len(SKID_FEATURES)),
-                         sequence_length(net.arch, window), period, net.out, scaler)
-        n = self.streams.n
-        h1, h2 = net.arch.lstm_units
-        self.z = np.zeros((n, h1 + h2), np.float32)  # [h1 | h2]: the second layer's input
-        self.z_t = _t(self.z)
-        self.l1 = _Layer(net.lstm1, n, self.z[:, :h1])
-        self.l2 = _Layer(net.lstm2, n, self.z[:, h1:])
-        w2 = torch.cat([self.l2.w_ih.T, self.l2.w_hh_t], dim=0).contiguous()
-        self.w2_t = w2
-        self.w_d1, self.b_d1 = _linear(net.dense1)
-        self.w_d2, self.b_d2 = _linear(net.dense2)
-        self.z1 = np.zeros(net.arch.dense_units[0], np.float32)
-        self.z2 = np.zeros(net.arch.dense_units[1], np.float32)
+def _units(a: F32, hp: int) -> F32:
+    """Gate-stacked rows (4 hd, ...) of an LSTM of hd units as one of hp >= hd units: the
+    extra units have zero weights and bias, so their c and h stay exactly 0 (gates 1/2, 1/2,
+    0, 1/2: c = c/2 + 0, h = tanh(0) / 2) and change nothing; whole vectors in the cells."""
+    hd = a.shape[0] // 4
+    out = np.zeros((4, hp, *a.shape[1:]), np.float32)
+    out[:, :hd] = a.reshape(4, hd, *a.shape[1:])
+    return out.reshape(4 * hp, *a.shape[1:])
 
-    def push(self, row: npt.NDArray[np.float64], sample: int) -> float | None:
-        if not self.front.push(row):
-            return None
-        l1, l2 = self.l1, self.l2
-        start = self.streams.starting_slot(sample)
-        if start is not None:
-            l1.zero(start)
-            l2.zero(start)
-        l1.step_shared_input(self.front.col2_t)
-        torch.addmm(l2.b, self.z_t, self.w2_t, out=l2.g_t)
-        l2.cell()
-        end = self.streams.ending_slot(sample)
-        if end is None:
-            return None
-        z1 = _dense_relu(self.w_d1, self.b_d1, l2.h_t[end], self.z1)
-        return self.output(_dense_relu(self.w_d2, self.b_d2, _t(z1), self.z2))
+
+def _w_ih(lstm: nn.LSTM, hp: int | None = None) -> F32:
+    return _units(_np(lstm_param(lstm, "weight_ih_l0")), hp or lstm.hidden_size)
+
+
+def _w_hh(lstm: nn.LSTM, cols: int, hp: int | None = None) -> F32:
+    return _units(_padded(_np(lstm_param(lstm, "weight_hh_l0")), cols), hp or lstm.hidden_size)
 
 
 class StreamingEngine:
@@ -278,20 +188,109 @@ class StreamingEngine:
     def __init__(self, ckpt: Checkpoint) -> None:
         self.window = ckpt.window
         self.period = ckpt.period_samples
-        self.slip = _SlipStream(ckpt.slip, ckpt.slip_scaler, ckpt.window, ckpt.period_samples)
-        self.skid = _SkidStream(ckpt.skid, ckpt.skid_scaler, ckpt.window, ckpt.period_samples)
-        self._sample = -1
+        prog = _Program(self.period)
+        self._slip_out = self._slip(prog, ckpt)
+        self._skid_out = self._skid(prog, ckpt)
+        self._ws = prog.array()
+        self._meta = prog.meta
+        self._ops = np.asarray(prog.ops, np.int64)
+        self._n_features = max(ckpt.slip.arch.n_features, ckpt.skid.arch.n_features)
+        sc, sk = ckpt.slip_scaler, ckpt.skid_scaler
+        self._y = (float(sc.y_std), float(sc.y_mean), float(sk.y_std), float(sk.y_mean))
+        self.reset()
+
+    @staticmethod
+    def _slip(p: _Program, ckpt: Checkpoint) -> int:
+        net = ckpt.slip
+        base, n = p.model(0, net.front, ckpt.slip_scaler, net.arch.n_features,
+                          sequence_length(net.arch, ckpt.window))
+        enc, dec = net.encoder, net.decoder
+        # both LSTMs padded to whole vectors of units (see _units)
+        he, hd = _round_up(enc.hidden_size), _round_up(dec.hidden_size)
+        h_enc = p.state(n, he)
+        g_enc, c_enc, b_enc = p.lstm(enc, n, he)
+        g_dec, c_dec, b_dec = p.lstm(dec, 1, hd)
+        h_dec, gx_enc, gx_dec = p.state(hd), p.state(4 * he), p.state(4 * hd)
+        start, end = base + K.M_START, base + K.M_END
+        # Z: a window starts in slot `start`
+        z0 = len(p.ops)
+        p.op(K.OP_ZERO, h_enc, he, slot=(start, 0, he))
+        p.op(K.OP_ZERO, c_enc, he, slot=(start, 0, he))
+        p.section(base, 2, z0)
+        # C: the new column into every in-flight window (input projection shared)
+        c0 = len(p.ops)
+        col2 = p.conv2()
+        p.matvec(gx_enc, _w_ih(enc, he), col2, b_enc, False)
+        p.lstm_step(g_enc, c_enc, h_enc, he, 0, n, he, _w_hh(enc, he, he), gx_enc)
+        p.section(base, 3, c0)
+        # D: the window in slot `end` is complete: decode its code (the input projection of
+        # the repeated code once, then the recurrence), dense head
+        d0 = len(p.ops)
+        p.matvec(gx_dec, _w_ih(dec, hd), h_enc, b_dec, False, slot=(end, 4, he))
+        p.op(K.OP_ZERO, h_dec, hd)
+        p.op(K.OP_ZERO, c_dec, hd)
+        p.lstm_step(g_dec, c_dec, h_dec, hd, 0, 1, hd, _w_hh(dec, hd, hd), gx_dec,
+                    steps=int(p.meta[base + K.M_SEQ]))
+        z = p.state(net.dense.out_features)
+        p.matvec(z, net.dense.weight, h_dec, p.weight(net.dense.bias), True)
+        out = p.state(1)
+        p.op(K.OP_DOT, out, z, p.weight(net.out.weight[0]), net.dense.out_features,
+             p.weight(net.out.bias))
+        p.section(base, 4, d0)
+        return out
+
+    @staticmethod
+    def _skid(p: _Program, ckpt: Checkpoint) -> int:
+        net = ckpt.skid
+        base, n = p.model(1, net.front, ckpt.skid_scaler, net.arch.n_features,
+                          sequence_length(net.arch, ckpt.window))
+        l1, l2 = net.lstm1, net.lstm2
+        h1, h2 = l1.hidden_size, l2.hidden_size
+        zw = _round_up(h1 + h2)
+        z = p.state(n, zw)  # [h1 | h2] rows: the second layer's input, one product
+        g1, c1, b1 = p.lstm(l1, n, h1)
+        g2, c2, b2 = p.lstm(l2, n, h2)
+        gx1 = p.state(4 * h1)
+        start, end = base + K.M_START, base + K.M_END
+        z0 = len(p.ops)
+        p.op(K.OP_ZERO, z, zw, slot=(start, 0, zw))
+        p.op(K.OP_ZERO, c1, h1, slot=(start, 0, h1))
+        p.op(K.OP_ZERO, c2, h2, slot=(start, 0, h2))
+        p.section(base, 2, z0)
+        c0 = len(p.ops)
+        col2 = p.conv2()
+        p.matvec(gx1, _w_ih(l1), col2, b1, False)
+        # layer 1 reads z[:, :round_up(h1)]; the columns past h1 (h2's) meet zero weights
+        p.lstm_step(g1, c1, z, zw, 0, n, h1, _w_hh(l1, min(_round_up(h1), zw)), gx1)
+        w2 = np.concatenate([_w_ih(l2), _np(lstm_param(l2, "weight_hh_l0"))], axis=1)
+        p.lstm_step(g2, c2, z, zw, h1, n, h2, _padded(w2, zw), b2)
+        p.section(base, 3, c0)
+        d0 = len(p.ops)
+        d1, d2 = net.dense1, net.dense2
+        z1, z2 = p.state(d1.out_features), p.state(d2.out_features)
+        p.matvec(z1, d1.weight, z + h1, p.weight(d1.bias), True, slot=(end, 4, zw))
+        p.matvec(z2, d2.weight, z1, p.weight(d2.bias), True)
+        out = p.state(1)
+        p.op(K.OP_DOT, out, z2, p.weight(net.out.weight[0]), d2.out_features,
+             p.weight(net.out.bias))
+        p.section(base, 4, d0)
+        return out
 
     def reset(self) -> None:
-        self._sample = -1
-        self.slip.reset()
-        self.skid.reset()
+        m = self._meta
+        m[K.SAMPLE] = -1
+        m[K.MODEL0 + K.M_COUNT] = 0
+        m[K.MODEL0 + K.MODEL_LEN + K.M_COUNT] = 0
 
     def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
-        self._sample += 1
-        s = self.slip.push(row, self._sample)
-        k = self.skid.push(row, self._sample)
-        if s is None or k is None:
-            # both models' windows end at the same samples (window - 1 + q * period)
+        # one float64 vector for the compiled code (which does not check bounds)
+        row = np.ascontiguousarray(row, dtype=np.float64)
+        if row.shape != (self._n_features,):
+            raise ValueError(f"a feature row of {self._n_features} values expected, "
+                             f"got shape {row.shape}")
+        # both models' windows end at the same samples (window - 1 + q * period)
+        if not K.push(self._ws, self._meta, self._ops, row):
             return None
-        return s, k
+        ys, ms, yk, mk = self._y
+        return (float(self._ws[self._slip_out]) * ys + ms,
+                float(self._ws[self._skid_out]) * yk + mk)

@@ -86,9 +86,9 @@ def make_engine(ckpt: Checkpoint, backend: Backend) -> WindowEngine:
 
 class LearnedEstimator:
     """:class:`~ssmr_cli.estimation.base.SlipSkidEstimator` running the trained CNN-LSTM-AE
-    (slip) and CNN-LSTM (undesired skid) online. ``backend="fast"`` (default) is the streaming
-    numpy implementation of :mod:`ssmr_cli.estimation.fast`, equal to the torch models to 1e-5;
-    ``"torch"`` runs the torch models on each window."""
+    (slip) and CNN-LSTM (undesired skid) online. ``backend="fast"`` (default) is the streaming,
+    numba-compiled implementation of :mod:`ssmr_cli.estimation.fast`, equal to the torch models
+    to 1e-5; ``"torch"`` runs the torch models on each window."""
 
     kind = "learned"
 
