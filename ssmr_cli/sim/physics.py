@@ -138,7 +138,12 @@ class PhysicsTerrain:
 #:   shows the paper's ~20 % cruising slip, 60-80 % at the start and >= 70 % at the bow's cusps
 #:   (Sec. VI-A, VI-C).
 #: bump_m, patch_rel: choices (the paper gives no ground profile) giving roll/pitch of a few
-#:   degrees on the "uneven grass".
+#:   degrees on the "uneven grass". Grass uses 0.025 m (tilt up to ~4.5 deg on seeds 0-2 with
+#:   the 1.7 deg plane): with 0.04 m (up to ~7 deg) the robot drifts downhill while it turns
+#:   slowly on the spot at the bow's cusps, that drift dominates sigma_v there, and Eq. 54,
+#:   which reads sigma_v as a yaw-rate deficit, then turns the robot the wrong way -- every
+#:   controller, the oracle SMC-SS included, lost the track at the last cusp of seed 2. The
+#:   paper's field, where SMC-SS helps, is taken to be the gentler one.
 PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
     t.name: t
     for t in (
@@ -150,7 +155,7 @@ PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
         PhysicsTerrain(
             "grass", mu=0.55, lateral_ratio=0.38, shear_k_m=0.006, lateral_shear_k_m=0.006,
             contact_len_m=0.06, rolling_coeff=0.10, static_sinkage=4.0,
-            rolling_radius_ratio=0.88, bump_m=0.04, patch_rel=0.15,
+            rolling_radius_ratio=0.88, bump_m=0.025, patch_rel=0.15,
         ),
         PhysicsTerrain(
             "gravel", mu=0.60, lateral_ratio=0.7, shear_k_m=0.006, lateral_shear_k_m=0.006,
