@@ -1,6 +1,7 @@
-# Training campaign for the shipped estimators: simulated Pioneer 3-AT on grass, all three
-# manoeuvres, SMC and SMC-SS (oracle compensation, so the commands cover both controllers'
-# behaviour), seeds 100-115 -- disjoint from the evaluation seeds 0-9.
+# Training campaign for the shipped estimators: simulated Pioneer 3-AT on grass (sim://grass,
+# the default physics model), all three manoeuvres, SMC and SMC-SS (oracle compensation, so the
+# commands cover both controllers' behaviour), seeds 100-115 -- disjoint from the evaluation
+# seeds 0-9.
 #   ssmr campaign configs/campaign/training-grass.yaml      (-> runs/campaign/)
 #   ssmr train configs/train/pioneer-sim.yaml
 manoeuvres: [straight, circular, bow]

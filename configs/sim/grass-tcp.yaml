@@ -2,7 +2,7 @@
 # Drive against it with: ssmr drive configs/sim/drive-tcp.yaml
 terrain: grass
 seed: 0
-model: vehicle
+model: physics
 robot:
   tcp: 127.0.0.1:8101
 imu:

@@ -4,7 +4,7 @@
 # or configs/sim/drive-tcp.yaml together with configs/sim/grass-tcp.yaml.
 terrain: grass        # asphalt | grass | gravel | sand | clay
 seed: 0               # the same seed as sim://grass?seed=0 gives the same robot
-model: vehicle        # vehicle | physics (ssmr_cli.sim.MODELS)
+model: physics        # physics (wheel-terrain forces, the default) | vehicle (imposed slip)
 robot:
   pty: true
   tcp: 127.0.0.1:8101 # MobileSim's port; ARIA programs find it without flags

@@ -7,6 +7,7 @@ import ipaddress
 from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.sim import DEFAULT_MODEL
 from ssmr_cli.sim.terrain import PRESETS
 
 
@@ -58,7 +59,7 @@ class OriginConfig(StrictModel):
 class SimConfig(StrictModel):
     terrain: str = "grass"
     seed: int = Field(0, ge=0)
-    model: str = "vehicle"
+    model: str = DEFAULT_MODEL
     robot_name: str = Field("ssmr-sim", pattern=r"^[A-Za-z0-9_.-]{1,32}$")
     robot: EndpointConfig = EndpointConfig(pty=True, tcp="127.0.0.1:8101")
     imu: EndpointConfig | None = EndpointConfig(pty=True)

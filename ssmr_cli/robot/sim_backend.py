@@ -40,8 +40,9 @@ def parse_sim_url(url: str, default_seed: int = 0) -> dict[str, Any]:
         raise ConfigError(
             f"robot URL {url!r}: seed must be >= 0 and cycle_ms a multiple of 10 in [10, 1000]"
         )
-    model = q.get("model", "vehicle")
-    from ssmr_cli.sim import MODELS
+    from ssmr_cli.sim import DEFAULT_MODEL, MODELS
+
+    model = q.get("model", DEFAULT_MODEL)
 
     if model not in MODELS:
         raise ConfigError(

@@ -68,7 +68,8 @@ def test_smc_ss_oracle_beats_smc_on_grass(manoeuvre: str, tmp_path: Path) -> Non
             )
         )
         assert ss.dis_m.mean() < smc.dis_m.mean(), (manoeuvre, seed)
-        assert ss.s_v_hat.notna().all() and smc.s_v_hat.isna().all()
+        # the oracle reports the simulator's s_v, undefined (NaN) while the wheels stand still
+        assert ss.s_v_hat.notna().mean() > 0.9 and smc.s_v_hat.isna().all()
 
 
 def test_log_schema_and_run_yaml(tmp_path: Path) -> None:

@@ -56,6 +56,20 @@ def test_registered_and_selectable_by_url() -> None:
     assert obs.truth is not None and obs.truth.x_m == 0.0
 
 
+def test_physics_is_the_default_model_everywhere() -> None:
+    """sim://grass, simbytes://grass, ssmr sim and the byte servers' world all mean physics."""
+    from ssmr_cli.config.sim import SimConfig
+    from ssmr_cli.links.urlhandler.protocol_simbytes import parse_simbytes_url
+    from ssmr_cli.sim import DEFAULT_MODEL
+    from ssmr_cli.sim.servers.world import SimWorld
+
+    assert DEFAULT_MODEL == "physics"
+    assert parse_sim_url("sim://grass")["model"] == "physics"
+    assert parse_simbytes_url("simbytes://grass")[0][2] == "physics"
+    assert SimConfig().model == "physics"
+    assert SimWorld("grass", 0).model == "physics"
+
+
 def test_patch_law_saturates_at_friction_limit() -> None:
     # Janosi-Hanamoto patch thrust: slope 1/(2 K/L) at zero slip, monotone, -> 1
     kc = 0.4

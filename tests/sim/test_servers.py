@@ -293,17 +293,18 @@ def test_host_watchdog_stops_the_robot_after_two_seconds_without_commands() -> N
         client.set_velocity(0.4, 0.0)  # and then nothing: no keep-alive
         t0 = time.monotonic()
         speeds: list[tuple[float, float]] = []
-        while time.monotonic() - t0 < 3.2:
+        while time.monotonic() - t0 < 3.8:
             sip = client.read_sip(timeout=1.0)
             assert sip is not None
             speeds.append((sip.t_s - t0, sip.left_mps))
     finally:
         client.close()
         host.stop()
-    plateau = min(v for t, v in speeds if 1.0 < t < 1.9)
-    braking = next(t for t, v in speeds if t > 1.0 and v < 0.8 * plateau)
-    assert plateau > 0.3 and 2.0 <= braking <= 2.5  # 2 s after the VEL (+ the SIP cycle)
-    assert max(abs(v) for t, v in speeds if t > 3.0) < 0.1 * plateau
+    # the firmware's acceleration limits (0.3 m/s^2) shape both the rise and the stop
+    peak, t_peak = max((v, t) for t, v in speeds if t < 2.0)
+    braking = next(t for t, v in speeds if t > t_peak and v < peak - 0.05)
+    assert peak > 0.3 and 2.0 <= braking <= 2.5  # 2 s after the VEL (+ the SIP cycle)
+    assert max(abs(v) for t, v in speeds if t > 3.6) < 0.1 * peak
     assert host.world.watchdog_trips == 1
 
 

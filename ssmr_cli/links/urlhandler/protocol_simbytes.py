@@ -30,6 +30,7 @@ from urllib.parse import parse_qs, urlsplit
 import serial
 
 from ssmr_cli.links.ubx.geodesy import LocalEnu
+from ssmr_cli.sim import DEFAULT_MODEL
 from ssmr_cli.sim.servers.host import DEVICES, SimHost
 from ssmr_cli.sim.servers.world import SimWorld
 
@@ -88,7 +89,7 @@ def parse_simbytes_url(url: str) -> tuple[tuple[str, int, str, str], str]:
     link = q.get("link", "robot")
     if link not in DEVICES or seed < 0:
         raise ValueError(f"{url!r}: link must be one of {DEVICES} and seed >= 0")
-    return (terrain, seed, q.get("model", "vehicle"), q.get("world", "default")), link
+    return (terrain, seed, q.get("model", DEFAULT_MODEL), q.get("world", "default")), link
 
 
 class Serial(serial.SerialBase):

@@ -20,6 +20,7 @@ from typing import Protocol
 
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
 from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
+from ssmr_cli.sim import DEFAULT_MODEL
 from ssmr_cli.sim.terrain import PRESETS
 
 
@@ -60,7 +61,7 @@ class SimWorld:
         self,
         terrain: str = "grass",
         seed: int = 0,
-        model: str = "vehicle",
+        model: str = DEFAULT_MODEL,
         profile: RobotProfile = PIONEER_3AT,
         *,
         sip_every: int = 10,
