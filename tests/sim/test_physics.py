@@ -206,3 +206,40 @@ def test_default_10ms_implicit_step_matches_1ms_substeps(terrain: str) -> None:
         return [tr.x_m, tr.y_m, tr.theta_rad, peak]
 
     np.testing.assert_allclose(run(1), run(10), atol=2e-3)
+
+
+def _grass_smc_log(manoeuvre: str, tmp_path: Path) -> dict[str, np.ndarray]:
+    cfg = load_config(TRAJ / f"{manoeuvre}.yaml", DriveConfig,
+                      {"robot.url": "sim://grass?seed=0", "output_dir": str(tmp_path),
+                       "controller.kind": "smc"})  # fmt: skip
+    result = drive(cfg)
+    assert result.ended == "completed"
+    with (result.path / "log.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) if r[k] else np.nan for r in rows])
+            for k in ("t_s", "s_v", "sigma_v_mps", "v_d_mps", "roll_rad", "pitch_rad")}
+
+
+def test_grass_calibration_against_section_vi(tmp_path: Path) -> None:
+    """The README's calibration table, seed 0 (benchmarks/calibrate_physics.py): the straight
+    line starts at 55-85 % slip and cruises near 20 %; the circle has sustained undesired skid
+    with bursts; the bow's cusps reach >= 60 % slip, ~25 % elsewhere; the ground tilts a few
+    degrees."""
+    st = _grass_smc_log("straight", tmp_path)
+    early = st["t_s"] < 3.0
+    assert 0.55 <= np.nanmax(st["s_v"][early]) <= 0.85
+    assert 0.12 <= np.nanmean(st["s_v"][~early]) <= 0.28
+    tilt = np.degrees(np.hypot(st["roll_rad"], st["pitch_rad"]))
+    assert 1.0 < np.nanmax(tilt) < 6.0
+    ci = _grass_smc_log("circular", tmp_path)
+    assert np.nanmean(ci["sigma_v_mps"]) > 0.005 and np.nanmax(np.abs(ci["sigma_v_mps"])) > 0.025
+    bow = _grass_smc_log("bow", tmp_path)
+    t, vd = bow["t_s"], bow["v_d_mps"]
+    cusps = [c for c in t[1:][np.sign(vd[1:]) != np.sign(vd[:-1])] if c > 1.0]
+    assert len(cusps) == 3
+    near = np.zeros(len(t), dtype=bool)
+    for c in cusps:
+        window = (t > c - 3.0) & (t < c + 3.0)
+        near |= window
+        assert np.nanmax(bow["s_v"][window]) >= 0.6
+    assert 0.15 <= np.nanmean(bow["s_v"][~near]) <= 0.35
