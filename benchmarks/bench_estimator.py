@@ -114,6 +114,27 @@ def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
     return out
 
 
+def bench_paced(ck: Checkpoint, periods: int, gap_s: float) -> float:
+    """Median ms of one estimator period when each push comes ``gap_s`` after the last, as in
+    a live stream at the robot's rate (the caches go cold in between)."""
+    rows = np.random.default_rng(3).normal(size=(ck.window + (periods + 4) * ck.period_samples, 11))
+    fast = StreamingEngine(ck)
+    i = 0
+    while fast.push(rows[i]) is None:
+        i += 1
+    times = []
+    for _ in range(periods):
+        spent = 0.0
+        for _ in range(ck.period_samples):
+            i += 1
+            time.sleep(gap_s)
+            t0 = time.perf_counter()
+            fast.push(rows[i])
+            spent += time.perf_counter() - t0
+        times.append(spent)
+    return 1e3 * statistics.median(times)
+
+
 def gemm_peak_gmacs(n: int = 512, repeats: int = 20) -> float:
     """Single-thread torch.mm of n x n by n x n: the multiply-add rate this core sustains."""
     a, b, c = torch.randn(n, n), torch.randn(n, n), torch.empty(n, n)
@@ -199,6 +220,8 @@ def main() -> None:
     ap.add_argument("--no-training", action="store_true")
     ap.add_argument("--no-compile", action="store_true",
                     help="skip timing numba's compilation (two subprocesses, ~10 s)")
+    ap.add_argument("--paced", type=int, default=0, metavar="N",
+                    help="also time N periods with a 100 ms gap before each push (N x 0.2 s)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     ck = (load_checkpoint(args.checkpoint) if args.checkpoint
@@ -211,6 +234,9 @@ def main() -> None:
     print(f"streaming engine, one estimator period:    {res['stream_period_ms']:.3f} ms "
           f"(the push that emits the estimate: {res['stream_estimate_push_ms']:.3f} ms)")
     print(f"max |streaming - torch| over the estimates: {res['max_abs_diff']:.2e}")
+    if args.paced:
+        print(f"streaming engine at the 10 Hz pace (100 ms between pushes), one period: "
+              f"{bench_paced(ck, args.paced, 0.1):.3f} ms")
     peak, macs = gemm_peak_gmacs(), macs_per_period(ck)
     print(f"hardware bound: GEMM peak {peak:.1f} GMAC/s (torch.mm 512^3, 1 thread); "
           f"{macs / 1e6:.2f} M multiply-adds per period -> >= {macs / peak / 1e6:.3f} ms")
