@@ -25,8 +25,9 @@ time). Padding for whole AVX2 vectors is exact: extra inputs meet zero weights, 
 LSTMs' extra units (44 -> 48, 50 -> 56) have zero weights and bias, so their state stays 0.
 
 The per-window result is the torch model's up to float32 rounding (tested to 1e-5): products
-summed in another order, tanh/sigmoid within 1e-6; the input scaling is exactly
-Scaler.transform_x's (float64 arithmetic, then float32). Single-threaded whatever
+summed in another order, tanh/sigmoid within 1e-6; the input scaling is Scaler.transform_x's
+(float64 arithmetic, then float32) except that the scaler's mean and std are held in float32
+in the weights array (a relative 6e-8 each). Single-threaded whatever
 ``torch.set_num_threads`` says.
 """
 

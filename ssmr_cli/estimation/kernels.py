@@ -23,7 +23,8 @@ Numerics (the torch models' float32, up to rounding; the engine is tested to 1e-
 - tanh is Eigen's float32 rational approximation (clamped to +-7.9, absolute error < 1e-6,
   tested), sigmoid(x) = 0.5 + 0.5 tanh(x / 2): no libm call, so the LSTM cells vectorise (a
   scalar libm call per gate would cost ~0.5 ms per period);
-- the input scaling is Scaler.transform_x's: float64 arithmetic, then float32.
+- the input scaling is Scaler.transform_x's: float64 arithmetic, then float32 (with the
+  scaler's mean and std as held in ``ws``, i.e. rounded to float32).
 """
 
 from __future__ import annotations
