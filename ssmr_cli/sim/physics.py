@@ -138,7 +138,7 @@ class PhysicsTerrain:
 #:   shows the paper's ~20 % cruising slip, 60-80 % at the start and >= 70 % at the bow's cusps
 #:   (Sec. VI-A, VI-C).
 #: bump_m, patch_rel: choices (the paper gives no ground profile) giving roll/pitch of a few
-#:   degrees on the "uneven grass". Grass uses 0.025 m (tilt up to ~4.5 deg on seeds 0-2 with
+#:   degrees on the "uneven grass". Grass uses 0.025 m (tilts up to ~5.7 deg on seeds 0-2 with
 #:   the 1.7 deg plane): with 0.04 m (up to ~7 deg) the robot drifts downhill while it turns
 #:   slowly on the spot at the bow's cusps, that drift dominates sigma_v there, and Eq. 54,
 #:   which reads sigma_v as a yaw-rate deficit, then turns the robot the wrong way -- every
