@@ -139,7 +139,7 @@ class PhysicsTerrain:
 #:   (Sec. VI-A, VI-C).
 #: bump_m, patch_rel: choices (the paper gives no ground profile) giving roll/pitch of a few
 #:   degrees on the "uneven grass". Grass uses 0.025 m (tilts up to ~5.7 deg on seeds 0-2 with
-#:   the 1.7 deg plane): with 0.04 m (up to ~7 deg) the robot drifts downhill while it turns
+#:   the 1.7 deg plane): with 0.04 m (up to 8.1 deg) the robot drifts downhill while it turns
 #:   slowly on the spot at the bow's cusps, that drift dominates sigma_v there, and Eq. 54,
 #:   which reads sigma_v as a yaw-rate deficit, then turns the robot the wrong way -- every
 #:   controller, the oracle SMC-SS included, lost the track at the last cusp of seed 2. The
