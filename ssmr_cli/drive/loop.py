@@ -156,6 +156,8 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
                     skipped = True
             v_cmd, w_cmd = clip(v_c, v_cmd_max), clip(w_c, w_cmd_max)
             robot.command(v_cmd, w_cmd)
+            if estimator is not None:
+                estimator.catch_up()  # its deferred work, now that the command is out
             ex, ey = ref.x_m - pose.x_m, ref.y_m - pose.y_m
             dis = math.hypot(ex, ey)
             tr = obs.truth

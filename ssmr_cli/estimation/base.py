@@ -29,6 +29,12 @@ class SlipSkidEstimator(Protocol):
 
     def update(self, obs: Observation, v_cmd_mps: float, w_cmd_radps: float) -> Estimate | None: ...
 
+    def catch_up(self) -> None:
+        """Work of the last update that the estimate did not need (the learned estimator's
+        in-flight windows): called once the cycle's command is sent, so it delays no command.
+        If it is not called, the next update does it first."""
+        ...
+
     def describe(self) -> dict[str, Any]:
         """What goes into run.yaml ``estimator`` (kind, checkpoint hash, ...)."""
         ...

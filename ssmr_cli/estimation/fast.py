@@ -16,6 +16,14 @@ share 48 samples. This engine exploits it exactly (no approximation):
 - the slip model's decoder reads the code of a finished window repeated over time, so its
   input projection is computed once and only its recurrence runs, when a window ends.
 
+- an estimate needs only the window that ends at its row: each row runs in two phases
+  (:func:`ssmr_cli.estimation.kernels.push`). :meth:`StreamingEngine.push` runs NOW (the new
+  columns, the shared projections, the ending window's steps, its decoder and heads) and
+  returns the estimate; :meth:`StreamingEngine.catch_up` runs REST (every other in-flight
+  window's step), which the drive loop calls after sending the command, so the estimate's
+  latency is ~0.09 ms while the work per period is unchanged. The rows are independent, so
+  when REST runs changes no result.
+
 The work is then ~4.9 M multiply-adds per 2-sample period (``benchmarks/bench_estimator.py``
 prints it with this core's GEMM peak: at least ~0.22 ms here), most of it the skid model's
 second LSTM. At these sizes torch's and numpy's per-call overhead was most of the time (~50
@@ -103,13 +111,14 @@ class _Program:
             start, len(self.ops))
 
     def lstm_step(self, gates: int, c: int, h: int, h_stride: int, h_col: int, n: int,
-                  hd: int, w: F32, bias: int, steps: int = 1) -> None:
-        """``steps`` steps of n windows: gates = bias + h[:, :k] @ w.T for w (4 hd, k), k a
-        multiple of 8, then the cell into h[:, h_col:h_col + hd]."""
+                  hd: int, w: F32, bias: int, steps: int = 1, in_flight: bool = True) -> None:
+        """``steps`` steps of n rows: gates = bias + h[:, :k] @ w.T for w (4 hd, k), k a
+        multiple of 8, then the cell into h[:, h_col:h_col + hd]. ``in_flight``: one row per
+        window slot (the phases split them, see kernels.push)."""
         k = w.shape[1]
         assert w.shape[0] == 4 * hd and k % _LANES == 0 and k <= h_stride
         self.op(K.OP_LSTM, gates, c, h, h_stride, h_col, n, hd,
-                self.weight(np.ascontiguousarray(w.T)), k, bias, steps)
+                self.weight(np.ascontiguousarray(w.T)), k, bias, steps, int(in_flight))
 
     def matvec(self, out: int, w: F32 | torch.Tensor, x: int, bias: int, relu: bool,
                slot: tuple[int, int, int] | None = None) -> None:
@@ -198,7 +207,13 @@ class StreamingEngine:
         self._n_features = max(ckpt.slip.arch.n_features, ckpt.skid.arch.n_features)
         sc, sk = ckpt.slip_scaler, ckpt.skid_scaler
         self._y = (float(sc.y_std), float(sc.y_mean), float(sk.y_std), float(sk.y_mean))
+        self._no_row = np.zeros(self._n_features, np.float64)
+        self._pending = False
         self.reset()
+        # compile (or load numba's cache: ~0.5 s) now, on scratch state, not at the first
+        # push: the drive loop builds the estimator before it opens the robot
+        for phase in (K.PHASE_NOW, K.PHASE_REST):
+            K.push(self._ws.copy(), self._meta.copy(), self._ops, self._no_row, phase)
 
     @staticmethod
     def _slip(p: _Program, ckpt: Checkpoint) -> int:
@@ -231,7 +246,7 @@ class StreamingEngine:
         p.op(K.OP_ZERO, h_dec, hd)
         p.op(K.OP_ZERO, c_dec, hd)
         p.lstm_step(g_dec, c_dec, h_dec, hd, 0, 1, hd, _w_hh(dec, hd, hd), gx_dec,
-                    steps=int(p.meta[base + K.M_SEQ]))
+                    steps=int(p.meta[base + K.M_SEQ]), in_flight=False)
         z = p.state(net.dense.out_features)
         p.matvec(z, net.dense.weight, h_dec, p.weight(net.dense.bias), True)
         out = p.state(1)
@@ -282,16 +297,30 @@ class StreamingEngine:
         m[K.SAMPLE] = -1
         m[K.MODEL0 + K.M_COUNT] = 0
         m[K.MODEL0 + K.MODEL_LEN + K.M_COUNT] = 0
+        self._pending = False
 
     def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
+        """The row's NOW phase (after the previous row's REST, if :meth:`catch_up` has not
+        run it): the estimate, if one is due at this row."""
         # one float64 vector for the compiled code (which does not check bounds)
         row = np.ascontiguousarray(row, dtype=np.float64)
         if row.shape != (self._n_features,):
             raise ValueError(f"a feature row of {self._n_features} values expected, "
                              f"got shape {row.shape}")
+        if self._pending:
+            K.push(self._ws, self._meta, self._ops, row, K.PHASE_REST)
+        self._pending = True
         # both models' windows end at the same samples (window - 1 + q * period)
-        if not K.push(self._ws, self._meta, self._ops, row):
+        if not K.push(self._ws, self._meta, self._ops, row, K.PHASE_NOW):
             return None
         ys, ms, yk, mk = self._y
         return (float(self._ws[self._slip_out]) * ys + ms,
                 float(self._ws[self._skid_out]) * yk + mk)
+
+    def catch_up(self) -> None:
+        """The last row's REST phase: the in-flight windows' steps no estimate needed yet
+        (~0.17 ms a row). The drive loop runs it after sending the command, so it never delays
+        one; if nobody calls it, the next :meth:`push` does."""
+        if self._pending:
+            self._pending = False
+            K.push(self._ws, self._meta, self._ops, self._no_row, K.PHASE_REST)

@@ -1,14 +1,17 @@
 """The compiled (numba) part of the streaming estimator engine (:mod:`ssmr_cli.estimation.fast`).
 
-One call, :func:`push`, does everything one feature row needs in both models. It is a small
-interpreter: the engine writes both models as a table of operations (``ops``: shift, scale,
-matrix-vector, LSTM step -- a matrix product then the cell, repeated ``steps`` times -- zero,
-dot) over one flat float32 array ``ws`` holding all weights and all state, and :func:`push`
-picks the sections of the table this sample runs (the buffers still filling, a window
-starting, a window ending) and runs them. So each operation's code exists once in the
-compiled function: the first call compiles in ~5 s, a process that finds numba's on-disk cache
-loads it in ~0.6 s (one jitted helper per operation, inlined at each call site, took ~15 s);
-and four simply-typed arguments keep numba's dispatch at ~1.5 us per row.
+One function, :func:`push`, does everything one feature row needs in both models, in two calls
+(phases): NOW, what an estimate due at this row needs (~0.09 ms when one is due, ~0.01 ms
+otherwise), and REST, the other in-flight windows' LSTM steps (~0.17 ms), which the drive loop
+runs after the cycle's command is sent. It is a small interpreter: the engine writes both
+models as a table of operations (``ops``: shift, scale, matrix-vector, LSTM step -- a matrix
+product then the cell, repeated ``steps`` times -- zero, dot) over one flat float32 array
+``ws`` holding all weights and all state, and :func:`push` picks the sections of the table this
+sample and phase run (the buffers still filling, a window starting, a window ending) and runs
+them. So each operation's code exists once in the compiled function: the first call compiles
+in ~5 s, a process that finds numba's on-disk cache loads it in ~0.6 s (one jitted helper per
+operation, inlined at each call site, took ~15 s); and five simply-typed arguments keep
+numba's dispatch at ~1.5 us per call.
 
 The matrix products are loops of their own, not BLAS (no thread pool to contend with a busy
 CPU): x @ w^T with w^T stored (k, g), three rows of x at a time and k in fours, so the
@@ -45,8 +48,9 @@ OP_SHIFT = 0  # a0 off, a1 length, a2 by: ws[off:off+len-by] = ws[off+by:off+len
 OP_SCALE = 1  # a0 dst, a1 mean, a2 std, a3 n: ws[dst+f] = f32((row[f] - mean[f]) / std[f])
 OP_MATVEC = 2  # a0 out, a1 w (g, k), a2 g, a3 k, a4 x, a5 bias, a6 relu
 #: a0 gates (n, 4hd), a1 c (n, hd), a2 h (n, stride a3), a4 h's first column, a5 n, a6 hd,
-#: a7 w^T (k, 4hd), a8 k, a9 bias (4hd), a10 steps: ``steps`` times
-#: gates = bias + h[:, :k] @ w^T, then the cell: c = f c + i g, h[:, col:col + hd] = o tanh(c)
+#: a7 w^T (k, 4hd), a8 k, a9 bias (4hd), a10 steps, a11 in flight: ``steps`` times
+#: gates = bias + h[:, :k] @ w^T, then the cell: c = f c + i g, h[:, col:col + hd] = o tanh(c);
+#: an in-flight op (a11 = 1: one row per window slot) runs on the rows its phase owns
 OP_LSTM = 3
 OP_ZERO = 4  # a0 off, a1 length
 OP_DOT = 5  # a0 out, a1 x, a2 w, a3 k, a4 bias (one value)
@@ -61,6 +65,9 @@ M_SECTIONS = 8
 SECTIONS = 5
 MODEL_LEN = M_SECTIONS + 2 * SECTIONS
 META_LEN = MODEL0 + 2 * MODEL_LEN
+
+#: the two phases of a row (see :func:`push`)
+PHASE_NOW, PHASE_REST = 1, 2
 
 # Eigen's generic_fast_tanh_float (float32 rational approximation on [-7.9, 7.9])
 _CLAMP = np.float32(7.90531110763549805)
@@ -137,25 +144,44 @@ def _gemm(out: npt.NDArray[np.float32], x: npt.NDArray[np.float32],
 
 @nb.njit(**_JIT)
 def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDArray[np.int64],
-         row: npt.NDArray[np.float64]) -> bool:
-    """One feature row into both models; True when their windows end (each model's output,
-    standardised, is then in ws, where its OP_DOT put it)."""
-    meta[SAMPLE] += 1
+         row: npt.NDArray[np.float64], phase: int) -> bool:
+    """One feature row into both models, in two phases (each row: NOW, then REST, before the
+    next row's NOW).
+
+    PHASE_NOW takes ``row`` and does what an estimate due at this row needs: the new row and
+    convolution columns, the input projections every window shares, the in-flight LSTM steps
+    of the window that ends here (if one does) and its ending (decoder, heads). It returns True
+    when both models' windows end (each model's output, standardised, is then in ws, where its
+    OP_DOT put it). PHASE_REST (``row`` unused) does the rest of the row: a starting window's
+    zeroing and the in-flight LSTM steps of every other window. The windows' rows are
+    independent, so the split changes no result beyond the rounding of the products' row
+    grouping, and REST may run whenever the caller has time (after the command is sent)."""
+    now = phase == PHASE_NOW
+    if now:
+        meta[SAMPLE] += 1
     sample, period = meta[SAMPLE], meta[PERIOD]
     ended = 0
     for m in range(2):
         b = MODEL0 + m * MODEL_LEN
-        meta[b + M_COUNT] += 1
+        if now:
+            meta[b + M_COUNT] += 1
         count, k1, k2 = meta[b + M_COUNT], meta[b + M_K1], meta[b + M_K2]
         seq, slots = meta[b + M_SEQ], meta[b + M_N]
-        t = sample - meta[b + M_FIRST]  # the LSTMs' step index
-        start = (t // period) % slots if t >= 0 and t % period == 0 else -1
-        t -= seq - 1
-        end = (t // period) % slots if t >= 0 and t % period == 0 else -1
-        meta[b + M_START], meta[b + M_END] = start, end
+        if now:
+            t = sample - meta[b + M_FIRST]  # the LSTMs' step index
+            start = (t // period) % slots if t >= 0 and t % period == 0 else -1
+            t -= seq - 1
+            end = (t // period) % slots if t >= 0 and t % period == 0 else -1
+            meta[b + M_START], meta[b + M_END] = start, end
+        else:
+            start, end = meta[b + M_START], meta[b + M_END]
         for sec in range(SECTIONS):
+            # Z (a window starts) runs in REST, unless that window also ends here (a sequence
+            # of one step): no other window can, as a slot is reused only after its window
+            # has ended
             if ((sec == 1 and count < k1) or (sec >= 2 and count < k1 + k2 - 1)
-                    or (sec == 2 and start < 0) or (sec == 4 and end < 0)):
+                    or (sec == 2 and (start < 0 or now != (start == end)))
+                    or (sec == 4 and (end < 0 or not now)) or (sec < 2 and not now)):
                 continue
             for pc in range(meta[b + M_SECTIONS + 2 * sec],
                             meta[b + M_SECTIONS + 2 * sec + 1]):
@@ -167,27 +193,50 @@ def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDAr
                      op[8] + (adj if fld == 4 else 0), op[9] + (adj if fld == 5 else 0),
                      op[10], op[11], op[12], op[13], op[14], op[15])
                 if code == OP_LSTM:
-                    n, hd, hs, hc, kk = a[5], a[6], a[3], a[4], a[8]
+                    # rows [r0, r1) then [r2, r3): an op not per window runs whole in NOW; an
+                    # in-flight one steps the ending window's row in NOW, the others in REST
+                    r0 = r1 = r2 = r3 = 0
+                    if a[11] == 0:
+                        if now:
+                            r1 = a[5]
+                    elif now:
+                        if end >= 0:
+                            r0, r1 = end, end + 1
+                    elif end >= 0:
+                        r1, r2, r3 = end, end + 1, a[5]
+                    else:
+                        r1 = a[5]
+                    hd, hs, hc, kk = a[6], a[3], a[4], a[8]
                     g4 = 4 * hd
-                    gates = ws[a[0]:a[0] + n * g4]
-                    c = ws[a[1]:a[1] + n * hd]
-                    h = ws[a[2]:a[2] + n * hs]
                     wt = ws[a[7]:a[7] + kk * g4].reshape((kk, g4))
                     bias = ws[a[9]:a[9] + g4]
-                    for _ in range(a[10]):
-                        _gemm(gates.reshape((n, g4)), h.reshape((n, hs)), wt, bias, n, g4, kk)
-                        for r in range(n):
-                            gr = gates[r * 4 * hd:(r + 1) * 4 * hd]
-                            cr = c[r * hd:(r + 1) * hd]
-                            hr = h[r * hs + hc:r * hs + hc + hd]
-                            for u in range(hd):  # torch's gate order: i, f, g, o
-                                ig = _HALF + _HALF * _tanh(_HALF * gr[u])
-                                fg = _HALF + _HALF * _tanh(_HALF * gr[hd + u])
-                                gg = _tanh(gr[2 * hd + u])
-                                og = _HALF + _HALF * _tanh(_HALF * gr[3 * hd + u])
-                                cc = fg * cr[u] + ig * gg
-                                cr[u] = cc
-                                hr[u] = og * _tanh(cc)
+                    for q in range(2):
+                        lo, hi = (r0, r1) if q == 0 else (r2, r3)
+                        n = hi - lo
+                        if n <= 0:
+                            continue
+                        gates = ws[a[0] + lo * g4:a[0] + hi * g4]
+                        c = ws[a[1] + lo * hd:a[1] + hi * hd]
+                        h = ws[a[2] + lo * hs:a[2] + hi * hs]
+                        for _ in range(a[10]):
+                            _gemm(gates.reshape((n, g4)), h.reshape((n, hs)), wt, bias, n, g4,
+                                  kk)
+                            for r in range(n):
+                                gr = gates[r * g4:(r + 1) * g4]
+                                cr = c[r * hd:(r + 1) * hd]
+                                hr = h[r * hs + hc:r * hs + hc + hd]
+                                for u in range(hd):  # torch's gate order: i, f, g, o
+                                    ig = _HALF + _HALF * _tanh(_HALF * gr[u])
+                                    fg = _HALF + _HALF * _tanh(_HALF * gr[hd + u])
+                                    gg = _tanh(gr[2 * hd + u])
+                                    og = _HALF + _HALF * _tanh(_HALF * gr[3 * hd + u])
+                                    cc = fg * cr[u] + ig * gg
+                                    cr[u] = cc
+                                    hr[u] = og * _tanh(cc)
+                elif not now:  # REST runs only the in-flight steps and the zeroing
+                    if code == OP_ZERO:
+                        for t in range(a[0], a[0] + a[1]):
+                            ws[t] = _ZERO
                 elif code == OP_MATVEC:
                     # out = bias + w @ x (then ReLU): dot products of w's rows, 4 at a time
                     g, kk, relu = a[2], a[3], a[6]
@@ -241,4 +290,4 @@ def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDAr
                     ws[a[0]] = acc + ws[a[4]]
         if count >= k1 + k2 - 1 and end >= 0:
             ended += 1
-    return ended == 2
+    return now and ended == 2

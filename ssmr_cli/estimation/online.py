@@ -5,6 +5,8 @@ The drive loop builds it from a checkpoint path::
     est = load_learned_estimator(path, robot.profile, cycle_s=robot.cycle_s)
     ...
     estimate = est.update(obs, v_cmd_prev, w_cmd_prev)   # once per control cycle
+    robot.command(...)
+    est.catch_up()                                       # the deferred work, off the critical path
 
 Each cycle gives one feature row (:func:`~ssmr_cli.estimation.features.feature_rows`, the code
 training uses); once ``window`` rows are in, both models run every ``period`` (the checkpoint's
@@ -41,6 +43,10 @@ class WindowEngine(Protocol):
 
     def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None: ...
 
+    def catch_up(self) -> None:
+        """Work of the last row that no estimate needed yet (none, or done by the next push)."""
+        ...
+
     def reset(self) -> None: ...
 
 
@@ -57,6 +63,9 @@ class TorchEngine:
 
     def reset(self) -> None:
         self._count = 0
+
+    def catch_up(self) -> None:
+        """Nothing deferred: push does all the work."""
 
     def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
         self._rows[:-1] = self._rows[1:]
@@ -162,6 +171,11 @@ class LearnedEstimator:
         if out is not None:
             self._last = Estimate(s_v=out[0], sigma_v_mps=out[1])
         return self._last
+
+    def catch_up(self) -> None:
+        """The deferred part of the last update (the in-flight windows' steps that no estimate
+        needed yet, ~0.17 ms): the drive loop calls it after sending the command."""
+        self._engine.catch_up()
 
     def describe(self) -> dict[str, Any]:
         ck = self.ckpt

@@ -28,5 +28,8 @@ class OracleEstimator:
         s_v, sigma = self._robot.actual_slip()
         return Estimate(s_v, sigma)
 
+    def catch_up(self) -> None:
+        """Nothing deferred."""
+
     def describe(self) -> dict[str, Any]:
         return {"kind": "oracle", "source": "simulator truth (not a real estimator)"}

@@ -196,3 +196,36 @@ def test_a_missing_checkpoint_is_an_error_and_leaves_no_run(tmp_path: Path) -> N
     with pytest.raises(ModelError, match=r"nope\.pt: checkpoint not found"):
         loop.drive(cfg)
     assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_the_estimators_deferred_work_runs_after_each_command(tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch
+                                                             ) -> None:
+    """update -> command -> catch_up, every cycle: the deferred estimator work never delays
+    the command."""
+    from ssmr_cli.estimation.oracle import OracleEstimator
+
+    events: list[str] = []
+
+    class Recording(OracleEstimator):
+        def update(self, obs: Any, v: float, w: float) -> Any:
+            events.append("update")
+            return super().update(obs, v, w)
+
+        def catch_up(self) -> None:
+            events.append("catch_up")
+
+    real_command = SimRobot.command
+
+    def command(self: SimRobot, v: float, w: float) -> None:
+        events.append("command")
+        real_command(self, v, w)
+
+    monkeypatch.setattr(SimRobot, "command", command)
+    monkeypatch.setattr(loop, "make_estimator", lambda cfg, robot: Recording(robot))
+    res = loop.drive(_cfg("straight", tmp_path, **{"controller.kind": "smc-ss",
+                                                   "manoeuvre.duration_s": 2.0}))
+    assert res.ended == "completed"
+    n = events.count("update")
+    assert n == res.rows and events[:3 * n] == ["update", "command", "catch_up"] * n
+    assert "catch_up" not in events[3 * n:]

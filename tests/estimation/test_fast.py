@@ -83,3 +83,47 @@ def test_a_row_of_the_wrong_length_is_refused() -> None:
     with pytest.raises(ValueError, match="a feature row of 11 values expected"):
         fast.push(np.zeros(10))
     fast.push(np.zeros(11, np.float32))  # any real dtype is converted
+
+
+def test_deferred_work_changes_nothing_whenever_it_runs() -> None:
+    """Each row's REST phase (catch_up) may run right after its push, as the drive loop does,
+    or be left to the next push: the estimates are bit-identical, and equal torch's."""
+    ck = make_checkpoint(seed=11)
+    rows = np.random.default_rng(11).normal(size=(160, 11))
+    ref, eager, lazy = TorchEngine(ck), StreamingEngine(ck), StreamingEngine(ck)
+    n = 0
+    for i, row in enumerate(rows):
+        if i == 97:
+            eager.reset()
+            lazy.reset()
+            ref.reset()
+        a, b, c = ref.push(row), eager.push(row), lazy.push(row)
+        eager.catch_up()
+        eager.catch_up()  # a second call has nothing left to do
+        assert b == c
+        assert (a is None) == (b is None), i
+        if a is not None and b is not None:
+            n += 1
+            np.testing.assert_allclose(b, a, atol=1e-5, rtol=0)
+    assert n == 24 + 7  # rows 49, 51, .., 95, then 146, .., 158 after the reset
+
+
+def test_the_push_that_emits_an_estimate_leaves_the_other_windows_to_catch_up() -> None:
+    """An estimating push steps only the ending window: without the catch_up, the in-flight
+    windows' states are still those of the row before."""
+    ck = make_checkpoint(seed=2)
+    rows = np.random.default_rng(2).normal(size=(60, 11))
+    eng = StreamingEngine(ck)
+    i = 0
+    while eng.push(rows[i]) is None or i < 55:
+        eng.catch_up()
+        i += 1
+    before = eng._ws.copy()
+    eng.catch_up()
+    changed = eng._ws != before
+    assert changed.sum() > 1000  # the other windows' gates, cells and hidden states
+    eng2 = StreamingEngine(ck)
+    for r in rows[:i + 1]:
+        eng2.push(r)
+        eng2.catch_up()
+    np.testing.assert_array_equal(eng._ws, eng2._ws)
