@@ -7,9 +7,14 @@ of both models at batch 1, and training time per epoch.
 Timing does not depend on the weight values, so untrained models are fine. Reported:
 
 - eager: both torch models called on one window (inference_mode), as TorchEngine does;
-- streaming: the fast engine (ssmr_cli.estimation.fast), time for one estimator period, i.e.
-  all the pushes between two estimates (the work per estimate is spread over them), and the
-  push that produces the estimate on its own;
+- streaming: the fast engine (ssmr_cli.estimation.fast). Each row runs in two phases: the
+  push (NOW: what an estimate due at this row needs) and catch_up (REST: the other in-flight
+  windows' steps, which the drive loop runs after sending the command). Reported: the
+  estimate latency -- the push of the row that emits an estimate, i.e. the online estimation
+  step the control loop waits for; the push of a row without one; LearnedEstimator.update on
+  an estimating cycle (feature row + push); and the CPU per estimator period (every push and
+  catch_up between two estimates: the total work, which the split does not reduce);
+- with --paced N: latency and CPU per period with 100 ms between rows (caches cold);
 - the largest difference between the two engines' estimates (must be <= 1e-5);
 - the hardware bound: this core's single-thread GEMM peak (torch.mm 512x512x512, GMAC/s),
   the multiply-adds one estimator period needs (streaming, no padding) and their ratio, the
@@ -40,9 +45,10 @@ from ssmr_cli.estimation.checkpoint import Checkpoint, load_checkpoint, robot_ge
 from ssmr_cli.estimation.dataset import Scaler, WindowSet
 from ssmr_cli.estimation.fast import StreamingEngine
 from ssmr_cli.estimation.networks import SkidNet, SlipNet, sequence_length
-from ssmr_cli.estimation.online import TorchEngine
+from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine
 from ssmr_cli.estimation.train import fit_model
 from ssmr_cli.model.geometry import PIONEER_3AT
+from ssmr_cli.robot.base import ImuSample, Observation
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 20) -> float:
@@ -79,30 +85,32 @@ def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
             ck.skid(xk)
 
     out = {"eager_models_ms": median_ms(eager, repeats)}
-    # streaming: warm up to steady state, then time whole periods and the estimate's push
+    # streaming: warm up to steady state, align to the row after an estimate, then per period
+    # time each row's NOW (push) and REST (catch_up, as the drive loop calls it)
     fast = StreamingEngine(ck)
     i = 0
-    while i < ck.window + 2 * ck.period_samples:
-        fast.push(rows[i])
+    while i < ck.window + 2 * ck.period_samples or fast.push(rows[i]) is None:
+        fast.catch_up()
         i += 1
-    while fast.push(rows[i]) is None:  # align: the next push after an estimate
-        i += 1
+    fast.catch_up()
     i += 1
-    periods, last_push = [], []
+    periods, emit, other = [], [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(ck.period_samples - 1):
-            fast.push(rows[i % len(rows)])
+        spent = 0.0
+        for k in range(ck.period_samples):
+            t0 = time.perf_counter()
+            got = fast.push(rows[i % len(rows)])
+            t1 = time.perf_counter()
+            fast.catch_up()
+            t2 = time.perf_counter()
             i += 1
-        t1 = time.perf_counter()
-        got = fast.push(rows[i % len(rows)])
-        i += 1
-        t2 = time.perf_counter()
-        assert got is not None
-        periods.append(t2 - t0)
-        last_push.append(t2 - t1)
+            assert (got is not None) == (k == ck.period_samples - 1)
+            (emit if got is not None else other).append(t1 - t0)
+            spent += t2 - t0
+        periods.append(spent)
     out["stream_period_ms"] = 1e3 * statistics.median(periods)
-    out["stream_estimate_push_ms"] = 1e3 * statistics.median(last_push)
+    out["stream_estimate_ms"] = 1e3 * statistics.median(emit)
+    out["stream_other_ms"] = 1e3 * statistics.median(other)
     # equality on a fresh stream
     a, b = TorchEngine(ck), StreamingEngine(ck)
     diff = 0.0
@@ -114,24 +122,52 @@ def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
     return out
 
 
-def bench_paced(ck: Checkpoint, periods: int, gap_s: float) -> float:
-    """Median ms of one estimator period when each push comes ``gap_s`` after the last, as in
-    a live stream at the robot's rate (the caches go cold in between)."""
+def bench_paced(ck: Checkpoint, periods: int, gap_s: float) -> tuple[float, float]:
+    """(estimate latency, CPU per period), medians in ms, when each row comes ``gap_s`` after
+    the last, as in a live stream at the robot's rate (the caches go cold in between): each
+    row's push, then its catch_up, as the drive loop does."""
     rows = np.random.default_rng(3).normal(size=(ck.window + (periods + 4) * ck.period_samples, 11))
     fast = StreamingEngine(ck)
     i = 0
     while fast.push(rows[i]) is None:
+        fast.catch_up()
         i += 1
-    times = []
+    fast.catch_up()
+    latency, cpu = [], []
     for _ in range(periods):
         spent = 0.0
         for _ in range(ck.period_samples):
             i += 1
             time.sleep(gap_s)
             t0 = time.perf_counter()
-            fast.push(rows[i])
+            got = fast.push(rows[i])
+            t1 = time.perf_counter()
+            fast.catch_up()
             spent += time.perf_counter() - t0
-        times.append(spent)
+            if got is not None:
+                latency.append(t1 - t0)
+        cpu.append(spent)
+    return 1e3 * statistics.median(latency), 1e3 * statistics.median(cpu)
+
+
+def bench_update(ck: Checkpoint, repeats: int) -> float:
+    """Median ms of LearnedEstimator.update on the cycles that emit an estimate: the feature
+    row from the observation, then the engine's push (the REST phase not included: the drive
+    loop runs it after the command)."""
+    est = LearnedEstimator(ck, PIONEER_3AT, cycle_s=1.0 / ck.rate_hz)
+    rng = np.random.default_rng(4)
+    times = []
+    for k in range(ck.window + repeats * ck.period_samples):
+        t = k / ck.rate_hz
+        imu = ImuSample(t, *rng.normal(scale=0.1, size=9))
+        obs = Observation(t, 1.0, 1.0, 0.0, 0.0, 0.0, imu=imu)
+        before = est._last
+        t0 = time.perf_counter()
+        got = est.update(obs, 0.3, 0.1)
+        dt = time.perf_counter() - t0
+        est.catch_up()
+        if k > ck.window and got is not None and got is not before:
+            times.append(dt)
     return 1e3 * statistics.median(times)
 
 
@@ -231,12 +267,18 @@ def main() -> None:
     print(f"window {ck.window} samples, estimate every {ck.period_samples} samples")
     res = bench_inference(ck, args.repeats)
     print(f"eager torch, both models, batch 1:         {res['eager_models_ms']:.3f} ms")
-    print(f"streaming engine, one estimator period:    {res['stream_period_ms']:.3f} ms "
-          f"(the push that emits the estimate: {res['stream_estimate_push_ms']:.3f} ms)")
+    print(f"streaming engine, estimate latency (the push of the row that emits it): "
+          f"{res['stream_estimate_ms']:.3f} ms; a row without an estimate: "
+          f"{res['stream_other_ms']:.3f} ms")
+    print(f"  LearnedEstimator.update on an estimating cycle (features + push): "
+          f"{bench_update(ck, args.repeats):.3f} ms")
+    print(f"  CPU per estimator period (all pushes and catch_ups): "
+          f"{res['stream_period_ms']:.3f} ms")
     print(f"max |streaming - torch| over the estimates: {res['max_abs_diff']:.2e}")
     if args.paced:
-        print(f"streaming engine at the 10 Hz pace (100 ms between pushes), one period: "
-              f"{bench_paced(ck, args.paced, 0.1):.3f} ms")
+        lat, cpu = bench_paced(ck, args.paced, 0.1)
+        print(f"at the 10 Hz pace (100 ms between rows): estimate latency {lat:.3f} ms, "
+              f"CPU per period {cpu:.3f} ms")
     peak, macs = gemm_peak_gmacs(), macs_per_period(ck)
     print(f"hardware bound: GEMM peak {peak:.1f} GMAC/s (torch.mm 512^3, 1 thread); "
           f"{macs / 1e6:.2f} M multiply-adds per period -> >= {macs / peak / 1e6:.3f} ms")

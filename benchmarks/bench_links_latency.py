@@ -1,9 +1,12 @@
 """Benchmark (not a test): how soon a command follows its SIP over real links.
 
     python benchmarks/bench_links_latency.py [--duration 30] [--transport pty|tcp]
+                                             [--controller smc|smc-ss]
 
 Starts ``ssmr sim`` (robot, IMU and GPS on ptys, or on localhost TCP) in a child process and
-drives the circle with SMC and the fusion pose over the three links in real time. For every
+drives the circle with SMC (or SMC-SS with the shipped learned estimators: the estimate's
+part of the online estimation is then in every cycle's latency, its deferred part runs after
+the command) and the fusion pose over the three links in real time. For every
 cycle it takes the time from the SIP's arrival (its last byte read and the packet decoded) to
 the moment the cycle's VEL + RVEL have been written: the drain of the IMU and GPS ports, the
 pose filter, the controller, one log row and the write. Prints the median, p99 and maximum in
@@ -56,7 +59,7 @@ class TimedLinksRobot(LinksRobot):
 
 
 def run(
-    duration_s: float, transport: str, server_nice: int = 0
+    duration_s: float, transport: str, server_nice: int = 0, controller: str = "smc"
 ) -> tuple[list[float], dict[str, Any]]:
     robots: list[TimedLinksRobot] = []
 
@@ -77,6 +80,7 @@ def run(
             {"manoeuvre": {"kind": "circular", "duration_s": duration_s, "v0_mps": 0.2,
                            "w0_radps": 0.2},
              "output_dir": str(Path(tmp) / "runs"), "name": "latency",
+             "controller": {"kind": controller, "estimator": {"kind": "learned"}},
              "robot": {"url": sim.url("robot", transport), "pose_source": "fusion",
                        "imu": {"url": sim.url("imu", transport)},
                        "gps": {"url": sim.url("gps", transport)}}}
@@ -99,9 +103,10 @@ def main() -> None:
     parser.add_argument(
         "--server-nice", type=int, default=0, help="run ssmr sim at this nice level (0..19)"
     )
+    parser.add_argument("--controller", choices=("smc", "smc-ss"), default="smc")
     args = parser.parse_args()
     load = os.getloadavg()[0]
-    lat, server = run(args.duration, args.transport, args.server_nice)
+    lat, server = run(args.duration, args.transport, args.server_nice, args.controller)
     ms = np.array(lat) * 1000.0
     med, p99 = statistics.median(ms), np.percentile(ms, 99)
     print(
@@ -109,8 +114,8 @@ def main() -> None:
         f"load average {load:.2f} at the start"
     )
     print(
-        f"{args.transport}, {len(ms)} cycles: SIP -> command median {med:.3f} ms, "
-        f"p99 {p99:.3f} ms, max {ms.max():.3f} ms (target p99 <= 2 ms)"
+        f"{args.transport}, {args.controller}, {len(ms)} cycles: SIP -> command median "
+        f"{med:.3f} ms, p99 {p99:.3f} ms, max {ms.max():.3f} ms (target p99 <= 2 ms)"
     )
     print(
         f"server (nice {args.server_nice}): late commands {server['robot']['late_commands']}, "
