@@ -12,8 +12,9 @@ Timing does not depend on the weight values, so untrained models are fine. Repor
   windows' steps, which the drive loop runs after sending the command). Reported: the
   estimate latency -- the push of the row that emits an estimate, i.e. the online estimation
   step the control loop waits for; the push of a row without one; LearnedEstimator.update on
-  an estimating cycle (feature row + push); and the CPU per estimator period (every push and
-  catch_up between two estimates: the total work, which the split does not reduce);
+  an estimating cycle (feature row + push); a run's first estimate (pad + push); and the CPU
+  per estimator period (every push and catch_up between two estimates: the total work, which
+  the split does not reduce);
 - with --paced N: latency and CPU per period with 100 ms between rows (caches cold);
 - the largest difference between the two engines' estimates (must be <= 1e-5);
 - the hardware bound: this core's single-thread GEMM peak (torch.mm 512x512x512, GMAC/s),
@@ -108,6 +109,15 @@ def bench_inference(ck: Checkpoint, repeats: int) -> dict[str, float]:
             (emit if got is not None else other).append(t1 - t0)
             spent += t2 - t0
         periods.append(spent)
+    # a run's first estimate: its window padded with window - 1 rest rows, then the row
+    rest, first = np.zeros(rows.shape[1]), rows[0]
+
+    def first_estimate() -> None:
+        fast.reset()
+        fast.pad(rest, ck.window - 1)
+        assert fast.push(first) is not None
+
+    out["stream_first_ms"] = median_ms(first_estimate, max(repeats // 10, 10), warmup=3)
     out["stream_period_ms"] = 1e3 * statistics.median(periods)
     out["stream_estimate_ms"] = 1e3 * statistics.median(emit)
     out["stream_other_ms"] = 1e3 * statistics.median(other)
@@ -272,6 +282,8 @@ def main() -> None:
           f"{res['stream_other_ms']:.3f} ms")
     print(f"  LearnedEstimator.update on an estimating cycle (features + push): "
           f"{bench_update(ck, args.repeats):.3f} ms")
+    print(f"  a run's first estimate (pad with {ck.window - 1} rest rows, then the row): "
+          f"{res['stream_first_ms']:.3f} ms")
     print(f"  CPU per estimator period (all pushes and catch_ups): "
           f"{res['stream_period_ms']:.3f} ms")
     print(f"max |streaming - torch| over the estimates: {res['max_abs_diff']:.2e}")

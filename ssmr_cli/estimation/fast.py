@@ -23,6 +23,9 @@ share 48 samples. This engine exploits it exactly (no approximation):
   window's step), which the drive loop calls after sending the command, so the estimate's
   latency is ~0.09 ms while the work per period is unchanged. The rows are independent, so
   when REST runs changes no result.
+- a run's first window is padded with copies of the rest row (``pad_start``): with every input
+  equal, a window that started j steps ago has the first window's state after j steps, so
+  :meth:`StreamingEngine.pad` steps only the first window and copies (1.5 ms, not 10).
 
 The work is then ~4.9 M multiply-adds per 2-sample period (``benchmarks/bench_estimator.py``
 prints it with this core's GEMM peak: at least ~0.22 ms here), most of it the skid model's
@@ -208,6 +211,14 @@ class StreamingEngine:
         sc, sk = ckpt.slip_scaler, ckpt.skid_scaler
         self._y = (float(sc.y_std), float(sc.y_mean), float(sk.y_std), float(sk.y_mean))
         self._no_row = np.zeros(self._n_features, np.float64)
+        # each model's per-window state arrays, (offset of slot 0's row, row width): what its
+        # Z section zeroes when a window starts
+        self._slots: list[list[tuple[int, int]]] = []
+        for m in range(2):
+            b = K.MODEL0 + m * K.MODEL_LEN + K.M_SECTIONS + 2 * 2
+            zs = self._ops[self._meta[b]:self._meta[b + 1]]
+            assert all(op[0] == K.OP_ZERO and op[4 + op[2]] >= 0 and op[3] == op[5] for op in zs)
+            self._slots.append([(int(op[4]), int(op[3])) for op in zs])
         self._pending = False
         self.reset()
         # compile (or load numba's cache: ~0.5 s) now, on scratch state, not at the first
@@ -299,14 +310,50 @@ class StreamingEngine:
         m[K.MODEL0 + K.MODEL_LEN + K.M_COUNT] = 0
         self._pending = False
 
-    def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
-        """The row's NOW phase (after the previous row's REST, if :meth:`catch_up` has not
-        run it): the estimate, if one is due at this row."""
+    def _row(self, row: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         # one float64 vector for the compiled code (which does not check bounds)
         row = np.ascontiguousarray(row, dtype=np.float64)
         if row.shape != (self._n_features,):
             raise ValueError(f"a feature row of {self._n_features} values expected, "
                              f"got shape {row.shape}")
+        return row
+
+    def pad(self, row: npt.NDArray[np.float64], count: int) -> None:
+        """``count`` (< window) copies of ``row`` as the start of a new stream (after
+        construction or :meth:`reset`): the run's history at rest (``pad_start``). The same
+        state as ``count`` pushes and catch_ups, in ~1 ms instead of ~10: with every input
+        equal, each window's LSTM state is that of the first window after as many steps, so
+        only the first window (slot 0) is stepped and its states are copied to the others."""
+        row = self._row(row)
+        meta, ws = self._meta, self._ws
+        if meta[K.SAMPLE] != -1:
+            raise ValueError("pad() starts a stream: call it before any push (or after reset)")
+        if not 0 <= count < self.window:
+            raise ValueError(f"pad count {count} must be in [0, {self.window})")
+        states: list[list[F32]] = [[], []]  # per model: slot 0's state after 1, 2, .. steps
+        for _ in range(count):
+            K.push(ws, meta, self._ops, row, K.PHASE_NOW)  # no window ends before `window` rows
+            K.push(ws, meta, self._ops, row, K.PHASE_SLOT0)
+            for m in range(2):
+                b = K.MODEL0 + m * K.MODEL_LEN
+                if meta[K.SAMPLE] >= meta[b + K.M_FIRST]:  # its LSTMs stepped
+                    states[m].append(np.concatenate([ws[o:o + w] for o, w in self._slots[m]]))
+        p = self.period
+        for m in range(2):
+            b = K.MODEL0 + m * K.MODEL_LEN
+            steps, n = len(states[m]), int(meta[b + K.M_N])
+            for t0 in range(p, steps, p):  # the window started at step t0 (slot 0 started at 0)
+                s = (t0 // p) % n
+                st, i = states[m][steps - t0 - 1], 0
+                for o, w in self._slots[m]:
+                    ws[o + s * w:o + (s + 1) * w] = st[i:i + w]
+                    i += w
+        self._pending = False
+
+    def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
+        """The row's NOW phase (after the previous row's REST, if :meth:`catch_up` has not
+        run it): the estimate, if one is due at this row."""
+        row = self._row(row)
         if self._pending:
             K.push(self._ws, self._meta, self._ops, row, K.PHASE_REST)
         self._pending = True

@@ -68,6 +68,8 @@ META_LEN = MODEL0 + 2 * MODEL_LEN
 
 #: the two phases of a row (see :func:`push`)
 PHASE_NOW, PHASE_REST = 1, 2
+#: REST for the window in slot 0 only (the start-up padding, see StreamingEngine.pad)
+PHASE_SLOT0 = 3
 
 # Eigen's generic_fast_tanh_float (float32 rational approximation on [-7.9, 7.9])
 _CLAMP = np.float32(7.90531110763549805)
@@ -155,8 +157,11 @@ def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDAr
     OP_DOT put it). PHASE_REST (``row`` unused) does the rest of the row: a starting window's
     zeroing and the in-flight LSTM steps of every other window. The windows' rows are
     independent, so the split changes no result beyond the rounding of the products' row
-    grouping, and REST may run whenever the caller has time (after the command is sent)."""
+    grouping, and REST may run whenever the caller has time (after the command is sent).
+    PHASE_SLOT0 is REST for the window in slot 0 alone (the one that starts at the first
+    step), for :meth:`~ssmr_cli.estimation.fast.StreamingEngine.pad`."""
     now = phase == PHASE_NOW
+    slot0 = phase == PHASE_SLOT0
     if now:
         meta[SAMPLE] += 1
     sample, period = meta[SAMPLE], meta[PERIOD]
@@ -180,7 +185,8 @@ def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDAr
             # of one step): no other window can, as a slot is reused only after its window
             # has ended
             if ((sec == 1 and count < k1) or (sec >= 2 and count < k1 + k2 - 1)
-                    or (sec == 2 and (start < 0 or now != (start == end)))
+                    or (sec == 2 and (start < 0 or now != (start == end)
+                                      or (slot0 and start != 0)))
                     or (sec == 4 and (end < 0 or not now)) or (sec < 2 and not now)):
                 continue
             for pc in range(meta[b + M_SECTIONS + 2 * sec],
@@ -202,6 +208,9 @@ def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDAr
                     elif now:
                         if end >= 0:
                             r0, r1 = end, end + 1
+                    elif slot0:
+                        if end != 0:
+                            r1 = 1
                     elif end >= 0:
                         r1, r2, r3 = end, end + 1, a[5]
                     else:

@@ -47,6 +47,10 @@ class WindowEngine(Protocol):
         """Work of the last row that no estimate needed yet (none, or done by the next push)."""
         ...
 
+    def pad(self, row: npt.NDArray[np.float64], count: int) -> None:
+        """Start a new stream with ``count`` (< window) copies of ``row``: as many pushes."""
+        ...
+
     def reset(self) -> None: ...
 
 
@@ -66,6 +70,10 @@ class TorchEngine:
 
     def catch_up(self) -> None:
         """Nothing deferred: push does all the work."""
+
+    def pad(self, row: npt.NDArray[np.float64], count: int) -> None:
+        for _ in range(count):
+            self.push(row)
 
     def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
         self._rows[:-1] = self._rows[1:]
@@ -163,9 +171,7 @@ class LearnedEstimator:
             return None
         if self.pad_start and not self._started:
             # the run starts at rest: its history before the first row is the rest row
-            rest = rest_row(row)
-            for _ in range(self.ckpt.window - 1):
-                self._engine.push(rest)
+            self._engine.pad(rest_row(row), self.ckpt.window - 1)
         self._started = True
         out = self._engine.push(row)
         if out is not None:

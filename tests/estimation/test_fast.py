@@ -127,3 +127,42 @@ def test_the_push_that_emits_an_estimate_leaves_the_other_windows_to_catch_up() 
         eng2.push(r)
         eng2.catch_up()
     np.testing.assert_array_equal(eng._ws, eng2._ws)
+
+
+@pytest.mark.parametrize(("window", "period"), [(50, 2), (20, 1), (13, 3), (9, 5)])
+def test_pad_is_the_same_as_pushing_the_rest_row(window: int, period: int) -> None:
+    """The start-up padding's shortcut (slot 0 stepped, its states copied to the windows that
+    started later) gives the state of window - 1 pushes of the rest row."""
+    from ssmr_cli.estimation.features import rest_row
+
+    ck = make_checkpoint(window, period, seed=window + 1)
+    rows = np.random.default_rng(window).normal(size=(window * 3, 11))
+    rest = rest_row(rows[0])
+    ref, padded, pushed = TorchEngine(ck), StreamingEngine(ck), StreamingEngine(ck)
+    ref.pad(rest, window - 1)
+    padded.pad(rest, window - 1)
+    for _ in range(window - 1):
+        pushed.push(rest)
+    n = 0
+    for row in rows:
+        a, b, c = ref.push(row), padded.push(row), pushed.push(row)
+        padded.catch_up()
+        assert (a is None) == (b is None) == (c is None)
+        if a is not None and b is not None and c is not None:
+            n += 1
+            np.testing.assert_allclose(b, c, atol=1e-6, rtol=0)
+            np.testing.assert_allclose(b, a, atol=1e-5, rtol=0)
+    assert n == (len(rows) - 1) // period + 1
+
+
+def test_pad_only_starts_a_stream() -> None:
+    ck = make_checkpoint(seed=4)
+    eng = StreamingEngine(ck)
+    with pytest.raises(ValueError, match="must be in"):
+        eng.pad(np.zeros(11), 50)
+    eng.push(np.zeros(11))
+    with pytest.raises(ValueError, match="starts a stream"):
+        eng.pad(np.zeros(11), 3)
+    eng.reset()
+    eng.pad(np.zeros(11), 49)
+    assert eng.push(np.zeros(11)) is not None  # the 50th row ends the first window
