@@ -39,6 +39,8 @@ class SimModelBase(ABC):
         self.v_cmd = 0.0
         self.w_cmd = 0.0
         self.odom = [0.0, 0.0, 0.0]
+        #: distance each side's wheels have rolled (m, signed): what the encoders count
+        self.wheel_travel = [0.0, 0.0]
         self._imu_out: list[ImuSample] = []
         self._gps_out: list[GpsFix] = []
         #: fixes measured but not yet delivered (latency), oldest first
@@ -61,8 +63,12 @@ class SimModelBase(ABC):
 
     # --- shared per-tick bookkeeping -------------------------------------------------------
     def _dead_reckon(self, v_i: float, w_i: float) -> None:
-        """Wheel odometry (no-slip dead reckoning, as the robot's firmware does)."""
+        """Wheel odometry (no-slip dead reckoning, as the robot's firmware does) and the
+        wheels' rolled distance, from the no-slip body velocity of the wheel speeds."""
         dt = self.dt_s
+        half = 0.5 * self.profile.track_m * w_i
+        self.wheel_travel[0] += dt * (v_i - half)
+        self.wheel_travel[1] += dt * (v_i + half)
         oth = self.odom[2] + 0.5 * dt * w_i
         self.odom[0] += dt * v_i * math.cos(oth)
         self.odom[1] += dt * v_i * math.sin(oth)

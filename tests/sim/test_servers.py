@@ -3,6 +3,7 @@ the lock-step world and watchdog, the host over a real pty, and ``ssmr sim`` its
 
 from __future__ import annotations
 
+import itertools
 import math
 import socket
 import time
@@ -23,6 +24,7 @@ from ssmr_cli.links.arcos.codec import (
     Cmd,
     Command,
     ConfigPacket,
+    EncoderPacket,
     Sip,
     SyncReply,
     decode_robot_packet,
@@ -135,6 +137,51 @@ def test_sips_every_100_ms_of_simulated_time_carry_odometry_and_wheels() -> None
     assert abs(last.x - round(1000 * x)) <= 1 and last.vel_l > 300
     server.receive(Command(Cmd.SETO).encode())
     assert world.robot_state()[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_encoder_packets_follow_the_sips_as_requested_and_count_the_wheels_travel() -> None:
+    """ENCODER 2 streams an ENCODER packet after every SIP, 1 after the next one only, 0 stops;
+    the counts are each side's rolled distance at CONFIG's TicksMM (128)."""
+    server, world = _opened(SimWorld("asphalt", 1, model="vehicle"))
+    server.receive(Command(Cmd.VEL, 300).encode() + Command(Cmd.RVEL, 20).encode())
+
+    def run(steps: int) -> list[object]:
+        packets: list[object] = []
+        for _ in range(steps):
+            packets += _packets(server.tick(world.step().sip_due))
+        return packets
+
+    assert not any(isinstance(p, EncoderPacket) for p in run(20))  # none until asked
+    server.receive(Command(Cmd.ENCODER, 2).encode())
+    got = run(100)
+    kinds = [type(p).__name__ for p in got]
+    assert kinds == ["Sip", "EncoderPacket"] * 10
+    encs = [p for p in got if isinstance(p, EncoderPacket)]
+    assert world.sim is not None
+    left_m, right_m = world.sim.wheel_travel
+    last = encs[-1]
+    assert (last.left, last.right) == (round(left_m * 128e3), round(right_m * 128e3))
+    # turning left at 0.3 m/s and 20 deg/s: the right side rolls farther, both forwards
+    assert 0 < last.left < last.right
+    assert all(b.left > a.left for a, b in itertools.pairwise(encs))
+    # the counts agree with the rolled distance the SIPs' wheel speeds integrate to
+    sips = [p for p in got if isinstance(p, Sip)]
+    for side in ("left", "right"):
+        counted = (getattr(encs[-1], side) - getattr(encs[0], side)) / 128e3
+        speeds = [getattr(p, f"vel_{side[0]}") / 1000.0 for p in sips]  # mm/s
+        rolled = sum(0.05 * (a + b) for a, b in itertools.pairwise(speeds))
+        assert counted == pytest.approx(rolled, rel=0.03), side
+    server.receive(Command(Cmd.ENCODER, 1).encode())
+    assert [type(p).__name__ for p in run(30)] == ["Sip", "EncoderPacket", "Sip", "Sip"]
+    server.receive(Command(Cmd.ENCODER, 2).encode() + Command(Cmd.ENCODER, 0).encode())
+    assert not any(isinstance(p, EncoderPacket) for p in run(20))
+    server.receive(Command(Cmd.ENCODER, 2).encode() + Command(Cmd.CLOSE).encode())
+    for cmd in (SYNC0, SYNC1, SYNC2):
+        server.receive(cmd.encode())
+    (sip,) = _packets(server.receive(Command(Cmd.OPEN, 1).encode()))  # a new session: none
+    assert isinstance(sip, Sip)
+    assert not any(isinstance(p, EncoderPacket) for p in run(20))
+    assert server.stats.encoder_packets == 11
 
 
 def test_watchdog_stops_the_motors_two_seconds_after_the_last_command() -> None:
@@ -420,9 +467,11 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
                 assert sip is not None
                 firsts.append((sip.x_m, sip.y_m, sip.theta_rad))
                 client.set_velocity(0.5, 0.3)
+                client.send(Command(Cmd.ENCODER, 2))  # ENCODER packets after the SIPs
                 for _ in range(5):
                     last = client.read_sip(timeout=1.0)
                 assert last is not None and last.x_m > 0.01
+                assert client.encoders is not None and 0 < client.encoders[0]
             end = time.monotonic() + 2.0
             while host.arcos.state == "open" and time.monotonic() < end:
                 time.sleep(0.01)

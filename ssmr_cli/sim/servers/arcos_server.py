@@ -11,8 +11,11 @@ bytes) is ignored. OPEN starts a robot session in the :class:`SimWorld` and a SI
 of simulated time, the first at once (the state at t = 0). While open: CONFIG (int 1) -> one
 CONFIG packet, ENABLE 1/0, VEL (mm/s), RVEL (deg/s), VEL2 (wheels, Vel2Divisor units), SETV,
 SETRV (maximum velocities), STOP, ESTOP (both: zero velocity at once), SETO (odometry to 0,0,0),
-PULSE (byte-identical to SYNC0: keep-alive); SETA, SETRA, BATTERYINFO, GYRO, HOSTBAUD, ENCODER
-and unknown commands are accepted and change nothing. CLOSE (= SYNC2's bytes) ends the session.
+PULSE (byte-identical to SYNC0: keep-alive), ENCODER (2: an ENCODER packet after every SIP, 1:
+after the next SIP only, 0: none; raw counts are each side's rolled distance at the CONFIG
+packet's TicksMM, from the session's start, int32-wrapped); SETA, SETRA, BATTERYINFO, GYRO,
+HOSTBAUD (a pty or TCP link has no baud rate to change) and unknown commands are accepted and
+change nothing. CLOSE (= SYNC2's bytes) ends the session.
 Every command feeds the watchdog (the world stops the motors 2 s after the last one).
 """
 
@@ -26,6 +29,7 @@ from ssmr_cli.links.arcos.codec import (
     Cmd,
     Command,
     ConfigPacket,
+    EncoderPacket,
     SyncReply,
     vel2_unpack,
 )
@@ -55,6 +59,7 @@ def default_config_packet(name: str, watchdog_ms: int = 2000) -> ConfigPacket:
 class ArcosServerStats:
     commands: int = 0
     sips: int = 0
+    encoder_packets: int = 0
     sessions: int = 0
     bytes_skipped: int = 0
     #: SIPs whose cycle got its first motion command only after the cycle's first step was
@@ -85,6 +90,9 @@ class ArcosServer:
         self._w_max_degps = units.max_rot_velocity_degps
         self._awaiting_command = False
         self._steps_since_sip = 0
+        #: ENCODER's mode: 0 none, 1 once (after the next SIP), 2 after every SIP
+        self._encoder_mode = 0
+        self._ticks_per_mm = float(default_config_packet(name).ticks_mm)
         #: set when a CLOSE ended the session (the host closes a TCP connection then)
         self.closed_by_client = False
 
@@ -150,6 +158,8 @@ class ArcosServer:
             self._w_max_degps = float(min(abs(arg), self.units.max_rot_velocity_degps))
         elif n == Cmd.SETO:
             self.world.reset_odometry()
+        elif n == Cmd.ENCODER:
+            self._encoder_mode = arg if arg in (0, 1, 2) else 0
         return b""
 
     def _motion(self) -> None:
@@ -169,6 +179,7 @@ class ArcosServer:
         self._v_mmps = self._w_degps = 0.0
         self._v_max_mmps = self.units.max_velocity_mmps
         self._w_max_degps = self.units.max_rot_velocity_degps
+        self._encoder_mode = 0
         return self._sip()
 
     def end_session(self, *, by_client: bool = False) -> None:
@@ -197,4 +208,11 @@ class ArcosServer:
         self.stats.sips += 1
         self._awaiting_command = True
         self._steps_since_sip = 0
-        return sip.encode()
+        out = sip.encode()
+        if self._encoder_mode:
+            left, right = self.world.encoder_counts(self._ticks_per_mm)
+            out += EncoderPacket(left, right).encode()
+            self.stats.encoder_packets += 1
+            if self._encoder_mode == 1:
+                self._encoder_mode = 0
+        return out

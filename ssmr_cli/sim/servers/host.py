@@ -376,7 +376,8 @@ class SimHost:
             "world": self.world.describe(),
             "robot": {
                 "sessions": a.sessions, "commands": a.commands, "sips": a.sips,
-                "late_commands": a.late_commands, "bytes_skipped": a.bytes_skipped,
+                "encoder_packets": a.encoder_packets, "late_commands": a.late_commands,
+                "bytes_skipped": a.bytes_skipped,
                 "by_command": dict(a.counts),
             },
             "imu": {"messages": self.xsens.messages},

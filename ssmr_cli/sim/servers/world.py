@@ -28,6 +28,8 @@ class VehicleModel(Protocol):
     """What the servers use of a vehicle model (``ssmr_cli.sim.MODELS``)."""
 
     dt_s: float
+    #: (left, right) distance the wheels have rolled, m
+    wheel_travel: list[float]
 
     def command(self, v_mps: float, w_radps: float) -> None: ...
 
@@ -177,6 +179,18 @@ class SimWorld:
         dx, dy = x - x0, y - y0
         r = self.profile.wheel_radius_m
         return c * dx + s * dy, -s * dx + c * dy, th - th0, wl * r, wr * r
+
+    def encoder_counts(self, ticks_per_mm: float) -> tuple[int, int]:
+        """(left, right) raw encoder counts of the session: each side's rolled distance in
+        ticks, wrapped to int32 as a firmware counter wraps."""
+        if self.sim is None:
+            return 0, 0
+
+        def wrap(travel_m: float) -> int:
+            return (round(travel_m * 1000.0 * ticks_per_mm) + 2**31) % 2**32 - 2**31
+
+        left, right = self.sim.wheel_travel
+        return wrap(left), wrap(right)
 
     def truth(self) -> TruthState | None:
         return None if self.sim is None else self.sim.truth()
