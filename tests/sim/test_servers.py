@@ -471,7 +471,7 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
                 for _ in range(5):
                     last = client.read_sip(timeout=1.0)
                 assert last is not None and last.x_m > 0.01
-                assert client.encoders is not None and 0 < client.encoders[0]
+                assert client.encoders is not None and client.encoders[0] > 0
             end = time.monotonic() + 2.0
             while host.arcos.state == "open" and time.monotonic() < end:
                 time.sleep(0.01)
