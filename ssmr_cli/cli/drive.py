@@ -20,7 +20,8 @@ Examples:
   ssmr drive trajectories/bow.yaml --controller smc-ss --estimator oracle \\
       --robot 'sim://grass?seed=3' --trial 2
 
-  ssmr drive trajectories/straight.yaml --robot /dev/ttyUSB0 --pose-source fusion
+  ssmr drive trajectories/straight.yaml --robot /dev/ttyUSB0 --pose-source fusion \\
+      --terrain grass
 """
 
 
@@ -38,6 +39,10 @@ def drive_command(
     ] = None,
     pose_source: Annotated[
         str | None, typer.Option("--pose-source", help="truth | fusion | odometry")
+    ] = None,
+    terrain: Annotated[
+        str | None,
+        typer.Option("--terrain", help="What a real robot drives on (run name, run.yaml)"),
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Simulator seed")] = None,
     trial: Annotated[int | None, typer.Option("--trial", help="Trial number")] = None,
@@ -57,6 +62,7 @@ def drive_command(
             "controller.estimator.kind": estimator,
             "robot.url": robot,
             "robot.pose_source": pose_source,
+            "robot.terrain": terrain,
             "seed": seed,
             "trial": trial,
             "output_dir": str(output) if output is not None else None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from typing import Literal
+from urllib.parse import urlsplit
 
 from pydantic import Field, field_validator, model_validator
 
@@ -149,6 +150,30 @@ class RobotConfig(StrictModel):
     command_mode: Literal["vel", "vel2"] = "vel"
     imu: LinkConfig | None = None
     gps: LinkConfig | None = None
+    #: what the robot drives on, for a real robot (the run's name and run.yaml; "field" if
+    #: unset); a simulator's URL (sim://TERRAIN, simbytes://TERRAIN) names its own
+    terrain: str | None = Field(None, pattern=r"^[A-Za-z0-9_-]+$")
+
+    def url_terrain(self) -> str | None:
+        """The terrain a simulator URL names (its default: grass); None for a real robot."""
+        parts = urlsplit(self.url)
+        if parts.scheme in ("sim", "simbytes"):
+            return parts.netloc or parts.path.strip("/") or "grass"
+        return None
+
+    def run_terrain(self) -> str:
+        """The terrain a run records."""
+        return self.url_terrain() or self.terrain or "field"
+
+    @model_validator(mode="after")
+    def _terrain_matches_a_simulator(self) -> RobotConfig:
+        sim = self.url_terrain()
+        if self.terrain is not None and sim is not None and self.terrain != sim:
+            raise ValueError(
+                f"terrain {self.terrain!r} contradicts the simulator's terrain {sim!r} in "
+                f"url {self.url!r}; set terrain only for a real robot"
+            )
+        return self
 
     @field_validator("profile")
     @classmethod

@@ -88,7 +88,7 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
     simulated = hasattr(robot, "actual_slip")
     spec = getattr(robot, "spec", {})
-    terrain = spec.get("terrain", "field")
+    terrain = spec.get("terrain", cfg.robot.run_terrain())
     seed = spec.get("seed", cfg.seed)
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)

@@ -51,6 +51,14 @@ def test_shipped_trajectories_load(name: str) -> None:
             GOOD.replace("  duration_s: 45\n", ""),
             r"manoeuvre\.duration_s: required field is missing",
         ),
+        (
+            GOOD.replace("  profile: pioneer-3at", "  profile: pioneer-3at\n  terrain: sand"),
+            r"robot: .*terrain 'sand' contradicts the simulator's terrain 'grass'",
+        ),
+        (
+            GOOD.replace("  profile: pioneer-3at", "  profile: pioneer-3at\n  terrain: wet grass"),
+            r"robot\.terrain: String should match pattern",
+        ),
     ],
 )
 def test_bad_config_names_file_and_field(tmp_path: Path, text: str, match: str) -> None:
@@ -92,3 +100,16 @@ def test_cli_bad_config_exit_code_2_and_nothing_written(tmp_path: Path) -> None:
     assert r.returncode == 2
     assert f"{p}: seed: Input should be greater than or equal to 0" in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("url", "terrain", "recorded"),
+    [("sim://gravel?seed=2", None, "gravel"), ("simbytes://sand", None, "sand"),
+     ("sim://", None, "grass"), ("sim://clay", "clay", "clay"),
+     ("/dev/ttyUSB0", None, "field"), ("socket://10.0.0.5:8101", "grass", "grass")],
+)  # fmt: skip
+def test_the_terrain_a_run_records(url: str, terrain: str | None, recorded: str) -> None:
+    """A simulator's URL names its terrain; a real robot's is robot.terrain, or "field"."""
+    from ssmr_cli.config.drive import RobotConfig
+
+    assert RobotConfig(url=url, terrain=terrain).run_terrain() == recorded

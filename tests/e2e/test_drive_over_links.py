@@ -120,12 +120,13 @@ def test_drive_against_a_mobilesim_like_server_with_odometry(
         url = sim.url("robot", "tcp")
         cfg = DriveConfig.model_validate(
             {"manoeuvre": STRAIGHT, "name": "mobilesim", "output_dir": str(tmp_path / "runs"),
-             "robot": {"url": url, "pose_source": "odometry"}}
+             "robot": {"url": url, "pose_source": "odometry", "terrain": "grass"}}
         )  # fmt: skip
         result = drive(cfg)
         server = _server_stats(sim)
     assert result.ended == "completed", result.message
     links = pd.read_csv(result.path / "log.csv")
+    assert yaml.safe_load((result.path / "run.yaml").read_text())["terrain"] == "grass"
     assert links.yaw_rad.isna().all()  # no IMU on this robot
     rounded = _in_process(tmp_path, "rounded-odo", STRAIGHT, "odometry", True, monkeypatch)
     _check_agreement(links, rounded, server["robot"]["late_commands"])
