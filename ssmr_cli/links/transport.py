@@ -8,17 +8,22 @@ listed in ``serial.protocol_handler_packages``; :func:`register_url_handlers` ad
 ``ssmr_cli.links.urlhandler`` (or another package) to that list.
 
 :class:`PacketLink` reads a port with short, bounded reads. It never trusts ``in_waiting`` to
-tell whether data is coming (with ``socket://`` it only ever says 0 or 1) and uses it only as
-a hint for how much to read at once.
+tell whether data is coming (pyserial's ``socket://`` only ever says 0 or 1; :func:`open_link`
+replaces it with the kernel's count) and uses it only as a hint for how much to read at once.
 """
 
 from __future__ import annotations
 
+import array
 import contextlib
+import fcntl
+import os
+import socket
+import termios
 import time
 from collections import deque
 from collections.abc import Callable
-from typing import Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import serial
 
@@ -62,17 +67,110 @@ def register_url_handlers(package: str = URL_HANDLER_PACKAGE) -> None:
         serial.protocol_handler_packages.append(package)
 
 
+class _FdPort:
+    """A pyserial port whose ``in_waiting`` is the kernel's count of readable bytes
+    (FIONREAD on its descriptor). pyserial's ``socket://`` only ever says 0 or 1 there, which
+    makes the packet link read a socket one byte per call: a GPS epoch would then take
+    milliseconds to read. Everything else goes to the wrapped port."""
+
+    def __init__(self, port: SerialLike, fd: int) -> None:
+        self._port = port
+        self._fd = fd
+
+    @property
+    def port(self) -> str | None:
+        return self._port.port
+
+    @port.setter
+    def port(self, value: str | None) -> None:
+        self._port.port = value
+
+    @property
+    def baudrate(self) -> int:
+        return self._port.baudrate
+
+    @baudrate.setter
+    def baudrate(self, value: int) -> None:
+        self._port.baudrate = value
+
+    @property
+    def timeout(self) -> float | None:
+        return self._port.timeout
+
+    @timeout.setter
+    def timeout(self, value: float | None) -> None:
+        self._port.timeout = value
+
+    @property
+    def in_waiting(self) -> int:
+        buf = array.array("i", [0])
+        try:
+            fcntl.ioctl(self._fd, termios.FIONREAD, buf)
+        except OSError:
+            return self._port.in_waiting
+        return int(buf[0])
+
+    def fileno(self) -> int:
+        return self._fd
+
+    def read(self, size: int = 1) -> bytes:
+        return self._port.read(size)
+
+    def write(self, data: bytes, /) -> int | None:
+        return self._port.write(data)
+
+    def flush(self) -> None:
+        self._port.flush()
+
+    def close(self) -> None:
+        self._port.close()
+
+    def __getattr__(self, name: str) -> Any:  # the rest of pyserial's API (name, is_open, ..)
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self._port, name)
+
+
+def _no_delay(fd: int) -> None:
+    """TCP_NODELAY on a socket descriptor (nothing for a tty). Without it Nagle's algorithm
+    holds a small command back until the previous one is acknowledged, and with delayed ACKs
+    the first VEL after ENABLE leaves up to 40 ms late."""
+    try:
+        sock = socket.socket(fileno=os.dup(fd))
+    except OSError:
+        return
+    with sock, contextlib.suppress(OSError):
+        if sock.family in (socket.AF_INET, socket.AF_INET6):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+
+def port_fileno(port: SerialLike) -> int | None:
+    """The port's OS descriptor (for select()), or None (``loop://`` has none)."""
+    try:
+        fd = port.fileno()  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError):
+        return None
+    return fd if isinstance(fd, int) and fd >= 0 else None
+
+
 def open_link(url: str, baudrate: int = 9600, timeout: float = DEFAULT_POLL_S) -> SerialLike:
     """Open a port by URL with 8N1 framing and a read timeout of ``timeout`` seconds.
 
-    Raises :class:`LinkError` naming the URL and baud rate when the port cannot be opened
-    (missing device, refused connection, unknown scheme)."""
+    A port with an OS descriptor (a tty, a ``socket://``) reports the kernel's count of
+    readable bytes as ``in_waiting`` and, on TCP, sends without Nagle's delay (see
+    :class:`_FdPort`, :func:`_no_delay`). Raises :class:`LinkError` naming the URL and baud
+    rate when the port cannot be opened (missing device, refused connection, unknown
+    scheme)."""
     register_url_handlers()
     try:
         port: SerialLike = serial.serial_for_url(url, baudrate=baudrate, timeout=timeout)
     except (serial.SerialException, OSError, ValueError) as exc:
         raise LinkError(f"cannot open {url} at {baudrate} baud: {exc}") from exc
-    return port
+    fd = port_fileno(port)
+    if fd is None:
+        return port
+    _no_delay(fd)
+    return _FdPort(port, fd)
 
 
 def describe_port(port: SerialLike) -> str:

@@ -23,14 +23,9 @@ the bytes received; no SIP for ``link_timeout_s`` (1 s) or a failing port is a
 
 from __future__ import annotations
 
-import array
 import contextlib
-import fcntl
 import math
-import os
 import select
-import socket
-import termios
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -40,7 +35,7 @@ from ssmr_cli.config.drive import RobotConfig
 from ssmr_cli.errors import ConfigError, LinkError
 from ssmr_cli.links.arcos.client import ArcosClient
 from ssmr_cli.links.arcos.units import SipState
-from ssmr_cli.links.transport import SerialLike, open_link
+from ssmr_cli.links.transport import SerialLike, open_link, port_fileno
 from ssmr_cli.links.ubx.client import UbloxClient
 from ssmr_cli.links.xbus.client import XsensClient
 from ssmr_cli.model.geometry import RobotProfile
@@ -53,86 +48,6 @@ SIP_CYCLE_S = 0.1
 LINK_TIMEOUT_S = 1.0
 #: longest single wait in step() before the loop looks at its deadlines again, s
 _WAIT_S = 0.02
-
-
-class _Port:
-    """A pyserial port whose ``in_waiting`` is the kernel's count of readable bytes
-    (FIONREAD on its descriptor). pyserial's ``socket://`` only ever says 0 or 1 there, which
-    makes the packet link read a socket one byte per call: a GPS epoch would then take
-    milliseconds to read. Everything else goes to the wrapped port."""
-
-    def __init__(self, port: SerialLike, fd: int) -> None:
-        self._port = port
-        self._fd = fd
-
-    @property
-    def port(self) -> str | None:
-        return self._port.port
-
-    @port.setter
-    def port(self, value: str | None) -> None:
-        self._port.port = value
-
-    @property
-    def baudrate(self) -> int:
-        return self._port.baudrate
-
-    @baudrate.setter
-    def baudrate(self, value: int) -> None:
-        self._port.baudrate = value
-
-    @property
-    def timeout(self) -> float | None:
-        return self._port.timeout
-
-    @timeout.setter
-    def timeout(self, value: float | None) -> None:
-        self._port.timeout = value
-
-    @property
-    def in_waiting(self) -> int:
-        buf = array.array("i", [0])
-        try:
-            fcntl.ioctl(self._fd, termios.FIONREAD, buf)
-        except OSError:
-            return self._port.in_waiting
-        return int(buf[0])
-
-    def fileno(self) -> int:
-        return self._fd
-
-    def read(self, size: int = 1) -> bytes:
-        return self._port.read(size)
-
-    def write(self, data: bytes, /) -> int | None:
-        return self._port.write(data)
-
-    def flush(self) -> None:
-        self._port.flush()
-
-    def close(self) -> None:
-        self._port.close()
-
-
-def _no_delay(fd: int) -> None:
-    """TCP_NODELAY on a socket descriptor (nothing for a tty). Without it Nagle's algorithm
-    holds a small command back until the previous one is acknowledged, and with delayed ACKs
-    the first VEL after ENABLE leaves up to 40 ms late."""
-    try:
-        sock = socket.socket(fileno=os.dup(fd))
-    except OSError:
-        return
-    with sock, contextlib.suppress(OSError):
-        if sock.family in (socket.AF_INET, socket.AF_INET6):
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-
-
-def _fileno(port: SerialLike) -> int | None:
-    try:
-        fd = port.fileno()  # type: ignore[attr-defined]
-    except (AttributeError, OSError, ValueError):
-        return None
-    return fd if isinstance(fd, int) and fd >= 0 else None
 
 
 class LinksRobot:
@@ -213,7 +128,7 @@ class LinksRobot:
             # from here on every read is non-blocking; step() waits in select()
             for p in self._ports:
                 p.timeout = 0
-            fds = [_fileno(p) for p in self._ports]
+            fds = [port_fileno(p) for p in self._ports]
             self._fds = [fd for fd in fds if fd is not None] if None not in fds else []
             sip = self._arcos.read_sip(timeout=self.link_timeout_s)
             if sip is None:  # connect() saw one, so this cannot time out; be explicit anyway
@@ -231,10 +146,6 @@ class LinksRobot:
 
     def _port(self, url: str, baudrate: int) -> SerialLike:
         port = open_link(url, baudrate)
-        fd = _fileno(port)
-        if fd is not None:
-            _no_delay(fd)
-            port = _Port(port, fd)
         self._ports.append(port)
         return port
 

@@ -90,3 +90,31 @@ def test_reading_a_closed_port_is_link_lost() -> None:
         link.write(b"x")
     link.close()
     link.close()
+
+
+def test_a_tcp_link_counts_what_the_kernel_holds_and_sends_without_nagle() -> None:
+    """pyserial's socket:// says 0 or 1 for in_waiting and leaves Nagle on: open_link gives
+    the kernel's byte count and sets TCP_NODELAY, so a link reads a packet in one call and a
+    small command leaves at once."""
+    import os
+    import socket
+
+    from ssmr_cli.links.transport import port_fileno
+
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        port = open_link(f"socket://127.0.0.1:{server.getsockname()[1]}")
+        peer, _ = server.accept()
+        with peer:
+            peer.sendall(bytes(range(100)))
+            deadline = time.monotonic() + 2.0
+            while port.in_waiting < 100 and time.monotonic() < deadline:
+                time.sleep(0.005)
+            assert port.in_waiting == 100
+            assert port.read(100) == bytes(range(100))
+            fd = port_fileno(port)
+            assert fd is not None
+            with socket.socket(fileno=os.dup(fd)) as sock:
+                assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+            assert port.is_open  # the rest of pyserial's API passes through
+            port.close()
+    assert port_fileno(open_link("loop://")) is None
