@@ -47,13 +47,11 @@ def register(app: typer.Typer) -> None:
         with cli_errors():
             from ssmr_cli.estimation.train import load_train_config, run_training
 
-            cfg = load_train_config(config)
-            if epochs is not None:
-                cfg.epochs = epochs
-            if checkpoint is not None:
-                cfg.out.checkpoint = str(checkpoint)
-            if metrics_csv is not None:
-                cfg.out.metrics_csv = str(metrics_csv)
+            cfg = load_train_config(config, {
+                "epochs": epochs,
+                "out.checkpoint": str(checkpoint) if checkpoint is not None else None,
+                "out.metrics_csv": str(metrics_csv) if metrics_csv is not None else None,
+            })
             if quiet:
                 result = run_training(cfg)
             else:

@@ -28,6 +28,7 @@ from ssmr_cli.estimation.features import (
 )
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.runs.reader import load_run
+from ssmr_cli.runs.schema import META_FILE
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -101,6 +102,12 @@ def load_run_rows(
     features, as the online estimator has none for an Observation without IMU."""
     run = load_run(folder, required=("t_s", "v_cmd_mps", "w_cmd_radps", *WHEEL_COLUMNS),
                    columns=TRAINING_COLUMNS)
+    if run.robot is not None and run.robot != profile.name:
+        raise DataError(
+            f"{folder}: {META_FILE}: the run was made with robot {run.robot!r}, but the "
+            f"models are being trained for robot {profile.name!r} (the training config's "
+            "robot): its wheel radius and track would give wrong labels"
+        )
     return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
                          max_abs_slip, slip_min_speed_mps)
 

@@ -128,6 +128,15 @@ def resample_drive(
     missing = [c for c in DRIVE_COLUMNS if c not in raw.columns]
     if missing:
         raise DataError(f"{source}: not a DRIVE CSV, missing columns: {', '.join(missing)}")
+    raw = raw.copy()
+    for col in DRIVE_COLUMNS:
+        if not pd.api.types.is_numeric_dtype(raw[col]):
+            numeric = pd.to_numeric(raw[col], errors="coerce")
+            bad = raw[col][numeric.isna() & raw[col].notna()]
+            if len(bad):
+                raise DataError(f"{source}: column {col}: non-numeric value {bad.iloc[0]!r} "
+                                f"on line {int(bad.index[0]) + 2}")
+            raw[col] = numeric
     raw = raw.sort_values("t_s", kind="stable").reset_index(drop=True)
     t = raw["t_s"].to_numpy(float)
     period = 1.0 / rate_hz
@@ -135,6 +144,10 @@ def resample_drive(
         raise DataError(f"{source}: {len(t)} rows over {t[-1] - t[0] if len(t) else 0:.3g} s "
                         "is too short to resample")
     grid = t[0] + period * np.arange(1, int(np.floor((t[-1] - t[0]) / period)) + 1)
+    h = max(1, round(label_window_s * rate_hz / 2))
+    if len(grid) <= 2 * h:
+        raise DataError(f"{source}: {t[-1] - t[0]:.3g} s of data is too short to resample: the "
+                        f"label velocity needs more than {label_window_s:g} s")
 
     # pose: ICP refresh points, then linear interpolation
     icp = np.flatnonzero(np.concatenate([[True], np.diff(raw["icp_index"].to_numpy()) != 0]))
@@ -146,7 +159,6 @@ def resample_drive(
     roll_g = _interp(grid, ti, roll)
     pitch_g = _interp(grid, ti, pitch)
     yaw_g = _interp(grid, ti, np.unwrap(yaw))
-    h = max(1, round(label_window_s * rate_hz / 2))
     v_world = np.full_like(pos, np.nan)
     v_world[h:-h] = _window_slope(pos, h, period)
     v_body = body_from_world(roll_g, pitch_g, yaw_g, v_world)
@@ -202,6 +214,29 @@ def resample_drive(
     return log
 
 
+def _check_overwritable(out: Path, src: Path) -> None:
+    """An import writes into ``out`` only if it is new, empty, or an earlier import of a CSV
+    of the same name (re-running a training config re-imports): never over a drive's run or
+    anything else."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise DataError(f"{out}: exists and is not a folder; the import will not overwrite it")
+    if not any(out.iterdir()):
+        return
+    try:
+        meta = yaml.safe_load((out / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        meta = None
+    cfg = meta.get("config") if isinstance(meta, dict) else None
+    if not (isinstance(cfg, dict) and cfg.get("importer") == "drive"):
+        raise DataError(f"{out}: holds something other than an import (a run or other files); "
+                        "the import will not overwrite it: choose another out folder")
+    if Path(str(cfg.get("source_csv", ""))).name != src.name:
+        raise DataError(f"{out}: holds the import of {cfg.get('source_csv')}, not of {src}; "
+                        "the import will not overwrite it: choose another out folder")
+
+
 def import_drive_csv(
     csv_path: Path | str, out_folder: Path | str, profile: RobotProfile, rate_hz: float = 10.0,
     terrain: str = "grass",
@@ -210,13 +245,14 @@ def import_drive_csv(
     src = Path(csv_path)
     if not src.is_file():
         raise DataError(f"{src}: no such CSV file")
+    out = Path(out_folder)
+    _check_overwritable(out, src)
     data = src.read_bytes()
     try:
         raw = pd.read_csv(src)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise DataError(f"{src}: cannot parse as CSV: {exc}") from None
     log = resample_drive(raw, profile, rate_hz, source=str(src))
-    out = Path(out_folder)
     out.mkdir(parents=True, exist_ok=True)
     log.to_csv(out / LOG_FILE, index=False, float_format="%.9g")
     meta: dict[str, Any] = {

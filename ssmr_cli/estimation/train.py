@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import random
 import time
 from collections.abc import Callable
@@ -150,8 +151,27 @@ class TrainConfig(StrictModel):
         return PROFILES[self.robot]
 
 
-def load_train_config(path: Path | str) -> TrainConfig:
-    return load_config(path, TrainConfig)
+def load_train_config(path: Path | str, overrides: dict[str, Any] | None = None) -> TrainConfig:
+    """The config at ``path``; ``overrides`` (dotted keys, e.g. ``epochs``) are validated with
+    it, so a bad override is an error naming the field."""
+    return load_config(path, TrainConfig, overrides)
+
+
+def _check_output(path: Path, field_name: str) -> None:
+    """Before training: ``path`` can be written (its folder exists or can be made, and it is
+    not itself a folder), so an hour of training is not lost to a typo."""
+    if path.is_dir():
+        raise ConfigError(f"{field_name}: {path} is a folder; give a file name")
+    parent = path.parent
+    for p in (parent, *parent.parents):
+        if p.exists():
+            if not p.is_dir():
+                raise ConfigError(f"{field_name}: {path}: {p} is a file, not a folder")
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{field_name}: {path}: cannot create its folder: {exc}") from None
 
 
 # ----------------------------------------------------------------------------- progress
@@ -251,6 +271,9 @@ def _load(folders: list[Path], cfg: TrainConfig) -> list[RunRows]:
                 f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "
                 "previous row for the command and the change of yaw)"
             )
+        if not np.isfinite(r.features).all(axis=1).any():
+            raise DataError(f"{f}: no row has all estimator inputs (IMU angles, rates and "
+                            "accelerations, commands): is the IMU missing from this run?")
         rows.append(pad_start(r, cfg.window, cfg.rate_hz) if cfg.pad_start else r)
     return rows
 
@@ -374,12 +397,16 @@ def train_estimators(
             "val": build_windows(val_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
             "test": build_windows(test_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
         }
-        for split in ("train", "val"):
+        for split, split_rows in (("train", train_rows), ("val", val_rows)):
             if len(sets[model_name][split]) == 0:
+                names = ", ".join(f"{r.name} ({len(r)} rows)" for r in split_rows)
+                tail = (f"; with no data.val runs, the last {cfg.data.val_tail_fraction:g} of "
+                        "each training run validates" if not cfg.data.val and not
+                        cfg.data.split else "")
                 raise DataError(
-                    f"no {split} windows for the {model_name} model: the {split} runs have no "
-                    f"{cfg.window}-sample stretch with features and a {target} label (robot "
-                    "moving, no gap)"
+                    f"no {split} windows for the {model_name} model: the {split} runs ({names}) "
+                    f"have no {cfg.window}-sample stretch with features and a {target} label "
+                    f"(robot moving, no gap){tail}"
                 )
     counts = {m: {k: len(v) for k, v in s.items()} for m, s in sets.items()}
     old_threads = torch.get_num_threads()
@@ -435,11 +462,20 @@ def train_estimators(
 def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainResult:
     """Import raw CSVs (``data.imports``), load and split the runs, train, write the checkpoint
     and the metrics CSV."""
+    ckpt_path = Path(cfg.out.checkpoint)
+    metrics_path = Path(cfg.out.metrics_csv)
+    _check_output(ckpt_path, "out.checkpoint")
+    _check_output(metrics_path, "out.metrics_csv")
+    if ckpt_path.resolve() == metrics_path.resolve():
+        raise ConfigError("out: checkpoint and metrics_csv are the same file")
     if cfg.data.imports:
         from ssmr_cli.estimation.importers import import_drive_csv
 
-        for imp in cfg.data.imports:
-            import_drive_csv(imp.csv, imp.out, cfg.profile, cfg.rate_hz)
+        for i, imp in enumerate(cfg.data.imports):
+            try:
+                import_drive_csv(imp.csv, imp.out, cfg.profile, cfg.rate_hz)
+            except DataError as exc:
+                raise DataError(f"data.imports[{i}]: {exc}") from None
     train_f, val_f, test_f = assign_runs(cfg.data)
     train_rows = _load(train_f, cfg)
     if val_f:
@@ -452,9 +488,16 @@ def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainR
     ckpt, metrics, reports, counts = train_estimators(
         cfg, train_rows, val_rows, test_rows, data_sha256(train_f + val_f), progress
     )
-    ckpt_path = Path(cfg.out.checkpoint)
-    metrics_path = Path(cfg.out.metrics_csv)
-    ckpt.save(ckpt_path)
-    metrics_path.parent.mkdir(parents=True, exist_ok=True)
-    metrics.to_csv(metrics_path, index=False, float_format="%.4f")
+    # both files or neither: write each beside its target, then rename both
+    tmp_ckpt = ckpt_path.with_name(ckpt_path.name + ".partial")
+    tmp_metrics = metrics_path.with_name(metrics_path.name + ".partial")
+    try:
+        ckpt.save(tmp_ckpt)
+        metrics.to_csv(tmp_metrics, index=False, float_format="%.4f")
+        os.replace(tmp_metrics, metrics_path)
+        os.replace(tmp_ckpt, ckpt_path)
+    finally:
+        for tmp in (tmp_ckpt, tmp_metrics):
+            tmp.unlink(missing_ok=True)
+    ckpt.path = ckpt_path
     return TrainResult(ckpt, ckpt_path, metrics_path, metrics, reports, counts)

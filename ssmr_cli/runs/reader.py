@@ -19,7 +19,7 @@ import pandas as pd
 import yaml
 
 from ssmr_cli.errors import DataError
-from ssmr_cli.runs.schema import LOG_FILE, META_FILE
+from ssmr_cli.runs.schema import BASE_COLUMNS, LOG_FILE, META_FILE, TRUTH_COLUMNS
 
 try:  # libyaml's loader is ~10x faster; run.yaml carries the whole resolved config
     _YamlLoader: type = yaml.CSafeLoader
@@ -27,6 +27,8 @@ except AttributeError:  # pragma: no cover - PyYAML built without libyaml
     _YamlLoader = yaml.SafeLoader
 
 _GLOB_CHARS = frozenset("*?[")
+#: schema columns that hold numbers (may be empty); comp_skipped is a flag (True/False/empty)
+_NUMERIC_COLUMNS = frozenset(BASE_COLUMNS + TRUTH_COLUMNS) - {"comp_skipped"}
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,16 @@ class RunData:
                 f"{self.folder}: {META_FILE}: {key}: expected text, got {type(value).__name__}"
             )
         return str(value).strip()
+
+    @property
+    def robot(self) -> str | None:
+        """The robot profile the run was made with: ``config.robot.profile`` of a drive,
+        ``config.robot`` of an import; None if run.yaml does not say."""
+        cfg = self.meta.get("config")
+        robot = cfg.get("robot") if isinstance(cfg, dict) else None
+        if isinstance(robot, dict):
+            robot = robot.get("profile")
+        return robot if isinstance(robot, str) and robot else None
 
     @property
     def manoeuvre(self) -> str:
@@ -115,8 +127,10 @@ def read_log(
 ) -> pd.DataFrame:
     """The ``log.csv`` of a run folder.
 
-    ``required`` columns must be present and numeric with no empty field; ``columns`` (if given)
-    limits what is read to those columns plus the required ones, skipping absent optional ones.
+    ``required`` columns must be present and numeric with no empty field; the other schema
+    columns read may be empty but not text (a DataError naming the line, never a silent NaN);
+    ``columns`` (if given) limits what is read to those columns plus the required ones,
+    skipping absent optional ones.
     """
     folder = Path(folder)
     path = folder / LOG_FILE
@@ -160,6 +174,19 @@ def read_log(
                 f"{folder}: {LOG_FILE}: column {col}: {n_empty} empty value(s), "
                 f"first on line {row}"
             )
+    for col in log.columns:
+        if col in required or col not in _NUMERIC_COLUMNS:
+            continue
+        series = log[col]
+        if not pd.api.types.is_numeric_dtype(series):
+            numeric = pd.to_numeric(series, errors="coerce")
+            bad = series[numeric.isna() & series.notna()]
+            if len(bad):
+                raise DataError(
+                    f"{folder}: {LOG_FILE}: column {col}: non-numeric value "
+                    f"{bad.iloc[0]!r} on line {int(bad.index[0]) + 2}"
+                )
+            log[col] = numeric
     return log
 
 

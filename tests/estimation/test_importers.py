@@ -105,3 +105,33 @@ def test_real_warthog_run_has_the_documented_slip(shared: Path, tmp_path: Path) 
     v_ix = 0.3 * (log["wheel_l_radps"] + log["wheel_r_radps"]) / 2
     moving = log["s_v"].notna() & (v_ix.abs() > 0.3)
     assert np.median(1 - log.loc[moving, "s_v"]) == pytest.approx(0.955, abs=0.01)
+
+
+def test_import_never_overwrites_a_run_or_another_import(tmp_path: Path) -> None:
+    csv = tmp_path / "drive.csv"
+    drive_frame().to_csv(csv, index=False)
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "run.yaml").write_text("name: victim\nmanoeuvre: straight\ncontroller: smc\n")
+    (victim / "log.csv").write_text("t_s\n0\n")
+    with pytest.raises(DataError, match=r"victim: holds something other than an import"):
+        import_drive_csv(csv, victim, WARTHOG)
+    assert (victim / "log.csv").read_text() == "t_s\n0\n"
+    first = import_drive_csv(csv, tmp_path / "imp", WARTHOG)
+    assert import_drive_csv(csv, first, WARTHOG) == first  # re-importing the same CSV is fine
+    other = tmp_path / "other.csv"
+    drive_frame(slip=0.2).to_csv(other, index=False)
+    with pytest.raises(DataError, match=r"imp: holds the import of .*drive\.csv, not of"):
+        import_drive_csv(other, first, WARTHOG)
+
+
+def test_bad_cells_and_short_files_are_located_errors(tmp_path: Path) -> None:
+    frame = drive_frame().astype(object)
+    frame.loc[7, "imu_x"] = "bad"
+    csv = tmp_path / "x.csv"
+    frame.to_csv(csv, index=False)
+    with pytest.raises(DataError, match=r"x\.csv: column imu_x: non-numeric value 'bad' on "
+                                        r"line 9"):
+        import_drive_csv(csv, tmp_path / "run", WARTHOG)
+    with pytest.raises(DataError, match=r"too short to resample: the label velocity needs"):
+        resample_drive(drive_frame(seconds=0.9), WARTHOG, 10.0)

@@ -150,3 +150,61 @@ def test_misspelt_config_key_names_file_and_field(tmp_path: Path) -> None:
     p.write_text("data: {train: [a], tets: [b]}\nout: {checkpoint: a, metrics_csv: b}\n")
     with pytest.raises(ConfigError, match=r"t\.yaml: data\.tets: unknown key"):
         load_train_config(p)
+
+
+def test_runs_of_another_robot_are_refused(tmp_path: Path) -> None:
+    """Labels come from the robot's wheel radius and track: a run made with another robot
+    (run.yaml config.robot.profile, or an import's config.robot) is an error naming it."""
+    write_run(tmp_path / "run-0", synth_log(120, seed=0),
+              config={"robot": {"profile": "warthog"}})
+    cfg = _cfg(tmp_path, DataConfig(train=[str(tmp_path / "run-0")]), window=20, epochs=1)
+    with pytest.raises(DataError, match=r"run-0: run\.yaml: the run was made with robot "
+                                        r"'warthog', but the models are being trained for "
+                                        r"robot 'pioneer-3at'"):
+        run_training(cfg)
+    write_run(tmp_path / "run-1", synth_log(120, seed=1), config={"robot": "warthog"})
+    cfg = _cfg(tmp_path, DataConfig(train=[str(tmp_path / "run-1")]), window=20, epochs=1)
+    with pytest.raises(DataError, match="made with robot 'warthog'"):
+        run_training(cfg)
+
+
+def test_a_run_without_imu_is_an_error_not_silence(tmp_path: Path) -> None:
+    log = synth_log(120, seed=0)
+    for c in ("roll_rad", "gyro_x_radps", "acc_z_mps2"):
+        log[c] = np.nan
+    write_run(tmp_path / "run-0", log)
+    cfg = _cfg(tmp_path, DataConfig(train=[str(tmp_path / "run-0")]), window=20, epochs=1)
+    with pytest.raises(DataError, match=r"run-0: no row has all estimator inputs"):
+        run_training(cfg)
+
+
+def test_outputs_are_checked_before_training_and_written_together(tmp_path: Path) -> None:
+    _runs(tmp_path, 2, rows=150)
+    data = DataConfig(train=[str(tmp_path / "run-0")], test=[str(tmp_path / "run-1")])
+    (tmp_path / "afile").write_text("x")
+    bad = TrainConfig(data=data, window=20, epochs=1, out=OutputConfig(
+        checkpoint=str(tmp_path / "ok.pt"), metrics_csv=str(tmp_path / "afile" / "m.csv")))
+    with pytest.raises(ConfigError, match=r"out\.metrics_csv: .*afile is a file, not a folder"):
+        run_training(bad)
+    assert not (tmp_path / "ok.pt").exists()
+    bad = TrainConfig(data=data, window=20, epochs=1, out=OutputConfig(
+        checkpoint=str(tmp_path), metrics_csv=str(tmp_path / "m.csv")))
+    with pytest.raises(ConfigError, match=r"out\.checkpoint: .* is a folder"):
+        run_training(bad)
+    good = _cfg(tmp_path, data, window=20, epochs=1, max_train_windows=32)
+    run_training(good)
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["afile", "m.csv",
+                                                                          "m.pt"]
+
+
+def test_cli_overrides_are_validated_with_the_config(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from ssmr_cli.cli.main import app
+
+    p = tmp_path / "t.yaml"
+    p.write_text("data: {train: [a]}\nout: {checkpoint: a.pt, metrics_csv: b.csv}\n")
+    res = CliRunner().invoke(app, ["train", str(p), "--epochs", "0", "-q"])
+    assert res.exit_code == 2, res.output
+    assert "t.yaml: epochs: Input should be greater than or equal to 1" in res.output
+    assert "Traceback" not in res.output

@@ -165,3 +165,19 @@ def test_load_runs_collects_errors(tmp_path: Path) -> None:
     runs, errors = load_runs([good, tmp_path / "bad"])
     assert [r.name for r in runs] == ["r1"]
     assert len(errors) == 1 and "bad: not a run folder" in str(errors[0])
+
+
+def test_text_in_an_optional_numeric_column_is_an_error_not_a_nan(tmp_path: Path) -> None:
+    """Optional schema columns may be empty, but text there is a located error (it used to
+    become NaN in evaluate and a traceback in training and plotting)."""
+    folder = make_run(tmp_path / "a")
+    text = (folder / "log.csv").read_text().splitlines()
+    header = text[0].split(",")
+    row = text[3].split(",")
+    row[header.index("gyro_z_radps")] = "abc"
+    text[3] = ",".join(row)
+    (folder / "log.csv").write_text("\n".join(text) + "\n")
+    with pytest.raises(DataError, match=r"column gyro_z_radps: non-numeric value 'abc' on line 4"):
+        load_run(folder, required=TRACKING_COLUMNS)
+    run = load_run(folder, required=TRACKING_COLUMNS, columns=("dis_m",))  # not read: fine
+    assert "gyro_z_radps" not in run.log.columns
