@@ -81,14 +81,18 @@ def test_non_numeric_value_is_located(tmp_path: Path) -> None:
         load_run(folder, required=TRACKING_COLUMNS)
 
 
+def set_cell(folder: Path, line: int, column: str, value: str) -> None:
+    """Put ``value`` into ``column`` on (1-based) ``line`` of the folder's log.csv."""
+    text = (folder / "log.csv").read_text().splitlines()
+    row = text[line - 1].split(",")
+    row[text[0].split(",").index(column)] = value
+    text[line - 1] = ",".join(row)
+    (folder / "log.csv").write_text("\n".join(text) + "\n")
+
+
 def test_empty_required_value_is_located(tmp_path: Path) -> None:
     folder = make_run(tmp_path / "a")
-    text = (folder / "log.csv").read_text().splitlines()
-    header = text[0].split(",")
-    row = text[2].split(",")
-    row[header.index("dis_m")] = ""
-    text[2] = ",".join(row)
-    (folder / "log.csv").write_text("\n".join(text) + "\n")
+    set_cell(folder, 3, "dis_m", "")
     with pytest.raises(DataError, match=r"column dis_m: 1 empty value\(s\), first on line 3"):
         load_run(folder, required=TRACKING_COLUMNS)
 
@@ -171,12 +175,7 @@ def test_text_in_an_optional_numeric_column_is_an_error_not_a_nan(tmp_path: Path
     """Optional schema columns may be empty, but text there is a located error (it used to
     become NaN in evaluate and a traceback in training and plotting)."""
     folder = make_run(tmp_path / "a")
-    text = (folder / "log.csv").read_text().splitlines()
-    header = text[0].split(",")
-    row = text[3].split(",")
-    row[header.index("gyro_z_radps")] = "abc"
-    text[3] = ",".join(row)
-    (folder / "log.csv").write_text("\n".join(text) + "\n")
+    set_cell(folder, 4, "gyro_z_radps", "abc")
     with pytest.raises(DataError, match=r"column gyro_z_radps: non-numeric value 'abc' on line 4"):
         load_run(folder, required=TRACKING_COLUMNS)
     run = load_run(folder, required=TRACKING_COLUMNS, columns=("dis_m",))  # not read: fine
