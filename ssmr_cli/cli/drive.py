@@ -11,6 +11,7 @@ import typer
 from ssmr_cli.cli.common import cli_errors
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
+from ssmr_cli.errors import ConfigError, ModelError
 
 EXAMPLE = """
 Examples:
@@ -70,7 +71,15 @@ def drive_command(
             "realtime": True if realtime else None,
         }
         cfg = load_config(config, DriveConfig, overrides)
-        from ssmr_cli.drive.loop import drive
+        from ssmr_cli.drive.loop import drive as run_drive
+
+        def drive(cfg: DriveConfig, progress: Any = None) -> Any:
+            """The drive; a setup error about a config field (the estimator's checkpoint,
+            output_dir) also names the config file."""
+            try:
+                return run_drive(cfg, progress)
+            except (ConfigError, ModelError) as exc:
+                raise type(exc)(f"{config}: {exc}") from None
 
         if quiet:
             result = drive(cfg)

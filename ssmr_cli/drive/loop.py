@@ -19,7 +19,7 @@ from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control.compensation import clip, compensate
 from ssmr_cli.control.tracking import track_step
 from ssmr_cli.drive.pose import make_pose_source
-from ssmr_cli.errors import LinkLostError, SsmrError
+from ssmr_cli.errors import LinkLostError, ModelError, SsmrError
 from ssmr_cli.estimation.base import SlipSkidEstimator
 from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
@@ -64,7 +64,13 @@ def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
         return OracleEstimator(robot)
     from ssmr_cli.estimation.online import load_learned_estimator
 
-    return load_learned_estimator(c.estimator.checkpoint, robot.profile, cycle_s=robot.cycle_s)
+    # a relative checkpoint path is taken from the working directory (as output_dir is)
+    ckpt = c.estimator.checkpoint
+    path = str(Path(ckpt).expanduser().absolute()) if ckpt else None
+    try:
+        return load_learned_estimator(path, robot.profile, cycle_s=robot.cycle_s)
+    except ModelError as exc:
+        raise ModelError(f"controller.estimator.checkpoint: {exc}") from None
 
 
 def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
@@ -93,15 +99,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)
     out_root = Path(cfg.output_dir)
-    try:
+    try:  # before the run folder: a bad estimator config leaves nothing behind
+        estimator = make_estimator(cfg, robot)
         path = create_run_dir(out_root, run_name(cfg, terrain, seed))
     except BaseException:
-        robot.close()
-        raise
-    try:
-        estimator = make_estimator(cfg, robot)
-    except BaseException:
-        path.rmdir()  # nothing was written: a bad estimator config leaves no run behind
         robot.close()
         raise
     meta: dict[str, Any] = {
@@ -118,6 +119,8 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
         "gains": {k: getattr(gains, k) for k in gains.__dataclass_fields__},
         "config": cfg.model_dump(mode="json"),
     }
+    if estimator is not None and estimator.kind == "learned":  # the checkpoint actually used
+        meta["config"]["controller"]["estimator"]["checkpoint"] = meta["estimator"]["checkpoint"]
     writer = RunWriter(path, columns, meta)
     ended, code, message = "completed", 0, ""
     n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1

@@ -81,3 +81,16 @@ def test_ctrl_c_stops_and_keeps_a_complete_log(tmp_path: Path) -> None:
     meta = yaml.safe_load((run / "run.yaml").read_text())
     assert meta["ended"] == "interrupted" and meta["rows"] == len(log) >= 10
     assert log.t_s.iloc[-1] < 45.0
+
+
+def test_a_bad_checkpoint_names_the_config_file_and_field(tmp_path: Path) -> None:
+    cfg = tmp_path / "d.yaml"
+    cfg.write_text("manoeuvre: {kind: straight, duration_s: 3}\n"
+                   "controller: {kind: smc-ss, estimator: {kind: learned, "
+                   "checkpoint: models/nope.pt}}\n")
+    r = subprocess.run([*CMD, "drive", str(cfg), "-o", str(tmp_path / "out"), "-q"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 6, r.stderr
+    assert (f"{cfg}: controller.estimator.checkpoint: {tmp_path / 'models' / 'nope.pt'}: "
+            "checkpoint not found") in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "out").exists()

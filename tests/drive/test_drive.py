@@ -193,9 +193,31 @@ def test_a_missing_checkpoint_is_an_error_and_leaves_no_run(tmp_path: Path) -> N
     cfg = _cfg("straight", tmp_path / "out", **{
         "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
         "controller.estimator.checkpoint": str(tmp_path / "nope.pt")})  # fmt: skip
-    with pytest.raises(ModelError, match=r"nope\.pt: checkpoint not found"):
+    with pytest.raises(ModelError, match=r"controller\.estimator\.checkpoint: .*nope\.pt: "
+                                         "checkpoint not found"):
         loop.drive(cfg)
-    assert list((tmp_path / "out").iterdir()) == []
+    assert not (tmp_path / "out").exists()  # not even the output folder
+
+
+def test_a_relative_checkpoint_is_resolved_and_recorded(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """A relative checkpoint path is taken from the working directory, and run.yaml records
+    the file actually used, in the config too."""
+    import shutil
+
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+
+    (tmp_path / "models").mkdir()
+    shutil.copy(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "models" / "m.pt")
+    monkeypatch.chdir(tmp_path)
+    cfg = _cfg("straight", tmp_path, **{
+        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
+        "controller.estimator.checkpoint": "models/m.pt", "manoeuvre.duration_s": 1.0})  # fmt: skip
+    res = loop.drive(cfg)
+    meta = yaml.safe_load((res.path / "run.yaml").read_text())
+    used = str(tmp_path / "models" / "m.pt")
+    assert meta["estimator"]["checkpoint"] == used
+    assert meta["config"]["controller"]["estimator"]["checkpoint"] == used
 
 
 def test_the_estimators_deferred_work_runs_after_each_command(tmp_path: Path,
