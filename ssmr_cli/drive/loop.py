@@ -9,6 +9,8 @@ closes it, and leaves a complete, parseable log plus a run.yaml saying how the r
 from __future__ import annotations
 
 import math
+import signal
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,6 +54,51 @@ def run_name(cfg: DriveConfig, terrain: str, seed: int) -> str:
     c = cfg.controller
     est = "" if c.kind == "smc" else f"-{c.estimator.kind}"
     return f"{cfg.manoeuvre.kind}-{c.kind}{est}-{terrain}-s{seed}-t{cfg.trial}-{stamp}"
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP (a supervisor, a dropped ssh session) during a drive: handled like
+    Ctrl-C, so the robot is stopped and run.yaml says how the run ended."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+#: signals that end a drive like Ctrl-C (SIGINT raises KeyboardInterrupt already)
+_EXIT_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
+def _in_main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _exit_signals_raise() -> Callable[[], None]:
+    """Make SIGTERM/SIGHUP raise :class:`Terminated`; returns what restores the handlers of
+    SIGINT, SIGTERM and SIGHUP as they were (signals can be handled in the main thread only:
+    elsewhere this does nothing)."""
+    if not _in_main_thread():
+        return lambda: None
+
+    def terminated(signum: int, frame: object) -> None:
+        raise Terminated(signum)
+
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, *_EXIT_SIGNALS)}
+    for s in _EXIT_SIGNALS:
+        signal.signal(s, terminated)
+
+    def restore() -> None:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+    return restore
+
+
+def _ignore_exit_signals() -> None:
+    """During the cleanup: Ctrl-C, SIGTERM and SIGHUP are ignored until it is done."""
+    if _in_main_thread():
+        for s in (signal.SIGINT, *_EXIT_SIGNALS):
+            signal.signal(s, signal.SIG_IGN)
 
 
 def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
@@ -126,6 +173,7 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1
     v_cmd = w_cmd = 0.0
     r, tw = profile.wheel_radius_m, profile.track_m
+    restore_signals = _exit_signals_raise()
     try:
         obs = robot.open()
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
@@ -199,6 +247,9 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
                 obs = robot.step()
     except KeyboardInterrupt:
         ended, code, message = "interrupted", 130, "interrupted by the user (Ctrl-C)"
+    except Terminated as exc:
+        ended, code = "interrupted", 128 + exc.signum
+        message = f"terminated by {exc} (the robot was stopped)"
     except LinkLostError as exc:
         ended, code, message = "link_lost", exc.exit_code, str(exc)
     except SsmrError as exc:
@@ -206,6 +257,7 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     except Exception as exc:
         ended, code, message = "error", 1, f"{type(exc).__name__}: {exc}"
     finally:
+        _ignore_exit_signals()  # a second Ctrl-C must not cut the stop, the close, run.yaml
         stop_error = ""
         try:
             robot.stop()
@@ -221,5 +273,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
             link_stats = robot.stats()
         except Exception:
             link_stats = {}
-        writer.close(ended, code, message, link_stats=link_stats)
+        try:
+            writer.close(ended, code, message, link_stats=link_stats)
+        except OSError as exc:  # a full disk, a removed folder: say so, no traceback
+            ended, code = "error", code or 1
+            message = (message + "; " if message else "") + f"writing {path} failed: {exc}"
+        restore_signals()
     return RunResult(path, ended, code, message, writer.rows)

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 import yaml
 
 from ..conftest import TRAJECTORIES
@@ -48,7 +49,15 @@ def test_drive_writes_a_run(tmp_path: Path) -> None:
     assert len(pd.read_csv(run / "log.csv")) == 451
 
 
-def test_ctrl_c_stops_and_keeps_a_complete_log(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("sig", "code", "message"), [
+    (signal.SIGINT, 130, "interrupted by the user (Ctrl-C)"),
+    (signal.SIGTERM, 143, "terminated by SIGTERM (the robot was stopped)"),
+    (signal.SIGHUP, 129, "terminated by SIGHUP (the robot was stopped)"),
+])  # fmt: skip
+def test_ctrl_c_or_a_kill_stops_and_keeps_a_complete_log(tmp_path: Path, sig: int, code: int,
+                                                         message: str) -> None:
+    """Ctrl-C, a supervisor's SIGTERM and a dropped terminal's SIGHUP all stop the robot and
+    close the run; a second Ctrl-C during that cleanup is ignored."""
     p = subprocess.Popen(
         [
             *CMD,
@@ -73,13 +82,14 @@ def test_ctrl_c_stops_and_keeps_a_complete_log(tmp_path: Path) -> None:
         ):
             break
         time.sleep(0.1)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     _, err = p.communicate(timeout=20)
-    assert p.returncode == 130, err
+    assert p.returncode == code, err
     (run,) = list(tmp_path.iterdir())
     log = pd.read_csv(run / "log.csv")
     meta = yaml.safe_load((run / "run.yaml").read_text())
     assert meta["ended"] == "interrupted" and meta["rows"] == len(log) >= 10
+    assert meta["message"] == message and "Traceback" not in err
     assert log.t_s.iloc[-1] < 45.0
 
 

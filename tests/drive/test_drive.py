@@ -251,3 +251,49 @@ def test_the_estimators_deferred_work_runs_after_each_command(tmp_path: Path,
     n = events.count("update")
     assert n == res.rows and events[:3 * n] == ["update", "command", "catch_up"] * n
     assert "catch_up" not in events[3 * n:]
+
+
+def test_a_second_ctrl_c_during_the_cleanup_does_not_cut_it(tmp_path: Path,
+                                                            monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    """The cleanup (stop, close: 0.3 s per socket:// port, run.yaml) ignores further Ctrl-C
+    and SIGTERM; the handlers are back afterwards."""
+    import os
+    import signal
+
+    class Impatient(_FailingRobot):
+        def close(self) -> None:
+            os.kill(os.getpid(), signal.SIGINT)  # the user presses Ctrl-C again
+            os.kill(os.getpid(), signal.SIGTERM)
+            super().close()
+
+    def factory(cfg: Any, seed: int = 0, realtime: bool = False) -> Impatient:
+        from ssmr_cli.model.geometry import PIONEER_3AT
+
+        Impatient.exc = KeyboardInterrupt()
+        return Impatient(cfg.url, PIONEER_3AT, default_seed=seed)
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(loop, "open_robot", factory)
+    res = loop.drive(_cfg("straight", tmp_path))
+    assert res.ended == "interrupted" and res.exit_code == 130
+    meta = yaml.safe_load((res.path / "run.yaml").read_text())
+    assert meta["ended"] == "interrupted" and meta["rows"] == 50
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+def test_a_full_disk_is_a_run_error_not_a_traceback(tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    from ssmr_cli.runs.writer import RunWriter
+
+    real_close = RunWriter.close
+
+    def full(self: RunWriter, *a: Any, **k: Any) -> None:
+        if self.rows:  # the closing flush of a run that wrote rows
+            raise OSError(28, "No space left on device")
+        real_close(self, *a, **k)
+
+    monkeypatch.setattr(RunWriter, "close", full)
+    res = loop.drive(_cfg("straight", tmp_path, **{"manoeuvre.duration_s": 1.0}))
+    assert res.ended == "error" and res.exit_code == 1
+    assert "failed: [Errno 28] No space left on device" in res.message
