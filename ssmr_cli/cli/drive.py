@@ -71,6 +71,10 @@ def drive_command(
             "realtime": True if realtime else None,
         }
         cfg = load_config(config, DriveConfig, overrides)
+        url_seed = cfg.robot.url_seed()
+        if seed is not None and url_seed is not None and url_seed != seed:
+            raise ConfigError(f"--seed {seed} contradicts seed={url_seed} in the robot URL "
+                              f"{cfg.robot.url!r} (which would win); give the seed in one place")
         from ssmr_cli.drive.loop import drive as run_drive
 
         def drive(cfg: DriveConfig, progress: Any = None) -> Any:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from typing import Literal
-from urllib.parse import urlsplit
+from urllib.parse import parse_qs, urlsplit
 
 from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.control.compensation import CompensationSettings
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
+from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.model.trajectory import Manoeuvre
 
@@ -170,7 +171,7 @@ class RobotConfig(StrictModel):
         sim = self.url_terrain()
         if self.terrain is not None and sim is not None and self.terrain != sim:
             raise ValueError(
-                f"terrain {self.terrain!r} contradicts the simulator's terrain {sim!r} in "
+                f"terrain: {self.terrain!r} contradicts the simulator's terrain {sim!r} in "
                 f"url {self.url!r}; set terrain only for a real robot"
             )
         return self
@@ -185,9 +186,31 @@ class RobotConfig(StrictModel):
     @field_validator("url")
     @classmethod
     def _url(cls, v: str) -> str:
+        """Empty is an error; a simulator URL is parsed here, so its mistakes are config errors
+        before anything is written (a robot's port is only known when it is opened)."""
         if not v.strip():
             raise ValueError("must not be empty")
+        scheme = urlsplit(v).scheme
+        if scheme == "sim":
+            from ssmr_cli.robot.sim_backend import parse_sim_url
+
+            try:
+                parse_sim_url(v)
+            except ConfigError as exc:
+                raise ValueError(str(exc)) from None
+        elif scheme == "simbytes":
+            from ssmr_cli.links.urlhandler.protocol_simbytes import parse_simbytes_url
+
+            parse_simbytes_url(v)
         return v
+
+    def url_seed(self) -> int | None:
+        """The seed a simulator URL sets explicitly (``?seed=N``), else None."""
+        parts = urlsplit(self.url)
+        if parts.scheme not in ("sim", "simbytes"):
+            return None
+        seed = parse_qs(parts.query).get("seed")
+        return int(seed[-1]) if seed else None
 
 
 class DriveConfig(StrictModel):
@@ -200,3 +223,10 @@ class DriveConfig(StrictModel):
     seed: int = Field(0, ge=0)
     output_dir: str = "runs"
     realtime: bool = False
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str | None) -> str | None:
+        if v is not None and set(v) <= {"."}:
+            raise ValueError(f"{v!r} is not a folder name (it would leave output_dir)")
+        return v

@@ -133,13 +133,14 @@ class TrainConfig(StrictModel):
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:
         if self.robot not in PROFILES:
-            raise ValueError(f"unknown robot {self.robot!r}; known: {', '.join(sorted(PROFILES))}")
+            raise ValueError(f"robot: unknown robot {self.robot!r}; known: "
+                             f"{', '.join(sorted(PROFILES))}")
         need = max(min_window(SlipArch()), min_window(SkidArch()))
         if self.window < need:
-            raise ValueError(f"window must be at least {need} samples (the convolutions' span)")
+            raise ValueError(f"window: must be at least {need} samples (the convolutions' span)")
         k = self.period_s * self.rate_hz
         if abs(k - round(k)) > 1e-6 or round(k) < 1:
-            raise ValueError("period_s * rate_hz must be a whole number of samples >= 1")
+            raise ValueError("period_s: period_s * rate_hz must be a whole number of samples >= 1")
         return self
 
     @property

@@ -34,8 +34,10 @@ def parse_sim_url(url: str, default_seed: int = 0) -> dict[str, Any]:
     try:
         seed = int(q.get("seed", default_seed))
         cycle_ms = float(q.get("cycle_ms", 100))
-    except ValueError as exc:
-        raise ConfigError(f"robot URL {url!r}: {exc}") from None
+    except ValueError:
+        raise ConfigError(
+            f"robot URL {url!r}: seed must be an integer and cycle_ms a number"
+        ) from None
     if seed < 0 or not (10 <= cycle_ms <= 1000) or cycle_ms % 10:
         raise ConfigError(
             f"robot URL {url!r}: seed must be >= 0 and cycle_ms a multiple of 10 in [10, 1000]"

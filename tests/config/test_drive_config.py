@@ -53,7 +53,7 @@ def test_shipped_trajectories_load(name: str) -> None:
         ),
         (
             GOOD.replace("  profile: pioneer-3at", "  profile: pioneer-3at\n  terrain: sand"),
-            r"robot: .*terrain 'sand' contradicts the simulator's terrain 'grass'",
+            r"robot\.terrain: 'sand' contradicts the simulator's terrain 'grass'",
         ),
         (
             GOOD.replace("  profile: pioneer-3at", "  profile: pioneer-3at\n  terrain: wet grass"),
@@ -74,17 +74,35 @@ def test_missing_file() -> None:
         load_config("nope.yaml", DriveConfig)
 
 
-def test_bad_robot_url(tmp_path: Path) -> None:
-    from ssmr_cli.drive.loop import drive
+@pytest.mark.parametrize(("url", "match"), [
+    ("sim://ice?seed=1", r"robot\.url: robot URL 'sim://ice\?seed=1': unknown terrain 'ice'"),
+    ("sim://grass?seed=abc", r"robot\.url: .*seed must be an integer"),
+    ("simbytes://ice", r"robot\.url: 'simbytes://ice': unknown terrain 'ice'"),
+    ("simbytes://grass?seed=-1", r"robot\.url: .*seed >= 0"),
+    ("simbytes://grass?model=bogus", r"robot\.url: .*unknown model 'bogus'"),
+])  # fmt: skip
+def test_bad_simulator_urls_are_config_errors(tmp_path: Path, url: str, match: str) -> None:
+    """A simulator URL is checked with the config, before anything is written (exit 2)."""
+    with pytest.raises(ConfigError, match=match):
+        load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
+                    {"robot.url": url, "output_dir": str(tmp_path / "out")})
 
-    cfg = load_config(
-        TRAJECTORIES / "straight.yaml",
-        DriveConfig,
-        {"robot.url": "sim://ice?seed=1", "output_dir": str(tmp_path / "out")},
-    )
-    with pytest.raises(ConfigError, match=r"unknown terrain 'ice'"):
-        drive(cfg)
-    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+@pytest.mark.parametrize("name", [".", "..", "..."])
+def test_a_run_name_cannot_leave_the_output_folder(name: str) -> None:
+    with pytest.raises(ConfigError, match=r"name: .* is not a folder name"):
+        load_config(TRAJECTORIES / "straight.yaml", DriveConfig, {"name": name})
+
+
+def test_a_seed_option_that_the_url_overrides_is_an_error(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "ssmr_cli.cli.main", "drive",
+                        str(TRAJECTORIES / "straight.yaml"), "--robot", "sim://grass?seed=3",
+                        "--seed", "5", "-o", str(tmp_path), "-q"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--seed 5 contradicts seed=3 in the robot URL" in r.stderr
+    assert not any(tmp_path.iterdir())
 
 
 def test_cli_bad_config_exit_code_2_and_nothing_written(tmp_path: Path) -> None:

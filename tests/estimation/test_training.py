@@ -85,7 +85,7 @@ def test_bad_config_values_are_rejected() -> None:
         TrainConfig(data=data, out=out, period_s=0.15)
     with pytest.raises(ValueError, match="unknown robot 'rover'"):
         TrainConfig(data=data, out=out, robot="rover")
-    with pytest.raises(ValueError, match="window must be at least 9 samples"):
+    with pytest.raises(ValueError, match="window: must be at least 9 samples"):
         TrainConfig(data=data, out=out, window=6)
 
 

@@ -228,8 +228,13 @@ def test_fusion_pose_rides_through_a_cycle_without_an_imu_sample() -> None:
     ],
 )
 def test_bad_simbytes_urls_name_the_problem(url: str, match: str) -> None:
-    from ssmr_cli.errors import LinkError
+    """Checked with the config (ssmr_cli.config.drive), and by the port if opened directly."""
+    from pydantic import ValidationError
 
-    robot = LinksRobot(_cfg(url), PIONEER_3AT)
+    from ssmr_cli.errors import LinkError
+    from ssmr_cli.links.transport import open_link
+
+    with pytest.raises(ValidationError, match=match):
+        _cfg(url)
     with pytest.raises(LinkError, match=rf"cannot open simbytes://.*{match}"):
-        robot.open()
+        open_link(url)

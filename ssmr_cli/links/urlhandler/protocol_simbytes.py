@@ -89,7 +89,15 @@ def parse_simbytes_url(url: str) -> tuple[tuple[str, int, str, str], str]:
     link = q.get("link", "robot")
     if link not in DEVICES or seed < 0:
         raise ValueError(f"{url!r}: link must be one of {DEVICES} and seed >= 0")
-    return (terrain, seed, q.get("model", DEFAULT_MODEL), q.get("world", "default")), link
+    from ssmr_cli.sim import MODELS
+    from ssmr_cli.sim.terrain import PRESETS
+
+    model = q.get("model", DEFAULT_MODEL)
+    if terrain not in PRESETS:
+        raise ValueError(f"{url!r}: unknown terrain {terrain!r}; expected one of {sorted(PRESETS)}")
+    if model not in MODELS:
+        raise ValueError(f"{url!r}: unknown model {model!r}; expected one of {sorted(MODELS)}")
+    return (terrain, seed, model, q.get("world", "default")), link
 
 
 class Serial(serial.SerialBase):
