@@ -28,6 +28,7 @@ import numpy.typing as npt
 import pandas as pd
 from scipy import stats as sps
 
+from ssmr_cli.analysis.metrics import ESTIMATOR_METRICS, TRACKING_METRICS
 from ssmr_cli.analysis.tables import (
     averages,
     controller_title,
@@ -41,6 +42,25 @@ from ssmr_cli.errors import DataError
 #: equal aligned values often differ in the last bits of a double (x - mean), and splitting
 #: such ties changes T (reference/statistics.md, trap 1).
 TIE_TOLERANCE = 1e-10
+
+#: The ``p_adjust`` methods of statsmodels' ``multipletests`` that :func:`conover` accepts, by
+#: their full names (statsmodels also takes abbreviations; ``lfdr`` depends on the scipy
+#: version). ``ssmr stats`` checks ``conover_p_adjust`` against this list when it reads the
+#: config, so a typo is a config error instead of a statsmodels traceback after the tests ran.
+CONOVER_P_ADJUST: tuple[str, ...] = (
+    "bonferroni", "sidak", "holm-sidak", "holm", "simes-hochberg", "hommel",
+    "fdr_bh", "fdr_by", "fdr_tsbh", "fdr_tsbky", "fdr_gbs",
+)
+
+
+class SelectionError(DataError):
+    """A chosen metric, manoeuvre, controller or control is not in the data. ``argument`` is
+    the :func:`significance` argument it came from, which is also the ``ssmr stats`` config
+    field of that name: the CLI prefixes it, so the message says where the name was set."""
+
+    def __init__(self, argument: str, message: str) -> None:
+        super().__init__(message)
+        self.argument = argument
 
 
 @dataclass(frozen=True)
@@ -179,7 +199,8 @@ def vs_control(result: FarResult, control: str | None = None) -> list[Comparison
     algorithm, in column order, Finner-adjusted over the k - 1 hypotheses."""
     control = control if control is not None else best_algorithm(result)
     if control not in result.algorithms:
-        raise DataError(f"control {control!r} is not one of {', '.join(result.algorithms)}")
+        raise SelectionError("control", f"control {control!r} is not one of "
+                             f"{', '.join(result.algorithms)}")
     return _compare(result, [(control, a) for a in result.algorithms if a != control])
 
 
@@ -216,10 +237,14 @@ def identical_block_rankings(matrix: pd.DataFrame) -> bool:
 
 def conover(matrix: pd.DataFrame, p_adjust: str | None = None) -> pd.DataFrame:
     """Conover post hoc p-values of the Friedman test (scikit-posthocs); ``p_adjust`` is a
-    statsmodels method name (``holm``, ``bonferroni``...) or None. See
+    method of :data:`CONOVER_P_ADJUST` (``holm``, ``bonferroni``...) or None. See
     :func:`identical_block_rankings` for the case where its p-values are all 0."""
     import scikit_posthocs as sp
 
+    if p_adjust is not None and p_adjust not in CONOVER_P_ADJUST:
+        # checked here too: statsmodels only says "method not recognized", without the name
+        raise ValueError(f"unknown p_adjust method {p_adjust!r}: use one of "
+                         f"{', '.join(CONOVER_P_ADJUST)}")
     x = check_matrix(matrix)
     with np.errstate(divide="ignore", invalid="ignore"):
         p = sp.posthoc_conover_friedman(x, p_adjust=p_adjust)
@@ -245,18 +270,23 @@ def build_blocks(
     A block is one ``unit`` for one metric: ``trial`` = the runs of one (manoeuvre, trial),
     paired across controllers by trial number; ``manoeuvre`` = each controller's average over
     the trials of a manoeuvre; ``all`` = its average over every run. Blocks = units x metrics.
-    Missing pairs stay NaN, for :func:`check_matrix` to report by block.
+    Missing pairs stay NaN, for :func:`check_matrix` to report by block. A metric,
+    manoeuvre or controller not in ``per_run`` is a :class:`SelectionError`.
     """
     if not metrics:
-        raise DataError("no metrics chosen for the blocks")
+        raise SelectionError("metrics", "no metrics chosen for the blocks")
     unknown = [m for m in metrics if m not in per_run]
     if unknown:
-        raise DataError(f"unknown metrics: {', '.join(unknown)}")
+        known = [m for m in (*TRACKING_METRICS, *ESTIMATOR_METRICS) if m in per_run]
+        raise SelectionError("metrics", f"unknown metrics: {', '.join(unknown)} "
+                             f"(per-run metrics: {', '.join(known)})")
     data = per_run
     if manoeuvres is not None:
         absent = [m for m in manoeuvres if m not in set(per_run["manoeuvre"])]
         if absent:
-            raise DataError(f"no runs of manoeuvre(s): {', '.join(absent)}")
+            present_m = ordered_manoeuvres(per_run["manoeuvre"])
+            raise SelectionError("manoeuvres", f"no runs of manoeuvre(s): {', '.join(absent)} "
+                                 f"(present: {', '.join(present_m)})")
         data = data[data["manoeuvre"].isin(manoeuvres)]
     present = ordered_controllers(data["controller"])
     if controllers is None:
@@ -264,8 +294,8 @@ def build_blocks(
     else:
         absent = [c for c in controllers if c not in present]
         if absent:
-            raise DataError(f"no runs of controller(s): {', '.join(absent)} "
-                            f"(present: {', '.join(present)})")
+            raise SelectionError("controllers", f"no runs of controller(s): {', '.join(absent)} "
+                                 f"(present: {', '.join(present)})")
         data = data[data["controller"].isin(controllers)]
     chosen = ordered_manoeuvres(data["manoeuvre"])
     rows: dict[str, dict[str, float]] = {}

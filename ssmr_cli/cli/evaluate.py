@@ -4,7 +4,9 @@ paper's printed values."""
 
 from __future__ import annotations
 
+import inspect
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -28,6 +30,7 @@ Example config:
   metrics_csv: []          # per-run metrics CSVs to add (the paper's trials)
   manoeuvre: null          # if set, runs of other manoeuvres are left out
   baseline: smc            # improvement (base - new) / base x 100 over it
+                           # (must have runs; null: no improvements)
   window: {start_s: 0.0}   # e.g. start_s: 10 leaves out the transient
   convergence: {band_cm: 10, hold_s: 5}
   estimator: {slip_threshold: 0.2, skid_deadband_mps: 0.0}
@@ -117,6 +120,41 @@ ResultFolder = Annotated[
 ]
 
 
+def metrics_csv_paths(config: Path, paths: Iterable[str], field: str = "metrics_csv") -> list[Path]:
+    """``paths`` (from the config field ``field``) relative to the config's folder. A missing
+    file is a DataError naming the config and the entry (``metrics_csv[1]``): the path alone
+    does not say which config set it, or that it was read relative to the config."""
+    resolved = []
+    for i, path in enumerate(paths):
+        full = config.parent / path
+        if not full.is_file():
+            raise DataError(f"{config}: {field}[{i}]: {full}: metrics CSV not found")
+        resolved.append(full)
+    return resolved
+
+
+def check_baseline(config: Path, field: str, baseline: str | None, explicit: bool,
+                   controllers: Iterable[object]) -> str | None:
+    """Whether improvements over ``baseline`` can be computed from runs of ``controllers``.
+
+    A baseline the config sets (``explicit``) without runs is a DataError naming the config
+    and ``field``, listing the controllers present: without it a typo (``baseline: smcc``)
+    silently left out improvements.csv and every "(%)" value. The default baseline (smc)
+    without runs only gives the note returned, so runs of other controllers alone can still
+    be evaluated; None means nothing to say."""
+    from ssmr_cli.analysis.tables import ordered_controllers
+
+    present = ordered_controllers(controllers)
+    if baseline is None or baseline in present:
+        return None
+    listing = ", ".join(present) or "none"
+    if explicit:
+        raise DataError(f"{config}: {field}: no runs of controller {baseline!r} (present: "
+                        f"{listing}); set it to one of them, or to null for no improvements")
+    return (f"no runs of the default baseline {baseline!r} (present: {listing}): no "
+            f"improvements; set {field}: to compare with another controller")
+
+
 def definitions(settings: EvaluationSettings) -> dict[str, str]:
     """The definitions behind the numbers, written next to them (settings.yaml)."""
     return {
@@ -138,7 +176,8 @@ def evaluate_command(
     output: ResultFolder = None,
 ) -> None:
     """Evaluate run folders: per_run.csv, averages.csv, improvements.csv, estimators.csv,
-    and tables/ in the layout of Tables 3-7 and 9-10."""
+    and tables/ in the layout of Tables 3-7 and 9-10. A baseline set in the config must
+    have runs (exit 3, listing the controllers present)."""
     with cli_errors():
         from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
         from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
@@ -148,9 +187,10 @@ def evaluate_command(
         cfg = load_config(config, EvaluateConfig)
         base = config.parent
         settings = cfg.settings()
+        csvs = metrics_csv_paths(config, cfg.metrics_csv)
         folders = find_runs(cfg.runs, base) if cfg.runs else []
         printed = read_printed(base / cfg.printed.csv) if cfg.printed else None
-        evaluation = evaluate_inputs(folders, [base / p for p in cfg.metrics_csv], settings)
+        evaluation = evaluate_inputs(folders, csvs, settings)
         for problem in evaluation.problems:
             print(f"warning: {problem}", file=sys.stderr)
         if evaluation.per_run.empty:
@@ -158,11 +198,15 @@ def evaluate_command(
         if cfg.strict and evaluation.problems:
             raise DataError(f"{len(evaluation.problems)} input(s) had problems and strict is "
                             "set; nothing written")
+        baseline_note = check_baseline(config, "baseline", cfg.baseline,
+                                       "baseline" in cfg.model_fields_set,
+                                       evaluation.per_run["controller"])
         report = build_report(evaluation, cfg.baseline, printed,
                               cfg.printed.average_decimals if cfg.printed else 2)
         folder, note = result_folder(output, "evaluate", config)
-        if note:
-            print(f"note: {note}")
+        for text in (note, baseline_note):
+            if text:
+                print(f"note: {text}")
         write_csvs(folder, report.frames())
         (folder / "tables").mkdir()
         estimators = report.estimators if len(report.estimators) else None
@@ -191,8 +235,7 @@ def _print_summary(report: EvaluationReport, folder: Path) -> None:
 
 
 def register(app: typer.Typer) -> None:
-    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag
-    app.command("evaluate", help=(evaluate_command.__doc__ or "") + "\n\n" + escape(EXAMPLE))(
-        evaluate_command
-    )
-
+    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag;
+    # cleandoc: the docstring's indentation would show inside the help's paragraphs
+    text = inspect.cleandoc(evaluate_command.__doc__ or "") + "\n\n" + escape(EXAMPLE)
+    app.command("evaluate", help=text)(evaluate_command)

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal
 
@@ -11,8 +13,9 @@ from pydantic import Field, model_validator
 from rich.markup import escape
 
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.cli.evaluate import ResultFolder
+from ssmr_cli.cli.evaluate import ResultFolder, check_baseline
 from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.errors import ConfigError
 
 if TYPE_CHECKING:  # matplotlib and pandas load when the command runs
     from ssmr_cli.analysis.tables import Table
@@ -27,13 +30,14 @@ Example config:
   figures:            # Figs. 4-15: one manoeuvre, e.g. SMC vs SMC-SS
     - runs: [../runs/straight-smc-1, ../runs/straight-smc-ss-1]
       kinds: [trajectory, states, errors, slip_skid]  # default: all
-      name: straight-trial1           # default: <manoeuvre>-trial<N>
+      name: straight-trial1           # default: <manoeuvre>-trial<N>;
+                                      # sets must not write the same file
   estimator_figures:  # Figs. 16-17: runs end to end
     - runs: [../runs/straight-smc-ss-1, ../runs/bow-smc-ss-1]
       quantities: [slip, skid]
   tables:             # Tables 3-7, 9-10 from an ssmr evaluate folder
     evaluation: ../runs/evaluate-grass
-    baseline: smc
+    baseline: smc                   # must have runs; null: no (%)
     estimator_labels: {learned: CNN-LSTM}
 
 Examples:
@@ -98,35 +102,80 @@ def _load(patterns: list[str], base: Path) -> list[RunData]:
     return [load_run(folder) for folder in find_runs(patterns, base)]
 
 
+#: One figure set's outputs, for :func:`check_unique_outputs`: its config field
+#: (``figures[1]``), its name, where the name came from if the config did not set it (None if
+#: it did), and the file stems it writes.
+FigureOutputs = tuple[str, str, str | None, list[str]]
+
+
+def check_unique_outputs(config: Path, outputs: Sequence[FigureOutputs]) -> None:
+    """Each figure set's files must be its own. Two sets with the same default name (two
+    trial-1 runs of one manoeuvre: ``straight-trial1``) used to overwrite each other's files,
+    and the summary counted them twice. A ConfigError names the later set and the earlier one
+    and says to set ``name:``; it is raised before any figure is drawn."""
+    owner: dict[str, str] = {}
+    for field, name, default_from, stems in outputs:
+        for stem in stems:
+            if stem in owner:
+                where = (f"{field}.name: name {name!r}" if default_from is None
+                         else f"{field}: default name {name!r} ({default_from})")
+                raise ConfigError(f"{config}: {where} makes {stem}, as {owner[stem]} does; "
+                                  "set name: to tell them apart")
+            owner[stem] = field
+
+
 def plot_command(
     config: Annotated[Path, typer.Argument(help="Plot config (YAML)")],
     output: ResultFolder = None,
 ) -> None:
-    """Make the paper's figures and tables; all are made before anything is written."""
+    """Make the paper's figures and tables; all are made before anything is written.
+    Figure sets must write different files: if two get the same name (the default is
+    <manoeuvre>-trial<N>), that is an error asking for name: (exit 2). A tables baseline set
+    in the config must have runs in the evaluation (exit 3)."""
     with cli_errors():
         from ssmr_cli.analysis.output import result_folder
-        from ssmr_cli.analysis.tables import write_table
+        from ssmr_cli.analysis.tables import paper_tables, write_table
         from ssmr_cli.plotting.report import (
+            default_figure_name,
             estimator_figures,
-            evaluation_tables,
+            read_evaluation,
             run_figures,
             save_figures,
         )
 
         cfg = load_config(config, PlotConfig)
         base = config.parent
-        figures = []
-        for spec in cfg.figures:
-            figures += run_figures(_load(spec.runs, base), spec.kinds, spec.name)
-        for est in cfg.estimator_figures:
-            figures += estimator_figures(_load(est.runs, base), est.quantities, est.name)
+        run_sets = [_load(spec.runs, base) for spec in cfg.figures]
+        names = [spec.name or default_figure_name(runs)
+                 for spec, runs in zip(cfg.figures, run_sets, strict=True)]
+        check_unique_outputs(config, [
+            *((f"figures[{i}]", name,
+               None if spec.name is not None else "<manoeuvre>-trial<N> of its runs",
+               [f"{name}_{kind}" for kind in spec.kinds])
+              for i, (spec, name) in enumerate(zip(cfg.figures, names, strict=True))),
+            *((f"estimator_figures[{i}]", est.name,
+               None if "name" in est.model_fields_set else "the default for estimator_figures",
+               [f"{est.name}_{q}" for q in est.quantities])
+              for i, est in enumerate(cfg.estimator_figures)),
+        ])
+        baseline_note = None
         tables: list[Table] = []
         if cfg.tables is not None:
-            tables = evaluation_tables(base / cfg.tables.evaluation, cfg.tables.baseline,
-                                       cfg.tables.decimals, cfg.tables.estimator_labels)
+            per_run, summary = read_evaluation(base / cfg.tables.evaluation)
+            baseline_note = check_baseline(config, "tables.baseline", cfg.tables.baseline,
+                                           "baseline" in cfg.tables.model_fields_set,
+                                           per_run["controller"])
+            tables = paper_tables(per_run, summary, cfg.tables.baseline, cfg.tables.decimals,
+                                  cfg.tables.estimator_labels)
+        figures = []
+        for spec, runs, name in zip(cfg.figures, run_sets, names, strict=True):
+            figures += run_figures(runs, spec.kinds, name)
+        for est in cfg.estimator_figures:
+            figures += estimator_figures(_load(est.runs, base), est.quantities, est.name)
         folder, note = result_folder(output, "plot", config)
-        if note:
-            print(f"note: {note}")
+        for text in (note, baseline_note):
+            if text:
+                print(f"note: {text}")
         written = save_figures(figures, folder, cfg.formats)
         if tables:
             (folder / "tables").mkdir()
@@ -138,5 +187,7 @@ def plot_command(
 
 
 def register(app: typer.Typer) -> None:
-    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag
-    app.command("plot", help=(plot_command.__doc__ or "") + "\n\n" + escape(EXAMPLE))(plot_command)
+    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag;
+    # cleandoc: the docstring's indentation would show inside the help's paragraphs
+    text = inspect.cleandoc(plot_command.__doc__ or "") + "\n\n" + escape(EXAMPLE)
+    app.command("plot", help=text)(plot_command)

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import inspect
 import sys
 from pathlib import Path
 from typing import Annotated, Literal
@@ -12,8 +13,9 @@ from pydantic import Field
 from rich.markup import escape
 
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.cli.evaluate import ResultFolder
+from ssmr_cli.cli.evaluate import ResultFolder, metrics_csv_paths
 from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.errors import DataError
 
 EXAMPLE = """
 Relative paths in the config are relative to the config file.
@@ -27,6 +29,7 @@ Example config (the paper's Table 8 framing):
   control: null          # default: the lowest mean aligned rank
   alpha: 0.05
   posthoc: [nemenyi, conover]         # optional (scikit-posthocs)
+  conover_p_adjust: null # or holm, bonferroni, fdr_bh... (statsmodels)
 
 Writes blocks.csv (the matrix tested), far.csv, finner.csv, table8.csv,
 nemenyi.csv, conover.csv and framing.txt (what a block was, the results
@@ -40,6 +43,16 @@ Examples:
 """
 
 
+#: statsmodels' p-value adjustments for Conover, by full name; the same list as
+#: ssmr_cli.analysis.stats.CONOVER_P_ADJUST (a test keeps them equal), spelled out here so
+#: reading the config does not load the analysis stack, and a typo is rejected before the
+#: tests run rather than as a statsmodels traceback.
+ConoverPAdjust = Literal[
+    "bonferroni", "sidak", "holm-sidak", "holm", "simes-hochberg", "hommel",
+    "fdr_bh", "fdr_by", "fdr_tsbh", "fdr_tsbky", "fdr_gbs",
+]
+
+
 class StatsConfig(StrictModel):
     metrics_csv: list[str] = Field(min_length=1)
     metrics: list[str] = Field(default_factory=lambda: ["mean_dis_cm", "rms_dis_cm"],
@@ -50,33 +63,38 @@ class StatsConfig(StrictModel):
     control: str | None = None
     alpha: float = Field(0.05, gt=0.0, lt=1.0)
     posthoc: list[Literal["nemenyi", "conover"]] = Field(default_factory=list)
-    conover_p_adjust: str | None = None
+    conover_p_adjust: ConoverPAdjust | None = None
 
 
 def stats_command(
     config: Annotated[Path, typer.Argument(help="Stats config (YAML)")],
     output: ResultFolder = None,
 ) -> None:
-    """FAR test and Finner post hoc procedure on per-run metrics; writes table8.csv."""
+    """FAR test and Finner post hoc procedure on per-run metrics; writes table8.csv. A metric,
+    manoeuvre, controller or control the data do not have is an error naming its field."""
     with cli_errors():
         import pandas as pd
 
         from ssmr_cli.analysis.evaluation import per_run_frame, read_metrics_csv
         from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
-        from ssmr_cli.analysis.stats import significance
+        from ssmr_cli.analysis.stats import SelectionError, significance
 
         cfg = load_config(config, StatsConfig)
         frames = []
-        for path in cfg.metrics_csv:
-            frame, problems = read_metrics_csv(config.parent / path)
+        for path in metrics_csv_paths(config, cfg.metrics_csv):
+            frame, problems = read_metrics_csv(path)
             for problem in problems:
                 print(f"warning: {problem}", file=sys.stderr)
             frames.append(frame)
         per_run = per_run_frame(pd.concat(frames, ignore_index=True))
-        result = significance(
-            per_run, cfg.blocks, cfg.metrics, cfg.controllers, cfg.manoeuvres, cfg.control,
-            cfg.alpha, cfg.posthoc, cfg.conover_p_adjust,
-        )
+        try:
+            result = significance(
+                per_run, cfg.blocks, cfg.metrics, cfg.controllers, cfg.manoeuvres, cfg.control,
+                cfg.alpha, cfg.posthoc, cfg.conover_p_adjust,
+            )
+        except SelectionError as exc:
+            # the analysis names its argument; the config field has the same name
+            raise DataError(f"{config}: {exc.argument}: {exc}") from None
         folder, note = result_folder(output, "stats", config)
         if note:
             print(f"note: {note}")
@@ -90,7 +108,7 @@ def stats_command(
 
 
 def register(app: typer.Typer) -> None:
-    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag
-    app.command("stats", help=(stats_command.__doc__ or "") + "\n\n" + escape(EXAMPLE))(
-        stats_command
-    )
+    # escape: typer renders help as rich markup, where "[png, pdf]" would read as a tag;
+    # cleandoc: the docstring's indentation would show inside the help's paragraphs
+    text = inspect.cleandoc(stats_command.__doc__ or "") + "\n\n" + escape(EXAMPLE)
+    app.command("stats", help=text)(stats_command)

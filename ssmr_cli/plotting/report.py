@@ -97,12 +97,10 @@ def read_estimator_summary(path: Path) -> pd.DataFrame:
     return frame
 
 
-def evaluation_tables(
-    evaluation: Path, baseline: str | None = "smc", decimals: int = 2,
-    estimator_labels: Mapping[str, str] | None = None,
-) -> list[Table]:
-    """Tables 3-7 (and 9-10 if estimates were evaluated) from a folder written by
-    ``ssmr evaluate``; write each with :func:`~ssmr_cli.analysis.tables.write_table`."""
+def read_evaluation(evaluation: Path) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """The per-run table and pooled estimator metrics (None if none were evaluated) of a
+    folder written by ``ssmr evaluate``; separate from :func:`evaluation_tables` so a caller
+    can check its choices (the baseline) against the data first."""
     per_run_path = evaluation / PER_RUN_FILE
     if not per_run_path.is_file():
         raise DataError(f"{evaluation}: not an evaluation folder (no {PER_RUN_FILE})")
@@ -111,4 +109,14 @@ def evaluation_tables(
         raise DataError(f"{per_run_path}: no runs")
     est_path = evaluation / ESTIMATORS_FILE
     summary = read_estimator_summary(est_path) if est_path.is_file() else None
+    return per_run, summary
+
+
+def evaluation_tables(
+    evaluation: Path, baseline: str | None = "smc", decimals: int = 2,
+    estimator_labels: Mapping[str, str] | None = None,
+) -> list[Table]:
+    """Tables 3-7 (and 9-10 if estimates were evaluated) from a folder written by
+    ``ssmr evaluate``; write each with :func:`~ssmr_cli.analysis.tables.write_table`."""
+    per_run, summary = read_evaluation(evaluation)
     return paper_tables(per_run, summary, baseline, decimals, estimator_labels)

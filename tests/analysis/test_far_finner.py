@@ -218,15 +218,43 @@ def test_repeated_trial_is_rejected(paper: pd.DataFrame) -> None:
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"metrics": ["nope"]}, r"unknown metrics: nope"),
+    ({"metrics": ["nope"]}, r"unknown metrics: nope \(per-run metrics: mean_dis_cm, "),
     ({"metrics": []}, r"no metrics chosen"),
     ({"controllers": ["smc", "pid"]}, r"no runs of controller\(s\): pid"),
-    ({"manoeuvres": ["zigzag"]}, r"no runs of manoeuvre\(s\): zigzag"),
+    ({"manoeuvres": ["zigzag"]},
+     r"no runs of manoeuvre\(s\): zigzag \(present: straight, circular, bow\)"),
 ])
 def test_block_choices_are_checked(paper: pd.DataFrame, kwargs: dict, match: str) -> None:
     args = {"unit": "manoeuvre", "metrics": ["mean_dis_cm"], **kwargs}
-    with pytest.raises(DataError, match=match):
+    with pytest.raises(stats.SelectionError, match=match) as info:
         stats.build_blocks(paper, **args)
+    # the argument, which ssmr stats turns into the config field of the same name
+    assert info.value.argument == next(iter(kwargs))
+    assert isinstance(info.value, DataError)
+
+
+def test_unknown_control_names_its_argument(paper: pd.DataFrame) -> None:
+    with pytest.raises(stats.SelectionError, match=r"control 'pid' is not one of smc, smc-ss") \
+            as info:
+        stats.significance(paper, "manoeuvre", ["mean_dis_cm"], control="pid")
+    assert info.value.argument == "control"
+
+
+def test_conover_p_adjust_methods() -> None:
+    from typing import get_args
+
+    from ssmr_cli.cli.stats import ConoverPAdjust
+
+    # the config's list (read without loading the analysis) is the analysis' list
+    assert get_args(ConoverPAdjust) == stats.CONOVER_P_ADJUST
+    matrix = pd.DataFrame([[1.0, 2.0, 3.0], [2.0, 1.0, 3.0], [1.0, 3.0, 2.0], [3.0, 1.0, 2.5]],
+                          columns=["a", "b", "c"])
+    for method in stats.CONOVER_P_ADJUST:  # each one statsmodels accepts
+        p = stats.conover(matrix, method)
+        assert p.shape == (3, 3) and np.all((p.to_numpy() >= 0) & (p.to_numpy() <= 1))
+    with pytest.raises(ValueError, match=r"unknown p_adjust method 'bogus': use one of "
+                                         r"bonferroni, sidak, .*fdr_gbs"):
+        stats.conover(matrix, "bogus")
 
 
 def test_single_block_framing_is_rejected(paper: pd.DataFrame) -> None:

@@ -134,9 +134,10 @@ def test_nothing_evaluable_is_a_data_error(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("text", "code", "match"), [
     ("runs: [a]\nwindw: {start_s: 1}\n", 2, "evaluate.yaml: windw: unknown key"),
     ("baseline: smc\n", 2, "give run folders (runs) or per-run metrics CSVs (metrics_csv)"),
-    ("runs: [a]\nwindow: {start_s: 5, end_s: 2}\n", 2, "window: Value error, end_s must be "
+    ("runs: [a]\nwindow: {start_s: 5, end_s: 2}\n", 2, "window: end_s must be "
                                                         "greater than start_s"),
     ("runs: ['nothing-*']\n", 3, "nothing-*: matches no run folder"),
+    ("metrics_csv: [absent.csv]\n", 3, "evaluate.yaml: metrics_csv[0]: "),
     ("metrics_csv: [absent.csv]\n", 3, "absent.csv: metrics CSV not found"),
 ])
 def test_config_and_input_errors(tmp_path: Path, text: str, code: int, match: str) -> None:
@@ -144,6 +145,37 @@ def test_config_and_input_errors(tmp_path: Path, text: str, code: int, match: st
     assert r.exit_code == code
     assert match in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_baseline_without_runs_is_an_error(tmp_path: Path, runs_root: Path) -> None:
+    # a typo used to leave improvements.csv and every "(%)" value out without a word
+    cfg = write_config(tmp_path, "runs: ['runs/*']\nbaseline: foo\n")
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 3
+    assert (f"error: {cfg}: baseline: no runs of controller 'foo' (present: smc, smc-ss); set "
+            "it to one of them, or to null for no improvements") in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_default_baseline_without_runs_is_a_note(tmp_path: Path, runs_root: Path) -> None:
+    cfg = write_config(tmp_path, "runs: ['runs/*-smc-ss-1']\n")
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 0, r.output
+    assert ("note: no runs of the default baseline 'smc' (present: smc-ss): no improvements; "
+            "set baseline: to compare with another controller") in r.stdout
+    assert not (tmp_path / "out" / "improvements.csv").exists()
+    cfg = write_config(tmp_path, "runs: ['runs/*-smc-ss-1']\nbaseline: null\n")
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out2"))
+    assert r.exit_code == 0, r.output
+    assert "note:" not in r.stdout
+
+
+def test_missing_metrics_csv_names_the_field(tmp_path: Path) -> None:
+    cfg = write_config(tmp_path, f"metrics_csv: [{EXAMPLE / 'paper-trials.csv'}, absent.csv]\n")
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 3
+    assert (f"error: {cfg}: metrics_csv[1]: {tmp_path / 'absent.csv'}: metrics CSV not found"
+            in r.stderr)
 
 
 def test_help_shows_an_example() -> None:

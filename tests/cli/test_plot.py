@@ -72,12 +72,47 @@ def test_one_figure_as_svg(root: Path) -> None:
     ("formats: [png]\n", 2, "nothing to make: give figures, estimator_figures or tables"),
     ("figures:\n  - runs: [runs/bow-smc-1]\n    kinds: [heatmap]\n", 2,
      "plot.yaml: figures[0].kinds[0]: Input should be"),
+    # two sets writing one file used to overwrite each other (and count it twice)
+    ("figures:\n  - runs: [runs/straight-smc-1]\n  - runs: [runs/straight-smc-ss-1]\n", 2,
+     "plot.yaml: figures[1]: default name 'straight-trial1' (<manoeuvre>-trial<N> of its runs) "
+     "makes straight-trial1_trajectory, as figures[0] does; set name: to tell them apart"),
+    ("figures:\n  - runs: [runs/bow-smc-1]\n    name: f\n  - runs: [runs/straight-smc-1]\n"
+     "    kinds: [states, errors]\n    name: f\n", 2,
+     "plot.yaml: figures[1].name: name 'f' makes f_states, as figures[0] does"),
+    ("estimator_figures:\n  - runs: [runs/bow-smc-ss-1]\n  - runs: [runs/straight-smc-ss-1]\n"
+     "    quantities: [skid]\n", 2,
+     "plot.yaml: estimator_figures[1]: default name 'estimator' (the default for "
+     "estimator_figures) makes estimator_skid, as estimator_figures[0] does"),
+    ("tables: {evaluation: evaluation, baseline: foo}\n", 3,
+     "plot.yaml: tables.baseline: no runs of controller 'foo' (present: smc, smc-ss)"),
 ])
 def test_nothing_written_on_errors(root: Path, text: str, code: int, match: str) -> None:
     r = run_cli("plot", str(write_config(root, text, "plot.yaml")), "-o", str(root / "p"))
     assert r.exit_code == code
     assert match in r.stderr
     assert not (root / "p").exists()
+
+
+def test_sets_with_one_name_but_other_files(root: Path) -> None:
+    # only files that would be overwritten are an error: one name may be split over kinds
+    cfg = write_config(root, "formats: [svg]\nfigures:\n"
+                             "  - runs: [runs/straight-smc-1]\n    kinds: [errors]\n"
+                             "  - runs: [runs/straight-smc-ss-1]\n    kinds: [states]\n",
+                       "plot.yaml")
+    r = run_cli("plot", str(cfg), "-o", str(root / "p"))
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (root / "p").iterdir()) == [
+        "straight-trial1_errors.svg", "straight-trial1_states.svg"]
+    assert "2 file(s) in" in r.stdout
+
+
+def test_default_tables_baseline_without_runs_is_a_note(root: Path) -> None:
+    evaluate = write_config(root, "runs: ['runs/*-smc-ss-1']\nbaseline: null\n")
+    assert run_cli("evaluate", str(evaluate), "-o", str(root / "ev-ss")).exit_code == 0
+    cfg = write_config(root, "tables: {evaluation: ev-ss}\n", "plot.yaml")
+    r = run_cli("plot", str(cfg), "-o", str(root / "p"))
+    assert r.exit_code == 0, r.output
+    assert "note: no runs of the default baseline 'smc' (present: smc-ss)" in r.stdout
 
 
 def test_help_shows_an_example() -> None:

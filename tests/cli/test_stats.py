@@ -56,7 +56,13 @@ def _trials_without(tmp_path: Path, run: str) -> Path:
     ("blocks: trial\n", "block bow/trial 2/mean_dis_cm, smc-ss"),  # a missing pair is NaN
     ("controllers: [smc]\n", "need at least 2 controllers to compare, got 1 (smc)"),
     ("blocks: all\nmetrics: [mean_dis_cm]\n", "need at least 2 blocks, got 1"),
-    ("metrics: [mean_dis]\n", "unknown metrics: mean_dis"),
+    # a name the data do not have: the error names the config and the field it was set in
+    ("metrics: [mean_dis]\n", "stats.yaml: metrics: unknown metrics: mean_dis (per-run "
+                              "metrics: mean_dis_cm, "),
+    ("controllers: [smc, pid]\n", "stats.yaml: controllers: no runs of controller(s): pid "
+                                  "(present: smc, smc-ss)"),
+    ("manoeuvres: [zigzag]\n", "stats.yaml: manoeuvres: no runs of manoeuvre(s): zigzag"),
+    ("control: pid\n", "stats.yaml: control: control 'pid' is not one of smc, smc-ss"),
 ])
 def test_untestable_inputs(tmp_path: Path, extra: str, match: str) -> None:
     trials = _trials_without(tmp_path, "paper-bow-smc-ss-2")
@@ -72,12 +78,34 @@ def test_untestable_inputs(tmp_path: Path, extra: str, match: str) -> None:
     ("metrics: [mean_dis_cm]\n", "stats.yaml: metrics_csv: required field is missing"),
     (f"metrics_csv: [{TRIALS}]\nalpha: 2\n", "stats.yaml: alpha: Input should be less than 1"),
     (f"metrics_csv: [{TRIALS}]\nposthoc: [tukey]\n", "stats.yaml: posthoc[0]: Input should be"),
+    # checked when the config is read, not as a statsmodels traceback after the tests ran
+    (f"metrics_csv: [{TRIALS}]\nposthoc: [conover]\nconover_p_adjust: bogus\n",
+     "stats.yaml: conover_p_adjust: Input should be 'bonferroni', 'sidak', 'holm-sidak', "
+     "'holm', 'simes-hochberg', 'hommel', 'fdr_bh', 'fdr_by', 'fdr_tsbh', 'fdr_tsbky' or "
+     "'fdr_gbs'"),
 ])
 def test_config_errors(tmp_path: Path, text: str, match: str) -> None:
     r = run_cli("stats", str(write_config(tmp_path, text, "stats.yaml")), "-o",
                 str(tmp_path / "out"))
     assert r.exit_code == 2
     assert match in r.stderr
+
+
+def test_missing_metrics_csv_names_the_field(tmp_path: Path) -> None:
+    cfg = write_config(tmp_path, f"metrics_csv: [{TRIALS}, absent.csv]\n", "stats.yaml")
+    r = run_cli("stats", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 3
+    assert (f"error: {cfg}: metrics_csv[1]: {tmp_path / 'absent.csv'}: metrics CSV not found"
+            in r.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_conover_p_adjust(tmp_path: Path) -> None:
+    cfg = write_config(tmp_path, f"metrics_csv: [{TRIALS}]\nblocks: trial\nposthoc: [conover]\n"
+                                 "conover_p_adjust: holm\n", "stats.yaml")
+    r = run_cli("stats", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "out" / "conover.csv").is_file()
 
 
 def test_help_shows_an_example() -> None:
