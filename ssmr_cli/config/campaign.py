@@ -2,17 +2,55 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from pathlib import Path
+from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import AfterValidator, Field, ValidationInfo, field_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.sim.terrain import PRESETS
+
+Manoeuvre = Literal["straight", "circular", "bow"]
+
+
+def _terrain(v: str) -> str:
+    # the names sim:// accepts (ssmr_cli.robot.sim_backend.parse_sim_url): checked here, so a
+    # bad name fails when the config is read, not when its first drive starts
+    if v not in PRESETS:
+        raise ValueError(f"unknown terrain {v!r}; expected one of {sorted(PRESETS)}")
+    return v
+
+
+def _model(v: str) -> str:
+    from ssmr_cli.sim import MODELS  # the models sim://TERRAIN?model=NAME accepts
+
+    if v not in MODELS:
+        raise ValueError(f"unknown model {v!r}; expected one of {sorted(MODELS)}")
+    return v
+
+
+def _has_drive_config(v: Manoeuvre, info: ValidationInfo) -> Manoeuvre:
+    # drive_configs is declared first, so it is in info.data unless it failed itself
+    configs = info.data.get("drive_configs")
+    if configs is not None and v not in configs:
+        raise ValueError(f"no drive config for {v!r}; drive_configs has {sorted(configs)}")
+    return v
+
+
+def resolve(base: Path, path: str) -> Path:
+    """A path from a campaign config, taken from the config file's folder ``base`` (an
+    absolute path stays as it is)."""
+    return (base / Path(path).expanduser()).resolve()
 
 
 class CampaignConfig(StrictModel):
     """Each drive is ``trajectories/<manoeuvre>.yaml`` (or the given files) with the
     controller, estimator, robot URL ``sim://<terrain>?seed=<seed>[&model=...]`` and trial
-    number (its index among the seeds, from 1) set; run folders go to ``output_dir``."""
+    number (its index among the seeds, from 1) set; run folders go to ``output_dir``.
+
+    Every value of the grid is checked when the config is read (terrain and model names,
+    a drive config per manoeuvre) and by :meth:`path_problems` (the files exist), so that a
+    bad grid fails before its first drive rather than in the middle of the campaign."""
 
     drive_configs: dict[str, str] = Field(
         default_factory=lambda: {
@@ -20,12 +58,14 @@ class CampaignConfig(StrictModel):
         },
         description="manoeuvre name -> drive config path (relative to this file)",
     )
-    manoeuvres: list[Literal["straight", "circular", "bow"]] = Field(min_length=1)
+    manoeuvres: list[Annotated[Manoeuvre, AfterValidator(_has_drive_config)]] = Field(min_length=1)
     controllers: list[Literal["smc", "smc-ss"]] = Field(min_length=1)
     estimator: Literal["oracle", "learned"] = "learned"
-    checkpoint: str | None = None
-    terrains: list[str] = Field(default_factory=lambda: ["grass"], min_length=1)
-    model: str | None = None
+    checkpoint: str | None = Field(None, description="relative to this file")
+    terrains: list[Annotated[str, AfterValidator(_terrain)]] = Field(
+        default_factory=lambda: ["grass"], min_length=1
+    )
+    model: Annotated[str, AfterValidator(_model)] | None = None
     seeds: list[int] = Field(min_length=1)
     pose_source: Literal["truth", "fusion", "odometry"] | None = None
     output_dir: str = "runs/campaign"
@@ -38,3 +78,25 @@ class CampaignConfig(StrictModel):
         if len(set(v)) != len(v):
             raise ValueError("seeds must be distinct")
         return v
+
+    def uses_checkpoint(self) -> bool:
+        """Whether any drive loads a learned estimator (and so needs its checkpoint)."""
+        return self.estimator == "learned" and "smc-ss" in self.controllers
+
+    def checkpoint_path(self, base: Path) -> Path | None:
+        """The checkpoint, taken from the config file's folder ``base`` like the other paths
+        (not from the working directory, as ``ssmr drive`` takes it)."""
+        return resolve(base, self.checkpoint) if self.checkpoint else None
+
+    def path_problems(self, base: Path) -> list[str]:
+        """``field: message`` for each file the grid needs that does not exist; ``base`` is
+        the config file's folder. Empty when all are there."""
+        problems = [
+            f"drive_configs.{m}: file not found: {resolve(base, self.drive_configs[m])}"
+            for m in dict.fromkeys(self.manoeuvres)
+            if not resolve(base, self.drive_configs[m]).is_file()
+        ]
+        ckpt = self.checkpoint_path(base)
+        if ckpt is not None and self.uses_checkpoint() and not ckpt.is_file():
+            problems.append(f"checkpoint: checkpoint not found: {ckpt}")
+        return problems
