@@ -131,10 +131,30 @@ class ControllerConfig(StrictModel):
     estimator: EstimatorConfig = EstimatorConfig()
 
 
+def check_socket_url(url: str) -> str:
+    """A ``socket://`` URL needs HOST:PORT (pyserial's own error for a missing port is a
+    Python type error); other URLs are checked when their port opens."""
+    parts = urlsplit(url)
+    if parts.scheme == "socket":
+        try:
+            port = parts.port
+        except ValueError:
+            port = None
+        if not parts.hostname or port is None:
+            raise ValueError(f"{url!r}: a socket:// URL needs HOST:PORT, e.g. "
+                             "socket://127.0.0.1:8101")
+    return url
+
+
 class LinkConfig(StrictModel):
     url: str
     baudrate: int = Field(115200, gt=0)
     timeout_s: float = Field(0.5, gt=0, le=30)
+
+    @field_validator("url")
+    @classmethod
+    def _url(cls, v: str) -> str:
+        return check_socket_url(v)
 
 
 class RobotConfig(StrictModel):
@@ -190,6 +210,7 @@ class RobotConfig(StrictModel):
         before anything is written (a robot's port is only known when it is opened)."""
         if not v.strip():
             raise ValueError("must not be empty")
+        check_socket_url(v)
         scheme = urlsplit(v).scheme
         if scheme == "sim":
             from ssmr_cli.robot.sim_backend import parse_sim_url

@@ -80,9 +80,12 @@ def test_missing_file() -> None:
     ("simbytes://ice", r"robot\.url: 'simbytes://ice': unknown terrain 'ice'"),
     ("simbytes://grass?seed=-1", r"robot\.url: .*seed >= 0"),
     ("simbytes://grass?model=bogus", r"robot\.url: .*unknown model 'bogus'"),
+    ("socket://127.0.0.1", r"robot\.url: 'socket://127\.0\.0\.1': a socket:// URL needs HOST:PORT"),
+    ("socket://:8101", r"robot\.url: .*needs HOST:PORT"),
 ])  # fmt: skip
 def test_bad_simulator_urls_are_config_errors(tmp_path: Path, url: str, match: str) -> None:
-    """A simulator URL is checked with the config, before anything is written (exit 2)."""
+    """A simulator URL (and a socket:// one's HOST:PORT) is checked with the config, before
+    anything is written (exit 2)."""
     with pytest.raises(ConfigError, match=match):
         load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
                     {"robot.url": url, "output_dir": str(tmp_path / "out")})
