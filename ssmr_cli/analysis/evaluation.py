@@ -37,6 +37,8 @@ from ssmr_cli.runs.schema import TRACKING_COLUMNS
 
 #: Identity of a run in the per-run table; ``run``..``trial`` are required in a metrics CSV.
 ID_COLUMNS: tuple[str, ...] = ("run", "manoeuvre", "controller", "trial", "terrain")
+#: the controller label of an SMC-SS run with the oracle estimator (the simulator's truth)
+ORACLE_CONTROLLER = "smc-ss-oracle"
 REQUIRED_ID_COLUMNS: tuple[str, ...] = ID_COLUMNS[:4]
 #: Where the row came from: estimator kind, how the run ended, rows in the log, its length.
 INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
@@ -102,14 +104,19 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
     slip = slip_tally(run.log, settings.estimator)
     skid = skid_tally(run.log, settings.estimator)
     t = run.log["t_s"]
+    estimator = _estimator_kind(run.meta)
+    controller = run.controller
+    if controller == "smc-ss" and estimator == "oracle":
+        # the simulator's truth is not an estimator: never averaged with learned SMC-SS
+        controller = ORACLE_CONTROLLER
     row: dict[str, Any] = {
         "run": run.name,
         "manoeuvre": run.manoeuvre,
-        "controller": run.controller,
+        "controller": controller,
         "trial": run.trial,
         "terrain": str(run.meta.get("terrain") or ""),
         **tracking,
-        "estimator": _estimator_kind(run.meta),
+        "estimator": estimator,
         "ended": str(run.meta.get("ended") or ""),
         "rows": len(run.log),
         "duration_s": float(t.iloc[-1] - t.iloc[0]),

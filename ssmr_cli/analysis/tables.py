@@ -22,8 +22,9 @@ MANOEUVRE_ORDER: tuple[str, ...] = ("straight", "circular", "bow")
 MANOEUVRE_TITLES: dict[str, str] = {
     "straight": "Straight-line", "circular": "Circular", "bow": "Bow-shape",
 }
-CONTROLLER_ORDER: tuple[str, ...] = ("smc", "smc-ss")
-CONTROLLER_TITLES: dict[str, str] = {"smc": "SMC", "smc-ss": "SMC-SS"}
+CONTROLLER_ORDER: tuple[str, ...] = ("smc", "smc-ss", "smc-ss-oracle")
+CONTROLLER_TITLES: dict[str, str] = {"smc": "SMC", "smc-ss": "SMC-SS",
+                                     "smc-ss-oracle": "SMC-SS (oracle)"}
 
 #: The four metrics of Tables 3-7, in the paper's column order.
 PAPER_METRICS: tuple[str, ...] = (
@@ -217,8 +218,10 @@ def averages_table(
     if mine.empty:
         raise DataError(f"no runs of controller {controller!r}")
     with_impr = baseline is not None and baseline != controller
-    impr = (improvements(avg, baseline, metrics).set_index("manoeuvre")
-            if with_impr and baseline is not None else pd.DataFrame())
+    impr = pd.DataFrame()
+    if with_impr and baseline is not None:  # this controller's rows (there may be others)
+        impr = improvements(avg, baseline, metrics)
+        impr = impr[impr["controller"] == controller].set_index("manoeuvre")
     rows = []
     for manoeuvre in mine.index:
         cells = []

@@ -194,3 +194,23 @@ def test_bad_metrics_csv(tmp_path: Path, text: str, match: str) -> None:
         read_metrics_csv(path)
     with pytest.raises(DataError, match=r"metrics CSV not found"):
         read_metrics_csv(tmp_path / "absent.csv")
+
+
+def test_oracle_smc_ss_is_its_own_controller(runs: list[Path]) -> None:
+    """SMC-SS with the simulator's truth as its "estimates" is never averaged with learned
+    SMC-SS: it is the controller smc-ss-oracle, with its own averages, improvements and
+    tables (three controllers used to break the averages table)."""
+    from ssmr_cli.analysis.tables import paper_tables
+
+    oracle = [r for r in runs if r.name.endswith("smc-ss-2")]
+    for folder in oracle:
+        _meta(folder, estimator={"kind": "oracle"})
+    report = build_report(evaluate_folders(runs, EvaluationSettings()), "smc")
+    per_run = report.per_run
+    assert sorted(per_run.loc[per_run["estimator"] == "oracle", "controller"].unique()) == [
+        "smc-ss-oracle"]
+    assert set(per_run["controller"]) == {"smc", "smc-ss", "smc-ss-oracle"}
+    assert report.improvements is not None
+    assert list(report.improvements["controller"]) == ["smc-ss", "smc-ss-oracle"] * 2
+    names = [t.name for t in paper_tables(report.per_run, None, "smc")]
+    assert {"averages_smc-ss", "averages_smc-ss-oracle"} <= set(names)
