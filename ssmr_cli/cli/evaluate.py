@@ -188,7 +188,10 @@ def evaluate_command(
         base = config.parent
         settings = cfg.settings()
         csvs = metrics_csv_paths(config, cfg.metrics_csv)
-        folders = find_runs(cfg.runs, base) if cfg.runs else []
+        try:
+            folders = find_runs(cfg.runs, base) if cfg.runs else []
+        except DataError as exc:
+            raise DataError(f"{config}: runs: {exc}") from None
         printed = read_printed(base / cfg.printed.csv) if cfg.printed else None
         evaluation = evaluate_inputs(folders, csvs, settings)
         for problem in evaluation.problems:

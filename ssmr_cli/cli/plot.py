@@ -15,7 +15,7 @@ from rich.markup import escape
 from ssmr_cli.cli.common import cli_errors
 from ssmr_cli.cli.evaluate import ResultFolder, check_baseline
 from ssmr_cli.config.loader import StrictModel, load_config
-from ssmr_cli.errors import ConfigError
+from ssmr_cli.errors import ConfigError, DataError
 
 if TYPE_CHECKING:  # matplotlib and pandas load when the command runs
     from ssmr_cli.analysis.tables import Table
@@ -96,10 +96,15 @@ class PlotConfig(StrictModel):
         return self
 
 
-def _load(patterns: list[str], base: Path) -> list[RunData]:
+def _load(patterns: list[str], base: Path, where: str) -> list[RunData]:
+    """The runs of one figure set; a pattern that finds nothing names the set's field."""
     from ssmr_cli.runs.reader import find_runs, load_run
 
-    return [load_run(folder) for folder in find_runs(patterns, base)]
+    try:
+        folders = find_runs(patterns, base)
+    except DataError as exc:
+        raise DataError(f"{where}.runs: {exc}") from None
+    return [load_run(folder) for folder in folders]
 
 
 #: One figure set's outputs, for :func:`check_unique_outputs`: its config field
@@ -145,7 +150,8 @@ def plot_command(
 
         cfg = load_config(config, PlotConfig)
         base = config.parent
-        run_sets = [_load(spec.runs, base) for spec in cfg.figures]
+        run_sets = [_load(spec.runs, base, f"{config}: figures[{i}]")
+                    for i, spec in enumerate(cfg.figures)]
         names = [spec.name or default_figure_name(runs)
                  for spec, runs in zip(cfg.figures, run_sets, strict=True)]
         check_unique_outputs(config, [
@@ -170,8 +176,9 @@ def plot_command(
         figures = []
         for spec, runs, name in zip(cfg.figures, run_sets, names, strict=True):
             figures += run_figures(runs, spec.kinds, name)
-        for est in cfg.estimator_figures:
-            figures += estimator_figures(_load(est.runs, base), est.quantities, est.name)
+        for i, est in enumerate(cfg.estimator_figures):
+            figures += estimator_figures(_load(est.runs, base, f"{config}: estimator_figures[{i}]"),
+                                         est.quantities, est.name)
         folder, note = result_folder(output, "plot", config)
         for text in (note, baseline_note):
             if text:

@@ -136,7 +136,7 @@ def test_nothing_evaluable_is_a_data_error(tmp_path: Path) -> None:
     ("baseline: smc\n", 2, "give run folders (runs) or per-run metrics CSVs (metrics_csv)"),
     ("runs: [a]\nwindow: {start_s: 5, end_s: 2}\n", 2, "window: end_s must be "
                                                         "greater than start_s"),
-    ("runs: ['nothing-*']\n", 3, "nothing-*: matches no run folder"),
+    ("runs: ['nothing-*']\n", 3, "evaluate.yaml: runs: nothing-*: matches no run folder"),
     ("metrics_csv: [absent.csv]\n", 3, "evaluate.yaml: metrics_csv[0]: "),
     ("metrics_csv: [absent.csv]\n", 3, "absent.csv: metrics CSV not found"),
 ])
