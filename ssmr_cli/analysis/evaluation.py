@@ -129,6 +129,7 @@ def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> E
     """Evaluate run folders; a folder that cannot be evaluated becomes a Problem."""
     rows: list[dict[str, Any]] = []
     result = Evaluation(per_run=pd.DataFrame())
+    taken: dict[str, Path] = {}  # run name -> the folder that has it
     for folder in folders:
         try:
             run = load_run(folder, required=TRACKING_COLUMNS, columns=_LOG_COLUMNS)
@@ -142,10 +143,12 @@ def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> E
         except DataError as exc:
             result.problems.append(Problem.from_error(folder, exc))
             continue
-        if row["run"] in result.tallies:
+        if row["run"] in taken:
             result.problems.append(Problem(str(folder), (
-                f"run name {row['run']!r} is already taken by another run folder; left out")))
+                f"run name {row['run']!r} (run.yaml name) is already taken by "
+                f"{taken[row['run']]}; left out (a copied run folder?)")))
             continue
+        taken[row["run"]] = folder
         rows.append(row)
         result.tallies[row["run"]] = (slip, skid)
     result.per_run = per_run_frame(rows)

@@ -108,8 +108,8 @@ def test_repeated_run_names_are_left_out(runs: list[Path], tmp_path: Path) -> No
     _meta(twin, name="bow-smc-1")
     result = evaluate_folders([runs[4], twin], EvaluationSettings())
     assert list(result.per_run["run"]) == ["bow-smc-1"]
-    assert result.problems[0].message == ("run name 'bow-smc-1' is already taken by another "
-                                          "run folder; left out")
+    assert result.problems[0].message == (f"run name 'bow-smc-1' (run.yaml name) is already "
+                                          f"taken by {runs[4]}; left out (a copied run folder?)")
     csv = tmp_path / "m.csv"
     result.per_run.assign(trial=9).to_csv(csv, index=False)
     mixed = evaluate_inputs([runs[4]], [csv], EvaluationSettings())
