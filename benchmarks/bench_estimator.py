@@ -20,8 +20,8 @@ Timing does not depend on the weight values, so untrained models are fine. Repor
 - the hardware bound: this core's single-thread GEMM peak (torch.mm 512x512x512, GMAC/s),
   the multiply-adds one estimator period needs (streaming, no padding) and their ratio, the
   shortest a period can take at that peak;
-- the fast engine's numba compilation: the first push in a new process with an empty cache
-  (cold) and with the cache the cold run wrote (cached);
+- the fast engine's numba compilation: building it and its first push in a new process with
+  an empty cache (cold) and with the cache the cold run wrote (cached);
 - training: seconds per epoch for each model on synthetic windows with Table 1 batch sizes.
 """
 
@@ -219,16 +219,18 @@ import numpy as np
 sys.path.insert(0, {bench_dir!r})
 from bench_estimator import random_checkpoint
 from ssmr_cli.estimation.fast import StreamingEngine
-engine = StreamingEngine(random_checkpoint({window}, {period}))
+ck = random_checkpoint({window}, {period})
 t0 = time.perf_counter()
+engine = StreamingEngine(ck)  # compiles (or loads numba's cache) when built
 engine.push(np.zeros(11))
 print(time.perf_counter() - t0)
 """
 
 
 def numba_compile_s(window: int, period: int) -> tuple[float, float]:
-    """(cold, cached) seconds of the fast engine's first push, each in a new process: numba
-    compiling into an empty cache directory, then loading what it wrote."""
+    """(cold, cached) seconds to build the fast engine and push its first row, each in a new
+    process: numba compiling into an empty cache directory, then loading what it wrote (the
+    engine compiles when it is built, so the drive loop pays this before opening the robot)."""
     code = _FIRST_PUSH.format(bench_dir=os.path.dirname(os.path.abspath(__file__)),
                               window=window, period=period)
     out = []
@@ -296,7 +298,7 @@ def main() -> None:
           f"{macs / 1e6:.2f} M multiply-adds per period -> >= {macs / peak / 1e6:.3f} ms")
     if not args.no_compile:
         cold, cached = numba_compile_s(ck.window, ck.period_samples)
-        print(f"numba compilation (first push, new process): cold {cold:.2f} s, "
+        print(f"numba compilation (engine built + first push, new process): cold {cold:.2f} s, "
               f"cached {cached:.2f} s")
     if not args.no_training:
         tr = bench_training(ck.window, args.train_windows)

@@ -206,8 +206,13 @@ def evaluate_command(
                                        evaluation.per_run["controller"])
         report = build_report(evaluation, cfg.baseline, printed,
                               cfg.printed.average_decimals if cfg.printed else 2)
+        terrains = sorted({str(t) for t in evaluation.per_run["terrain"] if str(t) not in
+                           ("", "nan")})
+        terrain_note = (f"runs of {len(terrains)} terrains ({', '.join(terrains)}) are averaged "
+                        "together; select one with the runs patterns to compare on one"
+                        if len(terrains) > 1 else None)
         folder, note = result_folder(output, "evaluate", config)
-        for text in (note, baseline_note):
+        for text in (note, baseline_note, terrain_note):
             if text:
                 print(f"note: {text}")
         write_csvs(folder, report.frames())

@@ -16,16 +16,20 @@ app = typer.Typer(
 )
 
 
-@app.callback()
-def _root(
-    version: bool = typer.Option(False, "--version", help="Print the version and exit."),
-) -> None:
-    """ssmr: SMC / SMC-SS trajectory tracking for skid-steering robots."""
-    if version:
+def _print_version(value: bool) -> None:
+    if value:
         from ssmr_cli import __version__
 
         typer.echo(__version__)
         raise typer.Exit()
+
+
+@app.callback(invoke_without_command=True)
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
+    """ssmr: SMC / SMC-SS trajectory tracking for skid-steering robots."""
 
 
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.

@@ -15,12 +15,17 @@ from ssmr_cli.config.sim import SimConfig
 EXAMPLE = """
 Examples:
 
-  ssmr sim configs/sim/grass.yaml          # robot on a pty and 127.0.0.1:8101, IMU + GPS on ptys
+  ssmr sim configs/sim/grass-tcp.yaml &   # robot, IMU, GPS on TCP 8101-8103
+  ssmr drive configs/sim/drive-tcp.yaml   # fusion pose over the three links
 
-  ssmr sim configs/sim/mobilesim.yaml      # robot only, on 127.0.0.1:8101 (like MobileSim)
+  ssmr sim configs/sim/mobilesim.yaml &   # robot only on 8101, like MobileSim
+  ssmr drive configs/sim/drive-odometry.yaml
 
-Then drive against it, e.g. with configs/sim/drive-tcp.yaml (robot.url: socket://127.0.0.1:8101).
-Stops on Ctrl-C (exit code 0) or, with exit_on_close: true, when the robot client sends CLOSE.
+  ssmr sim configs/sim/grass.yaml         # robot, IMU, GPS on ptys: put the
+  ssmr drive configs/sim/drive-pty.yaml   # printed paths into this config
+
+Stops on Ctrl-C or SIGTERM (kill %1 for a background job), exit code 0,
+or with exit_on_close: true when the robot client sends CLOSE.
 """
 
 

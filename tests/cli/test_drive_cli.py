@@ -104,3 +104,12 @@ def test_a_bad_checkpoint_names_the_config_file_and_field(tmp_path: Path) -> Non
     assert (f"{cfg}: controller.estimator.checkpoint: {tmp_path / 'models' / 'nope.pt'}: "
             "checkpoint not found") in r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_version_alone_prints_it() -> None:
+    from ssmr_cli import __version__
+
+    r = subprocess.run([*CMD, "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == __version__
+    r = subprocess.run(CMD, capture_output=True, text=True)  # no command: the help
+    assert "Usage: " in r.stdout and "drive" in r.stdout

@@ -193,3 +193,21 @@ def test_the_ssmr_app_has_the_commands(tmp_path: Path) -> None:
     assert "printed 47.56, data give 47.1510 (consistent range 46.9875..47.3141)" in r.stdout
     for command in ("stats", "plot"):
         assert CliRunner().invoke(app, [command, "--help"]).exit_code == 0
+
+
+def test_runs_of_several_terrains_get_a_note(tmp_path: Path, runs_root: Path) -> None:
+    import yaml
+
+    meta_path = runs_root / "straight-smc-ss-1" / "run.yaml"
+    meta = yaml.safe_load(meta_path.read_text())
+    meta["terrain"] = "field"  # e.g. a run over links next to simulated ones
+    meta_path.write_text(yaml.safe_dump(meta))
+    cfg = write_config(tmp_path, "runs: ['runs/*']\n")
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out"))
+    assert r.exit_code == 0, r.output
+    assert ("note: runs of 2 terrains (field, grass) are averaged together; select one with "
+            "the runs patterns") in r.stdout
+    meta["terrain"] = "grass"
+    meta_path.write_text(yaml.safe_dump(meta))
+    r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out2"))
+    assert "are averaged together" not in r.stdout
