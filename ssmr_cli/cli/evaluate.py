@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import inspect
 import sys
-from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -14,6 +13,7 @@ import typer
 from pydantic import Field, model_validator
 from rich.markup import escape
 
+from ssmr_cli.analysis.inputs import check_baseline, metrics_csv_paths, mixed_terrains_note
 from ssmr_cli.cli.common import cli_errors
 from ssmr_cli.config.loader import StrictModel, load_config
 from ssmr_cli.errors import DataError
@@ -120,41 +120,6 @@ ResultFolder = Annotated[
 ]
 
 
-def metrics_csv_paths(config: Path, paths: Iterable[str], field: str = "metrics_csv") -> list[Path]:
-    """``paths`` (from the config field ``field``) relative to the config's folder. A missing
-    file is a DataError naming the config and the entry (``metrics_csv[1]``): the path alone
-    does not say which config set it, or that it was read relative to the config."""
-    resolved = []
-    for i, path in enumerate(paths):
-        full = config.parent / path
-        if not full.is_file():
-            raise DataError(f"{config}: {field}[{i}]: {full}: metrics CSV not found")
-        resolved.append(full)
-    return resolved
-
-
-def check_baseline(config: Path, field: str, baseline: str | None, explicit: bool,
-                   controllers: Iterable[object]) -> str | None:
-    """Whether improvements over ``baseline`` can be computed from runs of ``controllers``.
-
-    A baseline the config sets (``explicit``) without runs is a DataError naming the config
-    and ``field``, listing the controllers present: without it a typo (``baseline: smcc``)
-    silently left out improvements.csv and every "(%)" value. The default baseline (smc)
-    without runs only gives the note returned, so runs of other controllers alone can still
-    be evaluated; None means nothing to say."""
-    from ssmr_cli.analysis.tables import ordered_controllers
-
-    present = ordered_controllers(controllers)
-    if baseline is None or baseline in present:
-        return None
-    listing = ", ".join(present) or "none"
-    if explicit:
-        raise DataError(f"{config}: {field}: no runs of controller {baseline!r} (present: "
-                        f"{listing}); set it to one of them, or to null for no improvements")
-    return (f"no runs of the default baseline {baseline!r} (present: {listing}): no "
-            f"improvements; set {field}: to compare with another controller")
-
-
 def definitions(settings: EvaluationSettings) -> dict[str, str]:
     """The definitions behind the numbers, written next to them (settings.yaml)."""
     return {
@@ -206,11 +171,7 @@ def evaluate_command(
                                        evaluation.per_run["controller"])
         report = build_report(evaluation, cfg.baseline, printed,
                               cfg.printed.average_decimals if cfg.printed else 2)
-        terrains = sorted({str(t) for t in evaluation.per_run["terrain"] if str(t) not in
-                           ("", "nan")})
-        terrain_note = (f"runs of {len(terrains)} terrains ({', '.join(terrains)}) are averaged "
-                        "together; select one with the runs patterns to compare on one"
-                        if len(terrains) > 1 else None)
+        terrain_note = mixed_terrains_note(evaluation.per_run["terrain"])
         folder, note = result_folder(output, "evaluate", config)
         for text in (note, baseline_note, terrain_note):
             if text:

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal
 
@@ -12,10 +11,12 @@ import typer
 from pydantic import Field, model_validator
 from rich.markup import escape
 
+from ssmr_cli.analysis.inputs import check_baseline
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.cli.evaluate import ResultFolder, check_baseline
+from ssmr_cli.cli.evaluate import ResultFolder
 from ssmr_cli.config.loader import StrictModel, load_config
-from ssmr_cli.errors import ConfigError, DataError
+from ssmr_cli.errors import DataError
+from ssmr_cli.plotting.outputs import check_unique_outputs
 
 if TYPE_CHECKING:  # matplotlib and pandas load when the command runs
     from ssmr_cli.analysis.tables import Table
@@ -105,28 +106,6 @@ def _load(patterns: list[str], base: Path, where: str) -> list[RunData]:
     except DataError as exc:
         raise DataError(f"{where}.runs: {exc}") from None
     return [load_run(folder) for folder in folders]
-
-
-#: One figure set's outputs, for :func:`check_unique_outputs`: its config field
-#: (``figures[1]``), its name, where the name came from if the config did not set it (None if
-#: it did), and the file stems it writes.
-FigureOutputs = tuple[str, str, str | None, list[str]]
-
-
-def check_unique_outputs(config: Path, outputs: Sequence[FigureOutputs]) -> None:
-    """Each figure set's files must be its own. Two sets with the same default name (two
-    trial-1 runs of one manoeuvre: ``straight-trial1``) used to overwrite each other's files,
-    and the summary counted them twice. A ConfigError names the later set and the earlier one
-    and says to set ``name:``; it is raised before any figure is drawn."""
-    owner: dict[str, str] = {}
-    for field, name, default_from, stems in outputs:
-        for stem in stems:
-            if stem in owner:
-                where = (f"{field}.name: name {name!r}" if default_from is None
-                         else f"{field}: default name {name!r} ({default_from})")
-                raise ConfigError(f"{config}: {where} makes {stem}, as {owner[stem]} does; "
-                                  "set name: to tell them apart")
-            owner[stem] = field
 
 
 def plot_command(

@@ -12,8 +12,9 @@ import typer
 from pydantic import Field
 from rich.markup import escape
 
+from ssmr_cli.analysis.inputs import metrics_csv_paths
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.cli.evaluate import ResultFolder, metrics_csv_paths
+from ssmr_cli.cli.evaluate import ResultFolder
 from ssmr_cli.config.loader import StrictModel, load_config
 from ssmr_cli.errors import DataError
 
