@@ -75,9 +75,11 @@ def drive_command(
         if seed is not None and url_seed is not None and url_seed != seed:
             raise ConfigError(f"--seed {seed} contradicts seed={url_seed} in the robot URL "
                               f"{cfg.robot.url!r} (which would win); give the seed in one place")
+        from ssmr_cli.drive.loop import Progress as ProgressFn
+        from ssmr_cli.drive.loop import RunResult
         from ssmr_cli.drive.loop import drive as run_drive
 
-        def drive(cfg: DriveConfig, progress: Any = None) -> Any:
+        def drive(cfg: DriveConfig, progress: ProgressFn | None = None) -> RunResult:
             """The drive; a setup error about a config field (the estimator's checkpoint,
             output_dir) also names the config file."""
             try:

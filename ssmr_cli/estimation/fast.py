@@ -354,8 +354,7 @@ class StreamingEngine:
         """The row's NOW phase (after the previous row's REST, if :meth:`catch_up` has not
         run it): the estimate, if one is due at this row."""
         row = self._row(row)
-        if self._pending:
-            K.push(self._ws, self._meta, self._ops, row, K.PHASE_REST)
+        self.catch_up()
         self._pending = True
         # both models' windows end at the same samples (window - 1 + q * period)
         if not K.push(self._ws, self._meta, self._ops, row, K.PHASE_NOW):

@@ -148,7 +148,7 @@ def _gemm(out: npt.NDArray[np.float32], x: npt.NDArray[np.float32],
 def push(ws: npt.NDArray[np.float32], meta: npt.NDArray[np.int64], ops: npt.NDArray[np.int64],
          row: npt.NDArray[np.float64], phase: int) -> bool:
     """One feature row into both models, in two phases (each row: NOW, then REST, before the
-    next row's NOW).
+    next row's NOW; PHASE_SLOT0 replaces REST while the start is padded).
 
     PHASE_NOW takes ``row`` and does what an estimate due at this row needs: the new row and
     convolution columns, the input projections every window shares, the in-flight LSTM steps
