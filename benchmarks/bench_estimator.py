@@ -49,7 +49,7 @@ from ssmr_cli.estimation.networks import SkidNet, SlipNet, sequence_length
 from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine
 from ssmr_cli.estimation.train import fit_model
 from ssmr_cli.model.geometry import PIONEER_3AT
-from ssmr_cli.robot.base import ImuSample, Observation
+from ssmr_cli.types import ImuSample, Observation
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 20) -> float:

@@ -64,7 +64,7 @@ def run(
     robots: list[TimedLinksRobot] = []
 
     def open_timed(cfg: RobotConfig, seed: int = 0, realtime: bool = False) -> TimedLinksRobot:
-        robot = TimedLinksRobot(cfg, PROFILES[cfg.profile])
+        robot = TimedLinksRobot(cfg.link_settings(), PROFILES[cfg.profile])
         robot.latencies = []
         robots.append(robot)
         return robot

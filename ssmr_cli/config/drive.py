@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from typing import Literal
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import urlsplit
 
 from pydantic import Field, field_validator, model_validator
 
@@ -13,6 +13,8 @@ from ssmr_cli.control.smc import GAIN_SETS, SmcGains
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.model.trajectory import Manoeuvre
+from ssmr_cli.robot.links_backend import LinkSettings, PortSettings
+from ssmr_cli.sim.urls import SimUrl, simulator_url
 
 
 class ManoeuvreConfig(StrictModel):
@@ -175,12 +177,14 @@ class RobotConfig(StrictModel):
     #: unset); a simulator's URL (sim://TERRAIN, simbytes://TERRAIN) names its own
     terrain: str | None = Field(None, pattern=r"^[A-Za-z0-9_-]+$")
 
+    def simulator(self) -> SimUrl | None:
+        """The parsed simulator URL (sim://, simbytes://); None for a real robot's port."""
+        return simulator_url(self.url)
+
     def url_terrain(self) -> str | None:
         """The terrain a simulator URL names (its default: grass); None for a real robot."""
-        parts = urlsplit(self.url)
-        if parts.scheme in ("sim", "simbytes"):
-            return parts.netloc or parts.path.strip("/") or "grass"
-        return None
+        sim = self.simulator()
+        return sim.terrain if sim is not None else None
 
     def run_terrain(self) -> str:
         """The terrain a run records."""
@@ -211,27 +215,25 @@ class RobotConfig(StrictModel):
         if not v.strip():
             raise ValueError("must not be empty")
         check_socket_url(v)
-        scheme = urlsplit(v).scheme
-        if scheme == "sim":
-            from ssmr_cli.robot.sim_backend import parse_sim_url
-
-            try:
-                parse_sim_url(v)
-            except ConfigError as exc:
-                raise ValueError(str(exc)) from None
-        elif scheme == "simbytes":
-            from ssmr_cli.links.urlhandler.protocol_simbytes import parse_simbytes_url
-
-            parse_simbytes_url(v)
+        try:
+            simulator_url(v)
+        except ConfigError as exc:
+            raise ValueError(str(exc)) from None
         return v
+
+    def link_settings(self) -> LinkSettings:
+        """What the robot backends take (they know no config models)."""
+
+        def port(link: LinkConfig | None) -> PortSettings | None:
+            return None if link is None else PortSettings(link.url, link.baudrate, link.timeout_s)
+
+        return LinkSettings(self.url, self.baudrate, self.pose_source, self.command_mode,
+                            port(self.imu), port(self.gps))
 
     def url_seed(self) -> int | None:
         """The seed a simulator URL sets explicitly (``?seed=N``), else None."""
-        parts = urlsplit(self.url)
-        if parts.scheme not in ("sim", "simbytes"):
-            return None
-        seed = parse_qs(parts.query).get("seed")
-        return int(seed[-1]) if seed else None
+        sim = self.simulator()
+        return sim.seed if sim is not None else None
 
 
 class DriveConfig(StrictModel):

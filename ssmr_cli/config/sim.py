@@ -7,7 +7,8 @@ import ipaddress
 from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
-from ssmr_cli.sim import DEFAULT_MODEL
+from ssmr_cli.sim import DEFAULT_MODEL, MODELS
+from ssmr_cli.sim.servers.host import FIELD_ORIGIN
 from ssmr_cli.sim.terrain import PRESETS
 
 
@@ -51,9 +52,9 @@ class EndpointConfig(StrictModel):
 class OriginConfig(StrictModel):
     """The field's origin: where the simulated robot starts (WGS-84, height above ellipsoid)."""
 
-    lat_deg: float = Field(47.3769, ge=-89.0, le=89.0)
-    lon_deg: float = Field(8.5417, ge=-180.0, le=180.0)
-    height_m: float = Field(410.0, ge=-500.0, le=9000.0)
+    lat_deg: float = Field(FIELD_ORIGIN.lat0_deg, ge=-89.0, le=89.0)
+    lon_deg: float = Field(FIELD_ORIGIN.lon0_deg, ge=-180.0, le=180.0)
+    height_m: float = Field(FIELD_ORIGIN.h0_m, ge=-500.0, le=9000.0)
 
 
 class SimConfig(StrictModel):
@@ -84,8 +85,6 @@ class SimConfig(StrictModel):
     @field_validator("model")
     @classmethod
     def _model(cls, v: str) -> str:
-        from ssmr_cli.sim import MODELS
-
         if v not in MODELS:
             raise ValueError(f"unknown model {v!r}; expected one of {sorted(MODELS)}")
         return v

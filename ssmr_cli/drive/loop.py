@@ -18,19 +18,20 @@ from typing import Any
 
 from ssmr_cli import __version__
 from ssmr_cli.config.drive import DriveConfig
-from ssmr_cli.control.compensation import clip, compensate
+from ssmr_cli.control.compensation import CompensationSettings, clip, compensate
+from ssmr_cli.control.smc import SmcGains
 from ssmr_cli.control.tracking import track_step
-from ssmr_cli.drive.pose import make_pose_source
+from ssmr_cli.drive.pose import PoseSource, make_pose_source
+from ssmr_cli.drive.robots import open_robot
 from ssmr_cli.errors import LinkLostError, ModelError, SsmrError
 from ssmr_cli.estimation.base import SlipSkidEstimator
 from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
-from ssmr_cli.model.kinematics import no_slip_velocity, undesired_skid, vehicle_slip
 from ssmr_cli.model.trajectory import DesiredTrajectory
 from ssmr_cli.robot.base import Robot
-from ssmr_cli.robot.factory import open_robot
-from ssmr_cli.runs.schema import log_columns
+from ssmr_cli.runs.schema import LogRecord, log_columns
 from ssmr_cli.runs.writer import RunWriter, create_run_dir
+from ssmr_cli.types import Observation
 
 #: progress callback: (t_s, duration_s, dis_m)
 Progress = Callable[[float, float, float], None]
@@ -120,6 +121,69 @@ def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
         raise ModelError(f"controller.estimator.checkpoint: {exc}") from None
 
 
+@dataclass(frozen=True)
+class CycleSetup:
+    """What one control cycle needs besides the robot and its observation."""
+
+    pose_src: PoseSource
+    traj: DesiredTrajectory
+    gains: SmcGains
+    estimator: SlipSkidEstimator | None
+    comp: CompensationSettings
+    v_cmd_max_mps: float
+    w_cmd_max_radps: float
+    x0_m: float
+
+
+def drive_cycle(
+    c: CycleSetup, robot: Robot, obs: Observation, t: float, v_cmd: float, w_cmd: float
+) -> LogRecord:
+    """One control cycle at run time ``t`` (s): pose -> reference -> SMC (Eqs. 35-36) ->
+    (SMC-SS) estimates -> compensation (Eqs. 53-54) and command limits -> the command to the
+    robot; returns the cycle's log record. ``v_cmd``/``w_cmd`` (m/s, rad/s) are the previous
+    cycle's command, which the estimators take with this observation."""
+    pose = c.pose_src.update(obs)
+    ref = c.traj.at(t)
+    out = track_step(
+        pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps, pose.vy_mps,
+        ref, c.gains, NOMINAL, c.x0_m,
+    )  # fmt: skip
+    s_hat = sig_hat = math.nan
+    skipped: bool | None = None
+    v_c, w_c = out.v_r_mps, out.w_r_radps
+    estimator = c.estimator
+    if estimator is not None:
+        est = estimator.update(obs, v_cmd, w_cmd)
+        if est is not None:
+            s_hat, sig_hat = est.s_v, est.sigma_v_mps
+            comp = compensate(v_c, w_c, s_hat, sig_hat, c.comp)
+            v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
+        else:
+            skipped = True
+    v_cmd, w_cmd = clip(v_c, c.v_cmd_max_mps), clip(w_c, c.w_cmd_max_radps)
+    robot.command(v_cmd, w_cmd)
+    if estimator is not None:
+        estimator.catch_up()  # its deferred work, now that the command is out
+    ex, ey = ref.x_m - pose.x_m, ref.y_m - pose.y_m
+    slip = robot.actual_slip()  # a simulator's, Eqs. 10-15; None without a velocity reference
+    s_v, sigma_v = slip if slip is not None else (math.nan, math.nan)
+    imu, tr = obs.imu, obs.truth
+    return LogRecord(
+        t, pose.x_m, pose.y_m, pose.theta_rad,
+        ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
+        ex, ey, out.eps3_rad, math.hypot(ex, ey),
+        out.v_r_mps, out.w_r_radps, v_cmd, w_cmd,
+        s_hat, sig_hat, skipped,
+        s_v, sigma_v,
+        obs.wheel_l_radps, obs.wheel_r_radps,
+        *((imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
+           imu.gyro_x_radps, imu.gyro_y_radps, imu.gyro_z_radps,
+           imu.acc_x_mps2, imu.acc_y_mps2, imu.acc_z_mps2) if imu is not None else (None,) * 9),
+        *((tr.x_m, tr.y_m, tr.theta_rad, tr.vx_mps, tr.vy_mps, tr.w_radps)
+          if tr is not None else (None,) * 6),
+    )  # fmt: skip
+
+
 def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     """Run one drive; returns where the run folder is and how it ended."""
     profile = PROFILES[cfg.robot.profile]
@@ -139,10 +203,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
         x0_m=profile.x0_m,  # the ideal virtual robot is this robot (ssmr_cli.control.tracking)
     )
     robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
-    simulated = hasattr(robot, "actual_slip")
-    spec = getattr(robot, "spec", {})
-    terrain = spec.get("terrain", cfg.robot.run_terrain())
-    seed = spec.get("seed", cfg.seed)
+    sim = robot.simulation
+    simulated = sim is not None
+    terrain = sim.terrain if sim is not None else cfg.robot.run_terrain()
+    seed = sim.seed if sim is not None else cfg.seed
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)
     out_root = Path(cfg.output_dir)
@@ -172,7 +236,8 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     ended, code, message = "completed", 0, ""
     n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1
     v_cmd = w_cmd = 0.0
-    r, tw = profile.wheel_radius_m, profile.track_m
+    setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, v_cmd_max, w_cmd_max,
+                       profile.x0_m)
     restore_signals = _exit_signals_raise()
     try:
         obs = robot.open()
@@ -188,61 +253,11 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
             t = obs.t_s - t0
             if t > cfg.manoeuvre.duration_s + 1e-9:
                 break
-            pose = pose_src.update(obs)
-            ref = traj.at(t)
-            out = track_step(
-                pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps, pose.vy_mps,
-                ref, gains, NOMINAL, profile.x0_m,
-            )  # fmt: skip
-            s_hat = sig_hat = math.nan
-            skipped: bool | None = None
-            v_c, w_c = out.v_r_mps, out.w_r_radps
-            if estimator is not None:
-                est = estimator.update(obs, v_cmd, w_cmd)
-                if est is not None:
-                    s_hat, sig_hat = est.s_v, est.sigma_v_mps
-                    comp = compensate(v_c, w_c, s_hat, sig_hat, comp_cfg)
-                    v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
-                else:
-                    skipped = True
-            v_cmd, w_cmd = clip(v_c, v_cmd_max), clip(w_c, w_cmd_max)
-            robot.command(v_cmd, w_cmd)
-            if estimator is not None:
-                estimator.catch_up()  # its deferred work, now that the command is out
-            ex, ey = ref.x_m - pose.x_m, ref.y_m - pose.y_m
-            dis = math.hypot(ex, ey)
-            tr = obs.truth
-            if simulated:
-                s_v, sigma_v = robot.actual_slip()  # type: ignore[attr-defined]
-            elif tr is not None:  # a backend with a velocity reference: Eqs. 10-15
-                v_ix, w_i = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, r, tw)
-                s_v = vehicle_slip(v_ix, tr.vx_mps)
-                sigma_v = undesired_skid(w_i, tr.vy_mps, profile.x0_m)
-            else:
-                s_v = sigma_v = math.nan
-            imu = obs.imu
-            row: list[Any] = [
-                t, pose.x_m, pose.y_m, pose.theta_rad,
-                ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
-                ex, ey, out.eps3_rad, dis,
-                out.v_r_mps, out.w_r_radps, v_cmd, w_cmd,
-                s_hat, sig_hat, skipped,
-                s_v, sigma_v,
-                obs.wheel_l_radps, obs.wheel_r_radps,
-            ]  # fmt: skip
-            if imu is not None:
-                row += [
-                    imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
-                    imu.gyro_x_radps, imu.gyro_y_radps, imu.gyro_z_radps,
-                    imu.acc_x_mps2, imu.acc_y_mps2, imu.acc_z_mps2,
-                ]  # fmt: skip
-            else:
-                row += [None] * 9
-            if simulated and tr is not None:
-                row += [tr.x_m, tr.y_m, tr.theta_rad, tr.vx_mps, tr.vy_mps, tr.w_radps]
-            writer.write_row(row)
+            record = drive_cycle(setup, robot, obs, t, v_cmd, w_cmd)
+            v_cmd, w_cmd = record.v_cmd_mps, record.w_cmd_radps
+            writer.write(record)
             if progress is not None and k % 10 == 0:
-                progress(t, cfg.manoeuvre.duration_s, dis)
+                progress(t, cfg.manoeuvre.duration_s, record.dis_m)
             if k + 1 < n_cycles:
                 obs = robot.step()
     except KeyboardInterrupt:

@@ -27,7 +27,7 @@ from typing import Protocol
 
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.robot.base import Observation
+from ssmr_cli.types import Observation
 
 
 @dataclass(frozen=True, slots=True)

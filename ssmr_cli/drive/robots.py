@@ -1,27 +1,21 @@
-"""Open a Robot backend from its URL: ``sim://...`` in process, anything else over links."""
+"""Open the Robot backend a drive config names: ``sim://...`` in process, anything else over
+links. The backends take explicit settings (ssmr_cli.robot knows no config models)."""
 
 from __future__ import annotations
 
 from urllib.parse import urlsplit
 
 from ssmr_cli.config.drive import RobotConfig
-from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.robot.base import Robot
+from ssmr_cli.robot.links_backend import LinksRobot
+from ssmr_cli.robot.sim_backend import SimRobot
 
 
 def open_robot(cfg: RobotConfig, seed: int = 0, realtime: bool = False) -> Robot:
+    """The backend for ``cfg.url``: the in-process simulator for ``sim://`` (``seed`` unless
+    the URL sets one; ``realtime`` paces it at wall-clock time), else a robot over links."""
     profile = PROFILES[cfg.profile]
-    scheme = urlsplit(cfg.url).scheme
-    if scheme == "sim":
-        from ssmr_cli.robot.sim_backend import SimRobot
-
+    if urlsplit(cfg.url).scheme == "sim":
         return SimRobot(cfg.url, profile, default_seed=seed, realtime=realtime)
-    try:
-        from ssmr_cli.robot.links_backend import LinksRobot
-    except ModuleNotFoundError:
-        raise ConfigError(
-            f"robot.url: {cfg.url!r}: the serial/TCP robot backend is not installed in this "
-            "version; use sim://TERRAIN"
-        ) from None
-    return LinksRobot(cfg, profile)
+    return LinksRobot(cfg.link_settings(), profile)

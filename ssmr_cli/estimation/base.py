@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from ssmr_cli.robot.base import Observation
+from ssmr_cli.types import Observation
 
 
 @dataclass(frozen=True, slots=True)

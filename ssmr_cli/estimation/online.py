@@ -31,7 +31,7 @@ from ssmr_cli.estimation.checkpoint import Checkpoint, check_compatible, load_ch
 from ssmr_cli.estimation.dataset import GAP_FACTOR
 from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows, rest_row
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.robot.base import Observation
+from ssmr_cli.types import Observation
 
 Backend = Literal["fast", "torch"]
 #: cycle_s may differ from 1/rate_hz by this fraction.

@@ -11,7 +11,7 @@ from typing import Generic, Self, TypeVar
 
 from ssmr_cli.errors import LinkLostError
 from ssmr_cli.links.transport import PacketLink
-from ssmr_cli.robot.base import LinkStats
+from ssmr_cli.types import LinkStats
 
 T = TypeVar("T")
 

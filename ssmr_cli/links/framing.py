@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from ssmr_cli.errors import SsmrError
-from ssmr_cli.robot.base import LinkStats
+from ssmr_cli.types import LinkStats
 
 
 class PacketError(SsmrError, ValueError):

@@ -29,7 +29,7 @@ import serial
 
 from ssmr_cli.errors import LinkError, LinkLostError
 from ssmr_cli.links.framing import FrameSpec, StreamFramer
-from ssmr_cli.robot.base import LinkStats
+from ssmr_cli.types import LinkStats
 
 T = TypeVar("T")
 

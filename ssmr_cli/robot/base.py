@@ -7,71 +7,21 @@ Pioneer), and send body-velocity commands.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.types import Observation
 
 
 @dataclass(frozen=True, slots=True)
-class ImuSample:
-    """IMU reading: Euler angles (rad, ENU, Z-Y'-X''), body angular rate (rad/s) and body
-    specific force including gravity (m/s^2, z ~ +9.81 at rest)."""
+class Simulation:
+    """What a simulated robot is: the terrain preset, the seed and the vehicle model in use
+    (run.yaml and the run's name take terrain and seed from here)."""
 
-    t_s: float
-    roll_rad: float
-    pitch_rad: float
-    yaw_rad: float
-    gyro_x_radps: float
-    gyro_y_radps: float
-    gyro_z_radps: float
-    acc_x_mps2: float
-    acc_y_mps2: float
-    acc_z_mps2: float
-
-
-@dataclass(frozen=True, slots=True)
-class GpsFix:
-    """A GPS position in the local east-north frame around the first fix (m), at the antenna."""
-
-    t_s: float
-    east_m: float
-    north_m: float
-    rtk: str = "fixed"  # "none" | "float" | "fixed"
-    h_acc_m: float = 0.02
-
-
-@dataclass(frozen=True, slots=True)
-class TruthState:
-    """The simulator's true state of the robot's reference point (COM), world frame."""
-
-    x_m: float
-    y_m: float
-    theta_rad: float
-    vx_mps: float  # body-frame longitudinal velocity
-    vy_mps: float  # body-frame lateral velocity
-    w_radps: float
-
-
-@dataclass(frozen=True, slots=True)
-class Observation:
-    """Everything the robot reported for one cycle.
-
-    ``imu`` holds the newest orientation with angular rates and accelerations averaged over
-    the cycle's samples; ``gps`` is the newest fix (``gps_new`` says whether it arrived in this
-    cycle). ``odom_*`` is the robot's own wheel odometry. ``truth`` is set by simulators only.
-    """
-
-    t_s: float
-    wheel_l_radps: float
-    wheel_r_radps: float
-    odom_x_m: float
-    odom_y_m: float
-    odom_theta_rad: float
-    imu: ImuSample | None = None
-    gps: GpsFix | None = None
-    gps_new: bool = False
-    truth: TruthState | None = None
+    terrain: str
+    seed: int
+    model: str
 
 
 @runtime_checkable
@@ -80,10 +30,15 @@ class Robot(Protocol):
     observation; ``step`` waits for (or, in a simulator, computes) the next cycle; ``command``
     sets the body velocity to hold until the next command; ``stop`` commands zero velocity
     and must be safe to call at any time, repeatedly; ``close`` disables motors and releases
-    the links, and is idempotent."""
+    the links, and is idempotent.
+
+    What a simulated robot adds: ``simulation`` says which (None for a real robot), each of its
+    observations carries ``truth``, and ``actual_slip`` the s_v and sigma_v acting now (Eqs.
+    10-15; None for a real robot, which has no velocity reference)."""
 
     profile: RobotProfile
     cycle_s: float
+    simulation: Simulation | None
 
     def open(self) -> Observation: ...
 
@@ -95,24 +50,8 @@ class Robot(Protocol):
 
     def close(self) -> None: ...
 
+    def actual_slip(self) -> tuple[float, float] | None: ...
+
     def stats(self) -> dict[str, Any]:
         """Counters for run.yaml (packets received/dropped, resyncs, ...)."""
         ...
-
-
-@dataclass
-class LinkStats:
-    """Counters a link keeps for run.yaml."""
-
-    packets_ok: int = 0
-    packets_dropped: int = 0
-    bytes_skipped: int = 0
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "packets_ok": self.packets_ok,
-            "packets_dropped": self.packets_dropped,
-            "bytes_skipped": self.bytes_skipped,
-            **self.extra,
-        }

@@ -5,7 +5,7 @@ u-blox GPS, each on its own port chosen by URL (``/dev/ttyUSB0``, ``socket://127
 One cycle is one SIP (100 ms on a Pioneer): :meth:`LinksRobot.step` waits for the next SIP
 and meanwhile reads the IMU and GPS ports, so the Observation carries the IMU samples that
 arrived since the previous SIP (angles of the newest, rates and specific force averaged:
-:func:`ssmr_cli.sim.sensors.average_imu`) and the newest GPS fix (``gps_new`` when it arrived
+:func:`ssmr_cli.types.average_imu`) and the newest GPS fix (``gps_new`` when it arrived
 in this cycle). The three ports are multiplexed with ``select`` and read without blocking, so
 a SIP is handed to the drive loop as soon as its last byte is in.
 
@@ -28,19 +28,19 @@ import math
 import select
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
-from ssmr_cli.config.drive import RobotConfig
 from ssmr_cli.errors import ConfigError, LinkError
 from ssmr_cli.links.arcos.client import ArcosClient
 from ssmr_cli.links.arcos.units import SipState
-from ssmr_cli.links.transport import SerialLike, open_link, port_fileno
+from ssmr_cli.links.transport import SerialLike, open_link, port_fileno, register_url_handlers
 from ssmr_cli.links.ubx.client import UbloxClient
 from ssmr_cli.links.xbus.client import XsensClient
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.robot.base import GpsFix, ImuSample, Observation
-from ssmr_cli.sim.sensors import average_imu
+from ssmr_cli.robot.base import Simulation
+from ssmr_cli.sim.urlhandler import SIM_URL_HANDLER_PACKAGE
+from ssmr_cli.types import GpsFix, ImuSample, Observation, average_imu
 
 #: the Pioneer's SIP cycle (ARCOS default; CONFIG ``sip_cycle``), s
 SIP_CYCLE_S = 0.1
@@ -48,6 +48,32 @@ SIP_CYCLE_S = 0.1
 LINK_TIMEOUT_S = 1.0
 #: longest single wait in step() before the loop looks at its deadlines again, s
 _WAIT_S = 0.02
+
+# simbytes:// (the simulator's byte servers in this process) opens like any other port
+register_url_handlers(SIM_URL_HANDLER_PACKAGE)
+
+
+@dataclass(frozen=True, slots=True)
+class PortSettings:
+    """A sensor's port: URL, baud rate, and how long it may stay silent (s)."""
+
+    url: str
+    baudrate: int = 115200
+    timeout_s: float = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class LinkSettings:
+    """Everything a robot over links needs to know: the robot's port and baud rate, the pose
+    source the run uses (checked against the sensors given), the command mode, and the
+    optional IMU and GPS ports (``RobotConfig.link_settings()`` builds it from a config)."""
+
+    url: str
+    baudrate: int = 9600
+    pose_source: str = "odometry"
+    command_mode: str = "vel"
+    imu: PortSettings | None = None
+    gps: PortSettings | None = None
 
 
 class LinksRobot:
@@ -57,7 +83,7 @@ class LinksRobot:
 
     def __init__(
         self,
-        cfg: RobotConfig,
+        cfg: LinkSettings,
         profile: RobotProfile,
         *,
         cycle_s: float = SIP_CYCLE_S,
@@ -103,6 +129,9 @@ class LinksRobot:
         self.stop_result = "not attempted"
         self._open = False
         self._closed = False
+        #: a robot over links is not simulated as far as the drive loop knows (simbytes://
+        #: included): no truth, no actual slip
+        self.simulation: Simulation | None = None
 
     # -- connection ----------------------------------------------------------------------
     def open(self) -> Observation:
@@ -248,6 +277,10 @@ class LinksRobot:
             arcos.set_wheel_velocities(v_mps - c * w_radps, v_mps + c * w_radps)
         else:
             arcos.set_velocity(v_mps, w_radps)
+
+    def actual_slip(self) -> None:
+        """No velocity reference over the links: the actual slip is unknown."""
+        return None
 
     def stop(self) -> None:
         """Zero velocity; never raises (on a dead link the attempt is all there is)."""

@@ -4,53 +4,14 @@ from __future__ import annotations
 
 import time
 from typing import Any
-from urllib.parse import parse_qs, urlsplit
 
-from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.robot.base import Observation
-from ssmr_cli.sim.sensors import average_imu
+from ssmr_cli.robot.base import Simulation
+from ssmr_cli.sim import MODELS
 from ssmr_cli.sim.terrain import PRESETS
+from ssmr_cli.sim.urls import parse_sim_url
 from ssmr_cli.sim.vehicle import VehicleLevelSim
-
-
-def parse_sim_url(url: str, default_seed: int = 0) -> dict[str, Any]:
-    """``sim://grass?seed=3`` -> {terrain, seed, model, cycle_s}; errors name the URL."""
-    parts = urlsplit(url)
-    if parts.scheme != "sim":
-        raise ConfigError(f"robot URL {url!r}: not a sim:// URL")
-    terrain = parts.netloc or parts.path.strip("/") or "grass"
-    if terrain not in PRESETS:
-        raise ConfigError(
-            f"robot URL {url!r}: unknown terrain {terrain!r}; expected one of {sorted(PRESETS)}"
-        )
-    q = {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
-    known = {"seed", "model", "cycle_ms"}
-    unknown = sorted(set(q) - known)
-    if unknown:
-        raise ConfigError(
-            f"robot URL {url!r}: unknown parameter(s) {unknown}; known: {sorted(known)}"
-        )
-    try:
-        seed = int(q.get("seed", default_seed))
-        cycle_ms = float(q.get("cycle_ms", 100))
-    except ValueError:
-        raise ConfigError(
-            f"robot URL {url!r}: seed must be an integer and cycle_ms a number"
-        ) from None
-    if seed < 0 or not (10 <= cycle_ms <= 1000) or cycle_ms % 10:
-        raise ConfigError(
-            f"robot URL {url!r}: seed must be >= 0 and cycle_ms a multiple of 10 in [10, 1000]"
-        )
-    from ssmr_cli.sim import DEFAULT_MODEL, MODELS
-
-    model = q.get("model", DEFAULT_MODEL)
-
-    if model not in MODELS:
-        raise ConfigError(
-            f"robot URL {url!r}: unknown model {model!r}; expected one of {sorted(MODELS)}"
-        )
-    return {"terrain": terrain, "seed": seed, "model": model, "cycle_s": cycle_ms / 1000.0}
+from ssmr_cli.types import Observation, average_imu
 
 
 class SimRobot:
@@ -59,15 +20,15 @@ class SimRobot:
     def __init__(
         self, url: str, profile: RobotProfile, default_seed: int = 0, realtime: bool = False
     ) -> None:
-        from ssmr_cli.sim import MODELS
-
-        spec = parse_sim_url(url, default_seed)
+        parsed = parse_sim_url(url)
         self.url = url
         self.profile = profile
-        self.cycle_s: float = spec["cycle_s"]
-        self.spec = spec
-        self.sim: VehicleLevelSim = MODELS[spec["model"]](
-            PRESETS[spec["terrain"]], spec["seed"], profile=profile
+        self.cycle_s: float = parsed.cycle_s
+        self.simulation: Simulation | None = Simulation(
+            parsed.terrain, parsed.seed_or(default_seed), parsed.model
+        )
+        self.sim: VehicleLevelSim = MODELS[parsed.model](
+            PRESETS[parsed.terrain], parsed.seed_or(default_seed), profile=profile
         )
         self.realtime = realtime
         self._t_wall0 = 0.0
@@ -118,6 +79,7 @@ class SimRobot:
             self._open = False
 
     def actual_slip(self) -> tuple[float, float]:
+        """The s_v and sigma_v acting now (Eqs. 10-15 on the simulator's truth)."""
         return self.sim.actual_slip()
 
     def stats(self) -> dict[str, Any]:

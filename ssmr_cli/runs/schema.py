@@ -6,38 +6,82 @@ A run folder ``runs/<name>/`` holds ``log.csv`` (one row per control cycle) and 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field, fields
+
 LOG_FILE = "log.csv"
 META_FILE = "run.yaml"
 
-#: Columns every run log has, in this order.
-BASE_COLUMNS: tuple[str, ...] = (
-    "t_s",
+_TRUTH = {"truth": True}
+
+
+@dataclass(frozen=True, slots=True)
+class LogRecord:
+    """One control cycle, one row of ``log.csv``: a field per column, in column order (the
+    field names are the column names, SI units in them). None (or NaN) is an empty cell. The
+    truth fields are set for simulated runs only; :class:`ssmr_cli.runs.writer.RunWriter`
+    rejects a record whose shape does not match its log's columns."""
+
+    t_s: float
     # pose used by the controller (from the run's pose source)
-    "x_m", "y_m", "theta_rad",
+    x_m: float
+    y_m: float
+    theta_rad: float
     # desired trajectory (ideal virtual robot, Eq. 18)
-    "x_d_m", "y_d_m", "theta_d_rad", "v_d_mps", "w_d_radps",
+    x_d_m: float
+    y_d_m: float
+    theta_d_rad: float
+    v_d_mps: float
+    w_d_radps: float
     # tracking errors, Eq. 23 (heading wrapped to (-pi, pi]) and Eq. 58
-    "e_x_m", "e_y_m", "e_theta_rad", "dis_m",
+    e_x_m: float
+    e_y_m: float
+    e_theta_rad: float
+    dis_m: float
     # SMC output (Eqs. 35-36, after the controller's own limits)
-    "v_r_mps", "w_r_radps",
+    v_r_mps: float
+    w_r_radps: float
     # command sent to the robot (after compensation, Eqs. 53-54, and command limits)
-    "v_cmd_mps", "w_cmd_radps",
+    v_cmd_mps: float
+    w_cmd_radps: float
     # estimates used for compensation (empty for SMC) and a flag for skipped compensation
-    "s_v_hat", "sigma_v_hat_mps", "comp_skipped",
+    s_v_hat: float
+    sigma_v_hat_mps: float
+    comp_skipped: bool | None
     # actual vehicle slip and undesired skid, Eqs. 10-15 (empty where no velocity reference)
-    "s_v", "sigma_v_mps",
+    s_v: float
+    sigma_v_mps: float
     # measured wheel angular velocities (encoders)
-    "wheel_l_radps", "wheel_r_radps",
+    wheel_l_radps: float
+    wheel_r_radps: float
     # IMU: orientation, angular rate (body frame), specific force incl. gravity (body frame)
-    "roll_rad", "pitch_rad", "yaw_rad",
-    "gyro_x_radps", "gyro_y_radps", "gyro_z_radps",
-    "acc_x_mps2", "acc_y_mps2", "acc_z_mps2",
-)
+    roll_rad: float | None
+    pitch_rad: float | None
+    yaw_rad: float | None
+    gyro_x_radps: float | None
+    gyro_y_radps: float | None
+    gyro_z_radps: float | None
+    acc_x_mps2: float | None
+    acc_y_mps2: float | None
+    acc_z_mps2: float | None
+    # simulated runs: the simulator's true state of the robot's reference point
+    x_true_m: float | None = field(default=None, metadata=_TRUTH)
+    y_true_m: float | None = field(default=None, metadata=_TRUTH)
+    theta_true_rad: float | None = field(default=None, metadata=_TRUTH)
+    vx_true_mps: float | None = field(default=None, metadata=_TRUTH)
+    vy_true_mps: float | None = field(default=None, metadata=_TRUTH)
+    w_true_radps: float | None = field(default=None, metadata=_TRUTH)
+
+    @property
+    def has_truth(self) -> bool:
+        """Whether the truth fields are set (all of them: a partial truth is no truth)."""
+        return all(getattr(self, c) is not None for c in TRUTH_COLUMNS)
+
+
+#: Columns every run log has, in this order.
+BASE_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(LogRecord) if not f.metadata)
 
 #: Extra columns of simulated runs: the simulator's true state of the robot's reference point.
-TRUTH_COLUMNS: tuple[str, ...] = (
-    "x_true_m", "y_true_m", "theta_true_rad", "vx_true_mps", "vy_true_mps", "w_true_radps",
-)
+TRUTH_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(LogRecord) if f.metadata)
 
 #: Columns evaluate needs to compute tracking metrics.
 TRACKING_COLUMNS: tuple[str, ...] = ("t_s", "e_x_m", "e_y_m", "e_theta_rad", "dis_m")

@@ -13,7 +13,7 @@ from typing import Any, TextIO
 import yaml
 
 from ssmr_cli.errors import ConfigError, DataError
-from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE
+from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE, TRUTH_COLUMNS, LogRecord
 
 
 def now_iso() -> str:
@@ -61,6 +61,10 @@ class RunWriter:
     def __init__(self, path: Path, columns: tuple[str, ...], meta: dict[str, Any]) -> None:
         self.path = path
         self.columns = columns
+        unknown = [c for c in columns if c not in LogRecord.__dataclass_fields__]
+        if unknown:
+            raise ValueError(f"{path / LOG_FILE}: columns {unknown} are not LogRecord fields")
+        self._with_truth = any(c in TRUTH_COLUMNS for c in columns)
         self.meta = dict(meta)
         self.meta.setdefault("start_time", now_iso())
         self.meta["ended"] = "running"
@@ -71,8 +75,28 @@ class RunWriter:
         self._csv.writerow(columns)
         self._fh.flush()
 
+    def write(self, record: LogRecord) -> None:
+        """Append one cycle's record; a record of another shape than this log's columns (a
+        simulated run's record without truth, a real robot's with truth, not a LogRecord at
+        all) is a ValueError, and nothing is written."""
+        if not isinstance(record, LogRecord):
+            raise ValueError(f"{self.path / LOG_FILE}: expected a LogRecord, got "
+                             f"{type(record).__name__}")
+        if record.has_truth != self._with_truth:
+            raise ValueError(
+                f"{self.path / LOG_FILE}: the log has {len(self.columns)} columns "
+                f"({'with' if self._with_truth else 'without'} the truth columns) but the "
+                f"record {'lacks' if self._with_truth else 'has'} the truth values"
+            )
+        self.write_row([getattr(record, c) for c in self.columns])
+
     def write_row(self, values: list[Any]) -> None:
+        """Append one row of values in column order (:meth:`write` builds them from a
+        record); a row of another length than the header is a ValueError."""
         assert self._fh is not None, "writer is closed"
+        if len(values) != len(self.columns):
+            raise ValueError(f"{self.path / LOG_FILE}: a row of {len(values)} values for "
+                             f"{len(self.columns)} columns")
         self._csv.writerow([_fmt(v) for v in values])
         self._fh.flush()
         self.rows += 1

@@ -14,8 +14,8 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.robot.base import GpsFix, ImuSample
 from ssmr_cli.sim.sensors import GpsModel, ImuModel, NoiseSource, SensorNoise
+from ssmr_cli.types import GpsFix, ImuSample
 
 
 class SimModelBase(ABC):

@@ -74,7 +74,6 @@ from ssmr_cli.model.kinematics import (
     vehicle_slip,
     wheel_speeds,
 )
-from ssmr_cli.robot.base import TruthState
 from ssmr_cli.sim.base import SimModelBase
 from ssmr_cli.sim.ground import GroundField
 from ssmr_cli.sim.sensors import (
@@ -83,6 +82,7 @@ from ssmr_cli.sim.sensors import (
     specific_force,
 )
 from ssmr_cli.sim.terrain import TerrainPreset
+from ssmr_cli.types import TruthState
 
 
 @dataclass(frozen=True, slots=True)

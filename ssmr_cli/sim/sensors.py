@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssmr_cli.robot.base import GpsFix, ImuSample
+from ssmr_cli.types import GpsFix, ImuSample
 
 GRAVITY_MPS2 = 9.81
 
@@ -103,23 +103,3 @@ class GpsModel:
             "fixed",
             s,
         )
-
-
-def average_imu(samples: list[ImuSample]) -> ImuSample | None:
-    """Angles from the newest sample; rates and accelerations averaged over the cycle."""
-    if not samples:
-        return None
-    last = samples[-1]
-    k = 1.0 / len(samples)
-    return ImuSample(
-        last.t_s,
-        last.roll_rad,
-        last.pitch_rad,
-        last.yaw_rad,
-        k * sum(s.gyro_x_radps for s in samples),
-        k * sum(s.gyro_y_radps for s in samples),
-        k * sum(s.gyro_z_radps for s in samples),
-        k * sum(s.acc_x_mps2 for s in samples),
-        k * sum(s.acc_y_mps2 for s in samples),
-        k * sum(s.acc_z_mps2 for s in samples),
-    )

@@ -22,10 +22,10 @@ import numpy as np
 
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams, mu_dot
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
-from ssmr_cli.robot.base import TruthState
 from ssmr_cli.sim.base import SimModelBase
 from ssmr_cli.sim.sensors import SensorNoise, specific_force
 from ssmr_cli.sim.terrain import SlipProcess, TerrainPreset
+from ssmr_cli.types import TruthState
 
 
 @dataclass(frozen=True, slots=True)

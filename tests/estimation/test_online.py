@@ -16,7 +16,7 @@ from ssmr_cli.estimation.fast import StreamingEngine
 from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine, load_learned_estimator
 from ssmr_cli.estimation.train import predict
 from ssmr_cli.model.geometry import PIONEER_3AT, WARTHOG
-from ssmr_cli.robot.base import ImuSample, Observation
+from ssmr_cli.types import ImuSample, Observation
 
 from .conftest import make_checkpoint
 from .synth import synth_log

@@ -25,7 +25,7 @@ def robot() -> LinksRobot:
     assert URL is not None
     baud = int(os.environ.get("SSMR_ROBOT_BAUD", "9600"))
     cfg = RobotConfig(url=URL, baudrate=baud, pose_source="odometry")
-    return LinksRobot(cfg, PIONEER_3AT)
+    return LinksRobot(cfg.link_settings(), PIONEER_3AT)
 
 
 def test_handshake_identifies_a_pioneer(robot: LinksRobot) -> None:

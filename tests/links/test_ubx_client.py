@@ -8,7 +8,7 @@ import pytest
 from ssmr_cli.errors import HandshakeError, SensorTimeoutError
 from ssmr_cli.links.ubx.client import UbloxClient
 from ssmr_cli.links.ubx.codec import NAV, NAV_HPPOSLLH, NAV_PVT, cfg_msg, cfg_rate
-from ssmr_cli.robot.base import GpsFix
+from ssmr_cli.types import GpsFix
 
 from .fakes import FakeUblox, serve
 

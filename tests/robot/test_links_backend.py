@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from ssmr_cli.config.drive import LinkConfig, RobotConfig
+from ssmr_cli.drive.robots import open_robot
 from ssmr_cli.errors import ConfigError, HandshakeError, LinkLostError, SensorTimeoutError
 from ssmr_cli.links.arcos.codec import Cmd
 from ssmr_cli.model.geometry import PIONEER_3AT
 from ssmr_cli.robot.base import Robot
-from ssmr_cli.robot.factory import open_robot
 from ssmr_cli.robot.links_backend import LinksRobot
 from ssmr_cli.robot.sim_backend import SimRobot
 
@@ -45,13 +45,13 @@ def test_pose_sources_the_links_cannot_serve_are_config_errors(
     pose: str, extra: dict[str, object], match: str
 ) -> None:
     with pytest.raises(ConfigError, match=match):
-        LinksRobot(_cfg("/dev/ttyUSB0", pose, **extra), PIONEER_3AT)
+        LinksRobot(_cfg("/dev/ttyUSB0", pose, **extra).link_settings(), PIONEER_3AT)
 
 
 def test_handshake_failure_names_port_baud_and_bytes_received() -> None:
     device = FakePioneer(ignore_syncs=1000, junk=b"WMS2\r")
     with serve(device, "pty") as server:
-        robot = LinksRobot(_cfg(server.url), PIONEER_3AT)
+        robot = LinksRobot(_cfg(server.url).link_settings(), PIONEER_3AT)
         start = time.monotonic()
         with pytest.raises(
             HandshakeError,
@@ -67,7 +67,7 @@ def test_handshake_failure_names_port_baud_and_bytes_received() -> None:
 
 def test_loopback_echo_is_not_a_robot() -> None:
     with pytest.raises(HandshakeError, match=r"names no robot subclass.*received"):
-        LinksRobot(_cfg("loop://"), PIONEER_3AT).open()
+        LinksRobot(_cfg("loop://").link_settings(), PIONEER_3AT).open()
 
 
 def test_cycles_carry_sip_wheels_odometry_and_the_cycles_sensor_data() -> None:
@@ -81,7 +81,7 @@ def test_cycles_carry_sip_wheels_odometry_and_the_cycles_sensor_data() -> None:
             robot_srv.url, "fusion",
             imu={"url": imu_srv.url}, gps={"url": gps_srv.url},
         )  # fmt: skip
-        robot = LinksRobot(cfg, PIONEER_3AT)
+        robot = LinksRobot(cfg.link_settings(), PIONEER_3AT)
         first = robot.open()
         assert (first.t_s, first.imu, first.gps_new) == (0.0, None, False)
         robot.command(0.25, 0.0)
@@ -113,7 +113,7 @@ def test_cycles_carry_sip_wheels_odometry_and_the_cycles_sensor_data() -> None:
 def test_vel2_mode_sends_wheel_velocities() -> None:
     pioneer = FakePioneer(period_s=0.05)
     with serve(pioneer, "pty") as server:
-        robot = LinksRobot(_cfg(server.url, command_mode="vel2"), PIONEER_3AT)
+        robot = LinksRobot(_cfg(server.url, command_mode="vel2").link_settings(), PIONEER_3AT)
         robot.open()
         robot.command(0.2, 0.5)  # wheels 0.2 -/+ 0.197 * 0.5 m/s
         assert eventually(lambda: pioneer.commands[-1].number == Cmd.VEL2)
@@ -125,7 +125,7 @@ def test_vel2_mode_sends_wheel_velocities() -> None:
 def test_robot_silence_is_a_lost_link_and_stop_is_still_safe() -> None:
     pioneer = FakePioneer(period_s=0.05)
     with serve(pioneer, "pty") as server:
-        robot = LinksRobot(_cfg(server.url), PIONEER_3AT, link_timeout_s=0.3)
+        robot = LinksRobot(_cfg(server.url).link_settings(), PIONEER_3AT, link_timeout_s=0.3)
         robot.open()
         robot.step()
         pioneer.silent = True
@@ -149,7 +149,7 @@ def test_sensor_silence_is_a_sensor_timeout(sensor: str) -> None:
             robot_srv.url, "fusion",
             imu={"url": imu_srv.url, "timeout_s": 0.3}, gps={"url": gps_srv.url, "timeout_s": 0.5},
         )  # fmt: skip
-        robot = LinksRobot(cfg, PIONEER_3AT)
+        robot = LinksRobot(cfg.link_settings(), PIONEER_3AT)
         robot.open()
         robot.step()
         (xsens if sensor == "imu" else ublox).silent = True
@@ -171,7 +171,7 @@ def test_in_process_byte_path_matches_the_in_process_simulator() -> None:
         url=url, pose_source="fusion",
         imu=LinkConfig(url=url + "&link=imu"), gps=LinkConfig(url=url + "&link=gps"),
     )  # fmt: skip
-    links = LinksRobot(cfg, PIONEER_3AT)
+    links = LinksRobot(cfg.link_settings(), PIONEER_3AT)
     ref = SimRobot("sim://grass?seed=4", PIONEER_3AT)
     pairs = [(links.open(), ref.open())]
     for k in range(15):
@@ -200,7 +200,7 @@ def test_fusion_pose_rides_through_a_cycle_without_an_imu_sample() -> None:
     cycle, leaving one cycle without a sample: the fusion pose holds heading and rate for it
     (an IMU that never sent anything is still an error)."""
     from ssmr_cli.drive.pose import FusionPose
-    from ssmr_cli.robot.base import ImuSample, Observation
+    from ssmr_cli.types import ImuSample, Observation
 
     def obs(t: float, yaw: float | None) -> Observation:
         imu = None if yaw is None else ImuSample(t, 0, 0, yaw, 0, 0, 0.2, 0, 0, 9.81)

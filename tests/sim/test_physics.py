@@ -15,11 +15,12 @@ import pytest
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.drive.loop import drive
-from ssmr_cli.robot.sim_backend import SimRobot, parse_sim_url
+from ssmr_cli.robot.sim_backend import SimRobot
 from ssmr_cli.sim import MODELS
 from ssmr_cli.sim.physics import PHYSICS_TERRAIN, PhysicsSim, PhysicsTerrain, patch_thrust
 from ssmr_cli.sim.sensors import GRAVITY_MPS2
 from ssmr_cli.sim.terrain import PRESETS
+from ssmr_cli.sim.urls import parse_sim_url
 
 TRAJ = Path(__file__).resolve().parents[2] / "trajectories"
 
@@ -47,7 +48,7 @@ def hold(
 
 def test_registered_and_selectable_by_url() -> None:
     assert MODELS["physics"] is PhysicsSim
-    assert parse_sim_url("sim://grass?model=physics&seed=4")["model"] == "physics"
+    assert parse_sim_url("sim://grass?model=physics&seed=4").model == "physics"
     from ssmr_cli.model.geometry import PIONEER_3AT
 
     robot = SimRobot("sim://clay?model=physics&seed=2", PIONEER_3AT)
@@ -59,13 +60,13 @@ def test_registered_and_selectable_by_url() -> None:
 def test_physics_is_the_default_model_everywhere() -> None:
     """sim://grass, simbytes://grass, ssmr sim and the byte servers' world all mean physics."""
     from ssmr_cli.config.sim import SimConfig
-    from ssmr_cli.links.urlhandler.protocol_simbytes import parse_simbytes_url
     from ssmr_cli.sim import DEFAULT_MODEL
     from ssmr_cli.sim.servers.world import SimWorld
+    from ssmr_cli.sim.urls import parse_simbytes_url
 
     assert DEFAULT_MODEL == "physics"
-    assert parse_sim_url("sim://grass")["model"] == "physics"
-    assert parse_simbytes_url("simbytes://grass")[0][2] == "physics"
+    assert parse_sim_url("sim://grass").model == "physics"
+    assert parse_simbytes_url("simbytes://grass").model == "physics"
     assert SimConfig().model == "physics"
     assert SimWorld("grass", 0).model == "physics"
 

@@ -30,7 +30,7 @@ from ssmr_cli.links.ubx.codec import (
     parse_ubx,
 )
 from ssmr_cli.links.ubx.geodesy import LocalEnu
-from ssmr_cli.robot.base import GpsFix
+from ssmr_cli.types import GpsFix
 
 _RTK = {CARR_FLOAT: "float", CARR_FIXED: "fixed"}
 

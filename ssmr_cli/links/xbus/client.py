@@ -20,7 +20,7 @@ from ssmr_cli.links.xbus.codec import (
     error_code,
     rover_output_configuration,
 )
-from ssmr_cli.robot.base import ImuSample
+from ssmr_cli.types import ImuSample
 
 
 def quaternion_to_euler(q: tuple[float, ...]) -> tuple[float, float, float]:

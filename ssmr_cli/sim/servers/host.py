@@ -38,6 +38,8 @@ from ssmr_cli.sim.servers.xsens_server import XsensServer
 
 OUT_LIMIT_BYTES = 65536
 DEVICES = ("robot", "imu", "gps")
+#: the field origin of a simulated world unless configured (ssmr sim, simbytes://): Zurich
+FIELD_ORIGIN = LocalEnu(47.3769, 8.5417, 410.0)
 
 
 class _Channel(ABC):

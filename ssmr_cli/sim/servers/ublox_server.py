@@ -31,8 +31,8 @@ from ssmr_cli.links.ubx.codec import (
     encode_ack,
 )
 from ssmr_cli.links.ubx.geodesy import LocalEnu
-from ssmr_cli.robot.base import GpsFix, TruthState
 from ssmr_cli.sim.servers.framed import answer_frames
+from ssmr_cli.types import GpsFix, TruthState
 
 _CARR = {"fixed": CARR_FIXED, "float": CARR_FLOAT, "none": CARR_NONE}
 #: the simulated receiver's solution period

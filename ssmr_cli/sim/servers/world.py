@@ -19,9 +19,9 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
-from ssmr_cli.robot.base import GpsFix, ImuSample, TruthState
 from ssmr_cli.sim import DEFAULT_MODEL
 from ssmr_cli.sim.terrain import PRESETS
+from ssmr_cli.types import GpsFix, ImuSample, TruthState
 
 
 class VehicleModel(Protocol):

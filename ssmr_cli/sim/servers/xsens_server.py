@@ -36,9 +36,9 @@ from ssmr_cli.links.xbus.codec import (
     Xdi,
     rover_output_configuration,
 )
-from ssmr_cli.robot.base import ImuSample
 from ssmr_cli.sim.sensors import GRAVITY_MPS2
 from ssmr_cli.sim.servers.framed import answer_frames
+from ssmr_cli.types import ImuSample
 
 #: DeviceID of the simulated MTi-3 (product code 0x0330xxxx as the MTi-3 family reports)
 DEVICE_ID = 0x03300001

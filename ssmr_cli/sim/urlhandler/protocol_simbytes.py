@@ -25,18 +25,13 @@ import socket
 import termios
 import threading
 import time
-from urllib.parse import parse_qs, urlsplit
 
 import serial
 
-from ssmr_cli.links.ubx.geodesy import LocalEnu
-from ssmr_cli.sim import DEFAULT_MODEL
-from ssmr_cli.sim.servers.host import DEVICES, SimHost
+from ssmr_cli.errors import ConfigError
+from ssmr_cli.sim.servers.host import FIELD_ORIGIN, SimHost
 from ssmr_cli.sim.servers.world import SimWorld
-
-_KNOWN = {"seed", "model", "link", "world"}
-#: the field origin of in-process worlds (ssmr sim's default)
-ORIGIN = LocalEnu(47.3769, 8.5417, 410.0)
+from ssmr_cli.sim.urls import parse_simbytes_url
 
 
 class _Registry:
@@ -51,7 +46,7 @@ class _Registry:
             host, count = self._hosts.get(key, (None, 0))
             if host is None or host.stopped:
                 terrain, seed, model, _ = key
-                host = SimHost(SimWorld(terrain, seed, model), origin=ORIGIN)
+                host = SimHost(SimWorld(terrain, seed, model), origin=FIELD_ORIGIN)
                 host.start()
                 count = 0
             self._hosts[key] = (host, count + 1)
@@ -72,34 +67,6 @@ class _Registry:
 REGISTRY = _Registry()
 
 
-def parse_simbytes_url(url: str) -> tuple[tuple[str, int, str, str], str]:
-    """((terrain, seed, model, world), link) of a ``simbytes://`` URL; ValueError names it."""
-    parts = urlsplit(url)
-    if parts.scheme != "simbytes":
-        raise ValueError(f"{url!r} is not a simbytes:// URL")
-    terrain = parts.netloc or parts.path.strip("/") or "grass"
-    q = {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
-    unknown = sorted(set(q) - _KNOWN)
-    if unknown:
-        raise ValueError(f"{url!r}: unknown parameter(s) {unknown}; known: {sorted(_KNOWN)}")
-    try:
-        seed = int(q.get("seed", "0"))
-    except ValueError:
-        raise ValueError(f"{url!r}: seed must be an integer >= 0") from None
-    link = q.get("link", "robot")
-    if link not in DEVICES or seed < 0:
-        raise ValueError(f"{url!r}: link must be one of {DEVICES} and seed >= 0")
-    from ssmr_cli.sim import MODELS
-    from ssmr_cli.sim.terrain import PRESETS
-
-    model = q.get("model", DEFAULT_MODEL)
-    if terrain not in PRESETS:
-        raise ValueError(f"{url!r}: unknown terrain {terrain!r}; expected one of {sorted(PRESETS)}")
-    if model not in MODELS:
-        raise ValueError(f"{url!r}: unknown model {model!r}; expected one of {sorted(MODELS)}")
-    return (terrain, seed, model, q.get("world", "default")), link
-
-
 class Serial(serial.SerialBase):
     """A client port on an in-process sim host."""
 
@@ -111,11 +78,12 @@ class Serial(serial.SerialBase):
         if self._port is None:
             raise serial.SerialException("port must be configured before it can be used")
         try:
-            self._key, link = parse_simbytes_url(self.portstr)
+            parsed = parse_simbytes_url(self.portstr)
+            self._key = parsed.world_key
             self._host = REGISTRY.attach(self._key)
-        except ValueError as exc:
+        except ConfigError as exc:
             raise serial.SerialException(str(exc)) from exc
-        self._sock = self._host.connect_pair(link)
+        self._sock = self._host.connect_pair(parsed.link)
         self._sock.setblocking(False)
         self.is_open = True
 

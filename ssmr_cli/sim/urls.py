@@ -1,0 +1,122 @@
+"""The simulator's two URL schemes, one parser each, and the one place that tells them apart:
+
+* ``sim://TERRAIN?seed=N[&model=vehicle][&cycle_ms=100]``: the in-process simulated robot
+  (``ssmr_cli.robot.sim_backend``);
+* ``simbytes://TERRAIN?seed=N[&model=vehicle][&link=robot|imu|gps][&world=NAME]``: the
+  simulator's byte servers behind pyserial's API (``ssmr_cli.sim.urlhandler``).
+
+Both raise :class:`~ssmr_cli.errors.ConfigError` (a ValueError) naming the URL.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from urllib.parse import parse_qs, urlsplit
+
+from ssmr_cli.errors import ConfigError
+from ssmr_cli.sim import DEFAULT_MODEL, MODELS
+from ssmr_cli.sim.servers.host import DEVICES
+from ssmr_cli.sim.terrain import PRESETS
+
+SIM_SCHEMES = ("sim", "simbytes")
+_SIM_KNOWN = {"seed", "model", "cycle_ms"}
+_SIMBYTES_KNOWN = {"seed", "model", "link", "world"}
+
+
+@dataclass(frozen=True, slots=True)
+class SimUrl:
+    """A parsed simulator URL. ``seed`` is None when the URL gives none (the run's seed then
+    applies); ``cycle_s`` is the robot cycle (sim://; simbytes:// runs at the SIP cycle);
+    ``link`` and ``world`` are simbytes:// only."""
+
+    scheme: str
+    terrain: str
+    seed: int | None
+    model: str
+    cycle_s: float = 0.1
+    link: str = "robot"
+    world: str = "default"
+
+    def seed_or(self, default: int) -> int:
+        """The URL's seed, else ``default``."""
+        return default if self.seed is None else self.seed
+
+    @property
+    def world_key(self) -> tuple[str, int, str, str]:
+        """(terrain, seed, model, world): the ports of one simbytes world share one host."""
+        return self.terrain, self.seed_or(0), self.model, self.world
+
+
+def _split(url: str, scheme: str) -> tuple[str, dict[str, str]]:
+    parts = urlsplit(url)
+    if parts.scheme != scheme:
+        raise ConfigError(f"{url!r} is not a {scheme}:// URL")
+    terrain = parts.netloc or parts.path.strip("/") or "grass"
+    return terrain, {k: v[-1] for k, v in parse_qs(parts.query, keep_blank_values=True).items()}
+
+
+def parse_sim_url(url: str) -> SimUrl:
+    """``sim://grass?seed=3`` -> SimUrl; errors read ``robot URL '...': ...``."""
+    terrain, q = _split(url, "sim")
+    if terrain not in PRESETS:
+        raise ConfigError(
+            f"robot URL {url!r}: unknown terrain {terrain!r}; expected one of {sorted(PRESETS)}"
+        )
+    unknown = sorted(set(q) - _SIM_KNOWN)
+    if unknown:
+        raise ConfigError(
+            f"robot URL {url!r}: unknown parameter(s) {unknown}; known: {sorted(_SIM_KNOWN)}"
+        )
+    try:
+        seed = int(q["seed"]) if "seed" in q else None
+        cycle_ms = float(q.get("cycle_ms", 100))
+    except ValueError:
+        raise ConfigError(
+            f"robot URL {url!r}: seed must be an integer and cycle_ms a number"
+        ) from None
+    if (seed is not None and seed < 0) or not (10 <= cycle_ms <= 1000) or cycle_ms % 10:
+        raise ConfigError(
+            f"robot URL {url!r}: seed must be >= 0 and cycle_ms a multiple of 10 in [10, 1000]"
+        )
+    model = q.get("model", DEFAULT_MODEL)
+    if model not in MODELS:
+        raise ConfigError(
+            f"robot URL {url!r}: unknown model {model!r}; expected one of {sorted(MODELS)}"
+        )
+    return SimUrl("sim", terrain, seed, model, cycle_s=cycle_ms / 1000.0)
+
+
+def parse_simbytes_url(url: str) -> SimUrl:
+    """``simbytes://grass?seed=3&link=imu`` -> SimUrl; errors name the URL."""
+    terrain, q = _split(url, "simbytes")
+    unknown = sorted(set(q) - _SIMBYTES_KNOWN)
+    if unknown:
+        raise ConfigError(
+            f"{url!r}: unknown parameter(s) {unknown}; known: {sorted(_SIMBYTES_KNOWN)}"
+        )
+    try:
+        seed = int(q["seed"]) if "seed" in q else None
+    except ValueError:
+        raise ConfigError(f"{url!r}: seed must be an integer >= 0") from None
+    link = q.get("link", "robot")
+    if link not in DEVICES or (seed is not None and seed < 0):
+        raise ConfigError(f"{url!r}: link must be one of {DEVICES} and seed >= 0")
+    model = q.get("model", DEFAULT_MODEL)
+    if terrain not in PRESETS:
+        raise ConfigError(
+            f"{url!r}: unknown terrain {terrain!r}; expected one of {sorted(PRESETS)}"
+        )
+    if model not in MODELS:
+        raise ConfigError(f"{url!r}: unknown model {model!r}; expected one of {sorted(MODELS)}")
+    return SimUrl("simbytes", terrain, seed, model, link=link, world=q.get("world", "default"))
+
+
+def simulator_url(url: str) -> SimUrl | None:
+    """The parsed URL of a simulator (sim://, simbytes://), None for any other URL (a real
+    robot's port); a malformed simulator URL is a ConfigError."""
+    scheme = urlsplit(url).scheme
+    if scheme == "sim":
+        return parse_sim_url(url)
+    if scheme == "simbytes":
+        return parse_simbytes_url(url)
+    return None
