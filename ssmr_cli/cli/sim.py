@@ -45,7 +45,7 @@ def sim_command(
             "exit_on_close": True if exit_on_close else None,
         }
         cfg = load_config(config, SimConfig, overrides)
-        from ssmr_cli.sim.servers.run import serve
+        from ssmr_cli.cli.sim_serve import serve
 
         stats = serve(cfg, announce=lambda line: print(line, flush=True))
         print(yaml.safe_dump({"stopped": stats}, sort_keys=False).rstrip(), flush=True)

@@ -483,8 +483,8 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
 
 
 def test_a_taken_port_is_a_link_error_naming_the_address() -> None:
+    from ssmr_cli.cli.sim_serve import build_host
     from ssmr_cli.errors import LinkError
-    from ssmr_cli.sim.servers.run import build_host
 
     with socket.create_server(("127.0.0.1", 0)) as taken:
         port = taken.getsockname()[1]

@@ -1,4 +1,5 @@
-"""Build a :class:`SimHost` from a :class:`SimConfig` and serve it until Ctrl-C / CLOSE."""
+"""``ssmr sim``'s glue: build a :class:`SimHost` from a :class:`SimConfig` and serve it
+until Ctrl-C, SIGTERM or the robot's CLOSE."""
 
 from __future__ import annotations
 
