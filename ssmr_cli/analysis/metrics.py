@@ -14,6 +14,8 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from ssmr_cli.model.kinematics import wrap_angles as wrap_angle  # (-pi, pi], the one convention
+
 FloatArray = npt.NDArray[np.float64]
 
 #: Per-run tracking metrics, in the order of the per-run CSV.
@@ -31,13 +33,6 @@ ESTIMATOR_METRICS: tuple[str, ...] = (
 #: Log columns holding (actual, estimate) of the two estimated quantities.
 SLIP_COLUMNS = ("s_v", "s_v_hat")
 SKID_COLUMNS = ("sigma_v_mps", "sigma_v_hat_mps")
-
-
-def wrap_angle(angle_rad: npt.ArrayLike) -> FloatArray:
-    """Angles wrapped to (-pi, pi], rad."""
-    a = np.asarray(angle_rad, dtype=float)
-    wrapped = np.mod(a + math.pi, 2.0 * math.pi) - math.pi
-    return np.where(wrapped <= -math.pi, math.pi, wrapped)
 
 
 def rms(values: npt.ArrayLike) -> float:

@@ -46,6 +46,3 @@ def compensate(
     v_c = v_r_mps / (1.0 - s) if abs(v_r_mps) >= cfg.slip_min_speed_mps else v_r_mps
     return Compensated(v_c, w_r_radps - sig / cfg.x0_m, False)
 
-
-def clip(x: float, limit: float) -> float:
-    return limit if x > limit else (-limit if x < -limit else x)

@@ -50,6 +50,7 @@ import math
 from dataclasses import dataclass
 
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
+from ssmr_cli.model.kinematics import wrap_angle
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,8 +97,9 @@ def _sat(x: float) -> float:
     return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
 
 
-def _clip(x: float, lim: float) -> float:
-    return lim if x > lim else (-lim if x < -lim else x)
+def clip(x: float, limit: float) -> float:
+    """``x`` limited to [-limit, limit] (the saturation of Sec. VI and the command limits)."""
+    return limit if x > limit else (-limit if x < -limit else x)
 
 
 def smc_step(
@@ -129,7 +131,7 @@ def smc_step(
     p = params
     cth, sth = math.cos(theta_rad), math.sin(theta_rad)
     ex, ey = x_d - x_m, y_d - y_m
-    e3 = math.remainder(theta_d - theta_rad, 2.0 * math.pi)
+    e3 = wrap_angle(theta_d - theta_rad)
     # Eq. 24
     e1 = cth * ex + sth * ey
     e2 = -sth * ex + cth * ey
@@ -186,11 +188,11 @@ def smc_step(
     auth = v_d * c3 - (x0_rob - e1) * g.authority_per_s
     direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
     w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
-    w_r = _clip(w_hat + w_bar, g.w_max_radps)
+    w_r = clip(w_hat + w_bar, g.w_max_radps)
     # Eq. 38 with the final w_r, and Eq. 44
     v_hat = p.c1 * (h1 + e2 * w_r / p.c2)
     v_bar = c1_bar * (h1_bar + g.k1) * _sat(s1 / g.gamma1)
-    v_r = _clip(v_hat + v_bar, g.v_max_mps)
+    v_r = clip(v_hat + v_bar, g.v_max_mps)
     return SmcOutput(v_r, w_r, e1, e2, e3, s1, s2)
 
 

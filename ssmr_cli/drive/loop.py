@@ -18,8 +18,8 @@ from typing import Any
 
 from ssmr_cli import __version__
 from ssmr_cli.config.drive import DriveConfig
-from ssmr_cli.control.compensation import CompensationSettings, clip, compensate
-from ssmr_cli.control.smc import SmcGains
+from ssmr_cli.control.compensation import CompensationSettings, compensate
+from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
 from ssmr_cli.drive.pose import PoseSource, make_pose_source
 from ssmr_cli.drive.robots import open_robot

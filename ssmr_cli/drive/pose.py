@@ -27,6 +27,7 @@ from typing import Protocol
 
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.model.kinematics import no_slip_velocity, wrap_angle
 from ssmr_cli.types import Observation
 
 
@@ -74,9 +75,9 @@ class OdometryPose:
         """Nothing to calibrate: odometry starts where the robot stands."""
 
     def update(self, obs: Observation) -> Pose:
-        r, c = self.profile.wheel_radius_m, self.profile.c_m
-        v = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
-        w = r * (obs.wheel_r_radps - obs.wheel_l_radps) / (2.0 * c)
+        prof = self.profile
+        v, w = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, prof.wheel_radius_m,
+                                prof.track_m)
         return Pose(obs.odom_x_m, obs.odom_y_m, obs.odom_theta_rad, v, w)
 
 
@@ -136,12 +137,12 @@ class FusionPose:
         else:
             if self._yaw0 is None:
                 self._yaw0 = obs.imu.yaw_rad
-            theta = self._theta0 + math.remainder(obs.imu.yaw_rad - self._yaw0, 2 * math.pi)
+            theta = self._theta0 + wrap_angle(obs.imu.yaw_rad - self._yaw0)
             w_imu = obs.imu.gyro_z_radps
         self._w_imu = w_imu
         self._theta = theta
-        r = prof.wheel_radius_m
-        v_ix = r * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
+        v_ix, _ = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, prof.wheel_radius_m,
+                                   prof.track_m)
         if self._t is None:
             self._t0 = obs.t_s
         dt = 0.0 if self._t is None else obs.t_s - self._t

@@ -27,6 +27,7 @@ from ssmr_cli.estimation.features import (
     rest_row,
 )
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.model.kinematics import no_slip_velocity
 from ssmr_cli.runs.reader import load_run
 from ssmr_cli.runs.schema import META_FILE
 
@@ -82,8 +83,9 @@ def rows_from_log(
     moving = moving_mask(log, profile, min_wheel_speed_mps)
     s_v = np.where(moving, s_v, np.nan)
     sigma_v = np.where(moving, sigma_v, np.nan)
-    v_ix = profile.wheel_radius_m * (log["wheel_l_radps"].to_numpy(dtype=float)
-                                     + log["wheel_r_radps"].to_numpy(dtype=float)) / 2.0
+    v_ix, _ = no_slip_velocity(log["wheel_l_radps"].to_numpy(dtype=float),
+                               log["wheel_r_radps"].to_numpy(dtype=float),
+                               profile.wheel_radius_m, profile.track_m)
     s_v = np.where(np.abs(v_ix) < slip_min_speed_mps, np.nan, s_v)
     too_big = np.abs(s_v) > max_abs_slip
     s_v = np.where(too_big, np.nan, s_v)

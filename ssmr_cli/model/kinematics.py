@@ -10,20 +10,24 @@ makes Eqs. 8, 13, 16, 17 and 18 agree. Then Eq. 16: ``omega = omega_I + sigma_v/
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
+#: a scalar or an array of them (the conversions below are elementwise)
+F = TypeVar("F", float, FloatArray)
 
 #: Below this no-slip speed (m/s) the slip ratio is undefined and reported as NaN.
 SLIP_MIN_SPEED_MPS = 0.02
 
 
 def no_slip_velocity(
-    wheel_l_radps: float, wheel_r_radps: float, wheel_radius_m: float, track_m: float
-) -> tuple[float, float]:
-    """No-slip body velocities from the wheel speeds: v_Ix (Eq. 11) and omega_I (Eq. 15)."""
+    wheel_l_radps: F, wheel_r_radps: F, wheel_radius_m: float, track_m: float
+) -> tuple[F, F]:
+    """No-slip body velocities from the wheel speeds: v_Ix (Eq. 11, m/s) and omega_I (Eq. 15,
+    rad/s). Elementwise on arrays."""
     v_ix = wheel_radius_m * (wheel_l_radps + wheel_r_radps) / 2.0
     w_i = wheel_radius_m * (wheel_r_radps - wheel_l_radps) / track_m
     return v_ix, w_i
@@ -34,8 +38,21 @@ def wheel_speeds(
 ) -> tuple[float, float]:
     """Wheel angular speeds for a no-slip body velocity (Eq. 9, first two rows; Eq. 20 with
     s_L = s_R = 0). Returns (omega_L, omega_R) in rad/s."""
+    v_l, v_r = side_speeds(v_mps, w_radps, track_m)
+    return v_l / wheel_radius_m, v_r / wheel_radius_m
+
+
+def side_speeds(v_mps: float, w_radps: float, track_m: float) -> tuple[float, float]:
+    """Left and right track speeds (m/s) of a body velocity (m/s, rad/s): v -/+ c omega with
+    c the half track (Eq. 9 times the wheel radius)."""
     c = track_m / 2.0
-    return (v_mps - c * w_radps) / wheel_radius_m, (v_mps + c * w_radps) / wheel_radius_m
+    return v_mps - c * w_radps, v_mps + c * w_radps
+
+
+def body_from_sides(v_left_mps: float, v_right_mps: float, track_m: float) -> tuple[float, float]:
+    """Body velocity (m/s, rad/s) of left and right track speeds (m/s): the inverse of
+    :func:`side_speeds` (Eqs. 11 and 15 times the wheel radius)."""
+    return (v_left_mps + v_right_mps) / 2.0, (v_right_mps - v_left_mps) / track_m
 
 
 def vehicle_slip(v_ix_mps: float, v_x_mps: float) -> float:
@@ -64,10 +81,8 @@ def slip_labels(
     """Vectorised s_v (Eqs. 10-12) and sigma_v (Eqs. 13-15) from wheel speeds and body velocity.
 
     s_v is NaN where the no-slip speed is below ``min_speed_mps`` (turning on the spot)."""
-    wl = np.asarray(wheel_l_radps, dtype=float)
-    wr = np.asarray(wheel_r_radps, dtype=float)
-    v_ix = wheel_radius_m * (wl + wr) / 2.0
-    w_i = wheel_radius_m * (wr - wl) / track_m
+    v_ix, w_i = no_slip_velocity(np.asarray(wheel_l_radps, dtype=float),
+                                 np.asarray(wheel_r_radps, dtype=float), wheel_radius_m, track_m)
     with np.errstate(divide="ignore", invalid="ignore"):
         s_v = np.where(np.abs(v_ix) >= min_speed_mps, (v_ix - np.asarray(v_x_mps)) / v_ix, np.nan)
     sigma_v = -x0_m * w_i - np.asarray(v_y_mps, dtype=float)
@@ -82,12 +97,12 @@ def body_velocity_with_slip(
 
 
 def wrap_angle(a: float) -> float:
-    """Wrap an angle to (-pi, pi]."""
+    """Wrap an angle to (-pi, pi] (the one convention: headings, errors, angle differences)."""
     w = math.remainder(a, 2.0 * math.pi)
     return math.pi if w == -math.pi else w
 
 
-def wrap_angles(a: FloatArray) -> FloatArray:
-    """Vectorised wrap to (-pi, pi]."""
+def wrap_angles(a: npt.ArrayLike) -> FloatArray:
+    """Vectorised wrap to (-pi, pi], rad."""
     w = np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
     return np.where(w <= -np.pi, np.pi, w)

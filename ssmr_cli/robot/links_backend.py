@@ -38,6 +38,7 @@ from ssmr_cli.links.transport import SerialLike, open_link, port_fileno, registe
 from ssmr_cli.links.ubx.client import UbloxClient
 from ssmr_cli.links.xbus.client import XsensClient
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.model.kinematics import side_speeds, wrap_angle
 from ssmr_cli.robot.base import Simulation
 from ssmr_cli.sim.urlhandler import SIM_URL_HANDLER_PACKAGE
 from ssmr_cli.types import GpsFix, ImuSample, Observation, average_imu
@@ -244,7 +245,7 @@ class LinksRobot:
         if self._theta is None:
             self._theta = sip.theta_rad
         else:
-            self._theta += math.remainder(sip.theta_rad - self._theta, 2.0 * math.pi)
+            self._theta += wrap_angle(sip.theta_rad - self._theta)
         r = self.profile.wheel_radius_m
         imu = average_imu(self._imu_buf)
         self._imu_buf = []
@@ -273,8 +274,7 @@ class LinksRobot:
         arcos = self._require()
         self._commands += 1
         if self.cfg.command_mode == "vel2":
-            c = self.profile.c_m
-            arcos.set_wheel_velocities(v_mps - c * w_radps, v_mps + c * w_radps)
+            arcos.set_wheel_velocities(*side_speeds(v_mps, w_radps, self.profile.track_m))
         else:
             arcos.set_velocity(v_mps, w_radps)
 

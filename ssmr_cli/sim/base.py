@@ -14,6 +14,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.model.kinematics import side_speeds
 from ssmr_cli.sim.sensors import GpsModel, ImuModel, NoiseSource, SensorNoise
 from ssmr_cli.types import GpsFix, ImuSample
 
@@ -66,9 +67,9 @@ class SimModelBase(ABC):
         """Wheel odometry (no-slip dead reckoning, as the robot's firmware does) and the
         wheels' rolled distance, from the no-slip body velocity of the wheel speeds."""
         dt = self.dt_s
-        half = 0.5 * self.profile.track_m * w_i
-        self.wheel_travel[0] += dt * (v_i - half)
-        self.wheel_travel[1] += dt * (v_i + half)
+        v_l, v_r = side_speeds(v_i, w_i, self.profile.track_m)
+        self.wheel_travel[0] += dt * v_l
+        self.wheel_travel[1] += dt * v_r
         oth = self.odom[2] + 0.5 * dt * w_i
         self.odom[0] += dt * v_i * math.cos(oth)
         self.odom[1] += dt * v_i * math.sin(oth)

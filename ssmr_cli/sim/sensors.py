@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ssmr_cli.model.kinematics import wrap_angle
 from ssmr_cli.types import GpsFix, ImuSample
 
 GRAVITY_MPS2 = 9.81
@@ -76,7 +77,7 @@ class ImuModel:
             t,
             roll + nz.angle_rad * n(),
             pitch + nz.angle_rad * n(),
-            math.remainder(yaw + nz.yaw_rad * n(), 2 * math.pi),
+            wrap_angle(yaw + nz.yaw_rad * n()),
             rates[0] + self.bias[0] + nz.gyro_radps * n(),
             rates[1] + self.bias[1] + nz.gyro_radps * n(),
             rates[2] + self.bias[2] + nz.gyro_radps * n(),

@@ -59,13 +59,6 @@ PRESETS: dict[str, TerrainPreset] = {
 }
 
 
-def get_preset(name: str) -> TerrainPreset:
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise KeyError(f"unknown terrain {name!r}; expected one of {sorted(PRESETS)}") from None
-
-
 #: time constant of the acceleration term of the slip process, s
 ACC_TAU_S = 0.5
 

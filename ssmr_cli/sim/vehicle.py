@@ -22,6 +22,7 @@ import numpy as np
 
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams, mu_dot
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
+from ssmr_cli.model.kinematics import wheel_speeds as wheel_speeds_of
 from ssmr_cli.sim.base import SimModelBase
 from ssmr_cli.sim.sensors import SensorNoise, specific_force
 from ssmr_cli.sim.terrain import SlipProcess, TerrainPreset
@@ -89,9 +90,7 @@ class VehicleLevelSim(SimModelBase):
         v += dt * dv
         w += dt * dw
         # wheel-speed saturation of the motors
-        c = prof.c_m
-        r = prof.wheel_radius_m
-        wl, wr = (v - c * w) / r, (v + c * w) / r
+        wl, wr = wheel_speeds_of(v, w, prof.wheel_radius_m, prof.track_m)
         m = max(abs(wl), abs(wr))
         if m > prof.max_wheel_radps:
             k = prof.max_wheel_radps / m
@@ -141,9 +140,9 @@ class VehicleLevelSim(SimModelBase):
     # --- sensors -----------------------------------------------------------------------------
     def wheel_speeds(self) -> tuple[float, float]:
         """Encoder-measured wheel angular speeds (rad/s)."""
-        c = self.profile.c_m
-        r = self.profile.wheel_radius_m
-        return self._encoder((self.v_i - c * self.w_i) / r, (self.v_i + c * self.w_i) / r)
+        prof = self.profile
+        return self._encoder(*wheel_speeds_of(self.v_i, self.w_i, prof.wheel_radius_m,
+                                              prof.track_m))
 
     def truth(self) -> TruthState:
         return TruthState(self.x, self.y, self.theta, self.v_x, self.v_y, self.w)

@@ -16,7 +16,9 @@ from ssmr_cli.links.arcos.codec import Sip
 
 
 def wrap_angle(theta_rad: float) -> float:
-    """Angle wrapped to [-π, π)."""
+    """A SIP heading in the firmware's range [-π, π) (its TH field, 4096 units a turn): the
+    protocol's own range, not the project's angle convention (``ssmr_cli.model.kinematics.
+    wrap_angle``, (-π, π]); the robot backend unwraps it into a continuous heading."""
     return (theta_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 

@@ -35,6 +35,7 @@ from ssmr_cli.links.arcos.codec import (
 )
 from ssmr_cli.links.arcos.units import P3AT_SH, ArcosUnits, make_sip
 from ssmr_cli.links.framing import StreamFramer
+from ssmr_cli.model.kinematics import body_from_sides
 from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.sim.servers.world import SimWorld
 
@@ -145,9 +146,9 @@ class ArcosServer:
         elif n == Cmd.VEL2:
             left, right = vel2_unpack(arg)
             vl, vr = self.units.vel2_mps(left), self.units.vel2_mps(right)
-            track = self.world.profile.track_m
-            self._v_mmps = 500.0 * (vl + vr)
-            self._w_degps = math.degrees((vr - vl) / track)
+            v, w = body_from_sides(vl, vr, self.world.profile.track_m)
+            self._v_mmps = 1000.0 * v
+            self._w_degps = math.degrees(w)
             self._motion()
         elif n in (Cmd.STOP, Cmd.ESTOP):
             self._v_mmps = self._w_degps = 0.0
@@ -200,7 +201,7 @@ class ArcosServer:
 
     def _sip(self) -> bytes:
         x, y, th, left, right = self.world.robot_state()
-        rot = (right - left) / self.world.profile.track_m
+        _, rot = body_from_sides(left, right, self.world.profile.track_m)
         sip = make_sip(
             self.units, x_m=x, y_m=y, theta_rad=th, left_mps=left, right_mps=right,
             motors_enabled=self.world.motors, rot_vel_radps=rot,
