@@ -89,13 +89,29 @@ def test_command_bounded_and_smooth_when_eps1_crosses_zero() -> None:
     # smooth: no jump between neighbouring samples 50 um apart
     assert np.abs(np.diff(w_arr)).max() < 0.05
     assert np.abs(np.diff(v_arr)).max() < 0.05
-    # the unregularised Eq. 37 blows up there: c2*A/eps1 at eps1 = 25 um
-    assert abs(w_arr[1000]) < abs(0.25 * 0.03 / 2.5e-5)
+    # at a real eps1 = 25 um (between the grid's 0 and 50 um) the blended control stays
+    # between its neighbours, where the unregularised Eq. 37 (c2*A/eps1) would be 300 rad/s
+    e1 = 25e-6
+    xd, yd = math.cos(th) * e1 - math.sin(th) * e2, math.sin(th) * e1 + math.cos(th) * e2
+    o = smc_step(0.0, 0.0, th, 0.18, 0.15, xd, yd, th + 0.1, 0.2, 0.2, 0.0, 0.0, g)
+    assert o.eps1_m == pytest.approx(25e-6, rel=1e-9)
+    lo, hi = sorted((w_arr[1000], w_arr[1001]))
+    assert lo <= o.w_r_radps <= hi
+    assert abs(o.w_r_radps) < 0.05 * abs(0.25 * 0.03 / 2.5e-5)
 
 
-def test_output_limits() -> None:
-    o = smc_step(0.0, 0.0, 0.0, 0.0, 0.0, 5.0, 3.0, 1.0, 0.3, 0.2, 0.0, 0.0, DEFAULT_GAINS)
-    assert abs(o.v_r_mps) <= 0.5 and abs(o.w_r_radps) <= 0.3
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_output_limits_are_reached_not_exceeded(sign: float) -> None:
+    """A large error drives both outputs to their limits (Sec. VI: 0.5 m/s, 0.3 rad/s), with
+    the sign of the error: a controller that returned 0 would fail."""
+    o = smc_step(0.0, 0.0, 0.0, 0.0, sign * 1.0, sign * 5.0, 3.0, 1.0, 0.3, -sign * 1.0,
+                 0.0, 0.0, DEFAULT_GAINS)
+    assert o.v_r_mps == sign * DEFAULT_GAINS.v_max_mps == sign * 0.5
+    assert o.w_r_radps == sign * DEFAULT_GAINS.w_max_radps == sign * 0.3
+    free = smc_step(0.0, 0.0, 0.0, 0.0, sign * 1.0, sign * 5.0, 3.0, 1.0, 0.3, -sign * 1.0,
+                    0.0, 0.0, dataclasses.replace(DEFAULT_GAINS, v_max_mps=100.0,
+                                                  w_max_radps=100.0))
+    assert abs(free.v_r_mps) > 0.5 and abs(free.w_r_radps) > 0.3  # the limit did act
 
 
 def test_paper_gains_are_table_2() -> None:

@@ -1,0 +1,62 @@
+"""RunWriter takes LogRecords and rejects a record of the wrong shape, writing nothing."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+from pathlib import Path
+
+import pytest
+
+from ssmr_cli.runs.schema import BASE_COLUMNS, TRUTH_COLUMNS, LogRecord, log_columns
+from ssmr_cli.runs.writer import RunWriter
+
+BASE = LogRecord(*([0.5] * len(BASE_COLUMNS)))
+WITH_TRUTH = replace(BASE, **dict.fromkeys(TRUTH_COLUMNS, 1.0))
+
+
+def test_the_record_fields_are_the_schema_columns_in_order() -> None:
+    assert tuple(f.name for f in fields(LogRecord)) == BASE_COLUMNS + TRUTH_COLUMNS
+    assert BASE_COLUMNS[0] == "t_s" and TRUTH_COLUMNS[0] == "x_true_m"
+
+
+@pytest.mark.parametrize("truth", [False, True])
+def test_records_are_written_in_column_order(truth: bool, tmp_path: Path) -> None:
+    w = RunWriter(tmp_path, log_columns(truth), {"name": "t"})
+    w.write(replace(WITH_TRUTH if truth else BASE, t_s=0.1, comp_skipped=True))
+    w.close("completed", 0)
+    header, row = (tmp_path / "log.csv").read_text().splitlines()
+    assert header.split(",") == list(log_columns(truth))
+    assert row.split(",")[:3] == ["0.1", "0.5", "0.5"]
+    assert row.split(",")[BASE_COLUMNS.index("comp_skipped")] == "1"
+    assert len(row.split(",")) == len(header.split(","))
+
+
+@pytest.mark.parametrize(
+    ("truth", "record", "match"),
+    [
+        (True, BASE, r"with the truth columns\) but the record lacks the truth values"),
+        (False, WITH_TRUTH, r"without the truth columns\) but the record has the truth values"),
+        (True, replace(WITH_TRUTH, w_true_radps=None), r"record lacks the truth values"),
+        (False, (0.0,) * len(BASE_COLUMNS), r"expected a LogRecord, got tuple"),
+    ],
+)
+def test_a_record_of_the_wrong_shape_is_rejected(
+    truth: bool, record: object, match: str, tmp_path: Path
+) -> None:
+    w = RunWriter(tmp_path, log_columns(truth), {"name": "t"})
+    with pytest.raises(ValueError, match=match):
+        w.write(record)  # type: ignore[arg-type]
+    w.close("error", 1)
+    assert w.rows == 0
+    assert (tmp_path / "log.csv").read_text().count("\n") == 1  # the header only
+
+
+def test_a_row_of_the_wrong_length_is_rejected(tmp_path: Path) -> None:
+    w = RunWriter(tmp_path, BASE_COLUMNS, {"name": "t"})
+    with pytest.raises(ValueError, match=r"a row of 3 values for 33 columns"):
+        w.write_row([1.0, 2.0, 3.0])
+
+
+def test_columns_that_are_no_record_field_are_rejected(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"columns \['speed'\] are not LogRecord fields"):
+        RunWriter(tmp_path, (*BASE_COLUMNS, "speed"), {"name": "t"})
