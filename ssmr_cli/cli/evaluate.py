@@ -10,12 +10,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from pydantic import Field, model_validator
 from rich.markup import escape
 
 from ssmr_cli.analysis.inputs import check_baseline, metrics_csv_paths, mixed_terrains_note
 from ssmr_cli.cli.common import cli_errors
-from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.config.evaluate import EvaluateConfig
+from ssmr_cli.config.loader import load_config
 from ssmr_cli.errors import DataError
 
 if TYPE_CHECKING:  # the analysis stack (pandas, scipy) loads when the command runs
@@ -42,73 +42,6 @@ Examples:
 
   ssmr evaluate my-runs.yaml --output runs/eval-grass
 """
-
-
-class WindowConfig(StrictModel):
-    """Rows used for the error metrics, in s since each log's first row."""
-
-    start_s: float = Field(0.0, ge=0.0)
-    end_s: float | None = Field(None, gt=0.0)
-
-    @model_validator(mode="after")
-    def _ordered(self) -> WindowConfig:
-        if self.end_s is not None and self.end_s <= self.start_s:
-            raise ValueError("end_s must be greater than start_s")
-        return self
-
-
-class ConvergenceConfig(StrictModel):
-    """Converged: dis <= band_cm for hold_s seconds (null: to the end of the log)."""
-
-    band_cm: float = Field(10.0, gt=0.0)
-    hold_s: float | None = Field(5.0, ge=0.0)
-
-
-class EstimatorConfig(StrictModel):
-    """Classes for F1 (slip: s_v >= slip_threshold) and accuracy (skid direction)."""
-
-    slip_threshold: float = 0.2
-    skid_deadband_mps: float = Field(0.0, ge=0.0)
-
-
-class PrintedConfig(StrictModel):
-    """Values printed in a paper to check (table, manoeuvre, controller, metric, quantity,
-    printed); improvements are allowed the rounding of averages to average_decimals."""
-
-    csv: str
-    average_decimals: int = Field(2, ge=0, le=10)
-
-
-class EvaluateConfig(StrictModel):
-    runs: list[str] = Field(default_factory=list)
-    metrics_csv: list[str] = Field(default_factory=list)
-    manoeuvre: str | None = None
-    baseline: str | None = "smc"
-    include_incomplete: bool = False
-    strict: bool = False
-    window: WindowConfig = Field(default_factory=WindowConfig)
-    convergence: ConvergenceConfig = Field(default_factory=ConvergenceConfig)
-    estimator: EstimatorConfig = Field(default_factory=EstimatorConfig)
-    printed: PrintedConfig | None = None
-
-    @model_validator(mode="after")
-    def _has_input(self) -> EvaluateConfig:
-        if not self.runs and not self.metrics_csv:
-            raise ValueError("give run folders (runs) or per-run metrics CSVs (metrics_csv)")
-        return self
-
-    def settings(self) -> EvaluationSettings:
-        from ssmr_cli.analysis.evaluation import EvaluationSettings
-        from ssmr_cli.analysis.metrics import Convergence, EstimatorSpec, TimeWindow
-
-        return EvaluationSettings(
-            window=TimeWindow(self.window.start_s, self.window.end_s),
-            convergence=Convergence(self.convergence.band_cm / 100.0, self.convergence.hold_s),
-            estimator=EstimatorSpec(self.estimator.slip_threshold,
-                                    self.estimator.skid_deadband_mps),
-            manoeuvre=self.manoeuvre,
-            include_incomplete=self.include_incomplete,
-        )
 
 
 #: The ``--output`` option of evaluate, stats and plot.

@@ -5,16 +5,16 @@ from __future__ import annotations
 
 import inspect
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Literal
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from pydantic import Field, model_validator
 from rich.markup import escape
 
 from ssmr_cli.analysis.inputs import check_baseline
 from ssmr_cli.cli.common import cli_errors
 from ssmr_cli.cli.evaluate import ResultFolder
-from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.plot import PlotConfig
 from ssmr_cli.errors import DataError
 from ssmr_cli.plotting.outputs import check_unique_outputs
 
@@ -47,55 +47,6 @@ Examples:
 
   ssmr plot figures.yaml --output runs/plots-grass
 """
-
-FigureKind = Literal["trajectory", "states", "errors", "slip_skid"]
-Quantity = Literal["slip", "skid"]
-Format = Literal["png", "pdf", "svg"]
-
-
-def _all_kinds() -> list[FigureKind]:
-    return ["trajectory", "states", "errors", "slip_skid"]
-
-
-def _both_quantities() -> list[Quantity]:
-    return ["slip", "skid"]
-
-
-def _png_pdf() -> list[Format]:
-    return ["png", "pdf"]
-
-
-class FigureSet(StrictModel):
-    runs: list[str] = Field(min_length=1)
-    kinds: list[FigureKind] = Field(default_factory=_all_kinds, min_length=1)
-    name: str | None = Field(None, pattern=r"^[\w.-]+$")
-
-
-class EstimatorFigureSet(StrictModel):
-    runs: list[str] = Field(min_length=1)
-    quantities: list[Quantity] = Field(default_factory=_both_quantities, min_length=1)
-    name: str = Field("estimator", pattern=r"^[\w.-]+$")
-
-
-class TablesConfig(StrictModel):
-    evaluation: str
-    baseline: str | None = "smc"
-    decimals: int = Field(2, ge=0, le=6)
-    estimator_labels: dict[str, str] = Field(default_factory=dict)
-
-
-class PlotConfig(StrictModel):
-    formats: list[Format] = Field(default_factory=_png_pdf, min_length=1)
-    figures: list[FigureSet] = Field(default_factory=list)
-    estimator_figures: list[EstimatorFigureSet] = Field(default_factory=list)
-    tables: TablesConfig | None = None
-
-    @model_validator(mode="after")
-    def _has_output(self) -> PlotConfig:
-        if not (self.figures or self.estimator_figures or self.tables):
-            raise ValueError("nothing to make: give figures, estimator_figures or tables")
-        return self
-
 
 def _load(patterns: list[str], base: Path, where: str) -> list[RunData]:
     """The runs of one figure set; a pattern that finds nothing names the set's field."""

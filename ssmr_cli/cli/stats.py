@@ -6,16 +6,16 @@ from __future__ import annotations
 import inspect
 import sys
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated
 
 import typer
-from pydantic import Field
 from rich.markup import escape
 
 from ssmr_cli.analysis.inputs import metrics_csv_paths
 from ssmr_cli.cli.common import cli_errors
 from ssmr_cli.cli.evaluate import ResultFolder
-from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.stats import StatsConfig
 from ssmr_cli.errors import DataError
 
 EXAMPLE = """
@@ -42,29 +42,6 @@ Examples:
 
   ssmr stats my-stats.yaml --output runs/stats-grass
 """
-
-
-#: statsmodels' p-value adjustments for Conover, by full name; the same list as
-#: ssmr_cli.analysis.stats.CONOVER_P_ADJUST (a test keeps them equal), spelled out here so
-#: reading the config does not load the analysis stack, and a typo is rejected before the
-#: tests run rather than as a statsmodels traceback.
-ConoverPAdjust = Literal[
-    "bonferroni", "sidak", "holm-sidak", "holm", "simes-hochberg", "hommel",
-    "fdr_bh", "fdr_by", "fdr_tsbh", "fdr_tsbky", "fdr_gbs",
-]
-
-
-class StatsConfig(StrictModel):
-    metrics_csv: list[str] = Field(min_length=1)
-    metrics: list[str] = Field(default_factory=lambda: ["mean_dis_cm", "rms_dis_cm"],
-                               min_length=1)
-    blocks: Literal["trial", "manoeuvre", "all"] = "manoeuvre"
-    controllers: list[str] | None = None
-    manoeuvres: list[str] | None = None
-    control: str | None = None
-    alpha: float = Field(0.05, gt=0.0, lt=1.0)
-    posthoc: list[Literal["nemenyi", "conover"]] = Field(default_factory=list)
-    conover_p_adjust: ConoverPAdjust | None = None
 
 
 def stats_command(

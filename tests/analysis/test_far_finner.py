@@ -243,7 +243,7 @@ def test_unknown_control_names_its_argument(paper: pd.DataFrame) -> None:
 def test_conover_p_adjust_methods() -> None:
     from typing import get_args
 
-    from ssmr_cli.cli.stats import ConoverPAdjust
+    from ssmr_cli.config.stats import ConoverPAdjust
 
     # the config's list (read without loading the analysis) is the analysis' list
     assert get_args(ConoverPAdjust) == stats.CONOVER_P_ADJUST
