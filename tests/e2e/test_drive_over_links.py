@@ -82,7 +82,9 @@ def _server_stats(sim: SimProcess) -> dict[str, Any]:
 def _check_agreement(links: pd.DataFrame, rounded: pd.DataFrame, late: int) -> None:
     assert len(links) == len(rounded)
     pd.testing.assert_series_equal(links.t_s, rounded.t_s)
-    tol = 5e-4 if late == 0 else 0.05 * rounded.dis_m.mean()
+    # a fixed tolerance (m; measured: 3 um apart with one late command): one that grew with
+    # the error would pass a drive gone wrong
+    tol = 5e-4 if late == 0 else 2e-3
     assert abs(links.dis_m.mean() - rounded.dis_m.mean()) <= tol
 
 

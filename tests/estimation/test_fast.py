@@ -82,7 +82,11 @@ def test_a_row_of_the_wrong_length_is_refused() -> None:
     fast = StreamingEngine(make_checkpoint())
     with pytest.raises(ValueError, match="a feature row of 11 values expected"):
         fast.push(np.zeros(10))
-    fast.push(np.zeros(11, np.float32))  # any real dtype is converted
+    # any real dtype is converted: float32 zeros give what float64 zeros give
+    ref = StreamingEngine(make_checkpoint())
+    rows32 = [fast.push(np.zeros(11, np.float32)) for _ in range(60)]
+    rows64 = [ref.push(np.zeros(11)) for _ in range(60)]
+    assert rows32 == rows64 and any(r is not None for r in rows64)
 
 
 def test_deferred_work_changes_nothing_whenever_it_runs() -> None:

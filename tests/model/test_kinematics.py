@@ -41,9 +41,11 @@ def test_eq54_sign_cancels_the_skid() -> None:
     comp = compensate(0.2, 0.1, s_v, sigma, CompensationSettings(x0_m=x0))
     v_x, w = body_velocity_with_slip(comp.v_mps, comp.w_radps, s_v, sigma, x0)
     assert (v_x, w) == pytest.approx((0.2, 0.1))
-    # The sign as printed (+) would double the disturbance.
-    w_printed = 0.1 + sigma / x0 + sigma / x0
-    assert abs(w_printed - 0.1) > abs(w - 0.1)
+    # The sign as printed (+) would double the disturbance: the plant (Eq. 16) then turns at
+    # w_r + 2 sigma/x0.
+    _, w_printed = body_velocity_with_slip(comp.v_mps, 0.1 + sigma / x0, s_v, sigma, x0)
+    assert w_printed == pytest.approx(0.1 + 2 * sigma / x0)
+    assert abs(w_printed - 0.1) > 0.1 and w == pytest.approx(0.1, abs=1e-12)
 
 
 def test_compensation_guards() -> None:
