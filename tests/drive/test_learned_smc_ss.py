@@ -18,6 +18,14 @@ from ssmr_cli.drive.loop import drive
 from ..conftest import TRAJECTORIES
 
 SEEDS = (0, 1, 2)
+#: mean dis (cm) per seed 0 / 1 / 2: the README's table "Tracking with the learned estimators"
+README_DIS_CM = {
+    ("straight", "smc"): (4.62, 4.18, 4.22), ("straight", "smc-ss"): (3.34, 3.27, 3.28),
+    ("circular", "smc"): (37.56, 13.82, 26.90), ("circular", "smc-ss"): (11.81, 3.01, 12.72),
+    ("bow", "smc"): (5.14, 13.37, 8.31), ("bow", "smc-ss"): (2.29, 2.97, 6.99),
+}
+#: the README's held-out estimator figures (slip MAE in pp, skid MAE in mm/s)
+README_SLIP_MAE_PP, README_SKID_MAE_MMPS = 4.15, 5.34
 
 
 def _run(manoeuvre: str, tmp_path: Path, seed: int, controller: str) -> Path:
@@ -40,10 +48,15 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str, i
 
 @pytest.mark.parametrize("manoeuvre", ["straight", "circular", "bow"])
 def test_learned_smc_ss_beats_smc_for_every_seed(campaign, manoeuvre: str) -> None:  # type: ignore[no-untyped-def]
+    """By at least 10 % of SMC's mean dis on every seed, with the README's numbers."""
     for seed in SEEDS:
         smc = pd.read_csv(campaign[(manoeuvre, "smc", seed)] / "log.csv")
         ss = pd.read_csv(campaign[(manoeuvre, "smc-ss", seed)] / "log.csv")
-        assert ss.dis_m.mean() < smc.dis_m.mean(), (manoeuvre, seed)
+        assert ss.dis_m.mean() < 0.9 * smc.dis_m.mean(), (manoeuvre, seed)
+        for c, log in (("smc", smc), ("smc-ss", ss)):
+            # the table's two decimals, and a little for another CPU's float rounding
+            assert 100.0 * log.dis_m.mean() == pytest.approx(
+                README_DIS_CM[(manoeuvre, c)][seed], abs=0.01), (manoeuvre, c, seed)
         meta = yaml.safe_load((campaign[(manoeuvre, "smc-ss", seed)] / "run.yaml").read_text())
         assert meta["estimator"]["kind"] == "learned"
         assert len(meta["estimator"]["checkpoint_sha256"]) == 64
@@ -52,9 +65,10 @@ def test_learned_smc_ss_beats_smc_for_every_seed(campaign, manoeuvre: str) -> No
         assert ss.s_v_hat.iloc[2:].notna().all()
 
 
-def test_held_out_estimator_errors_within_the_papers(campaign) -> None:  # type: ignore[no-untyped-def]
-    """Pooled over the nine SMC-SS runs: slip MAE <= 7.06 pp and skid MAE <= 12.35 mm/s
-    (the paper's Tables 9-10 on its robot)."""
+def test_held_out_estimator_errors_are_the_readmes(campaign) -> None:  # type: ignore[no-untyped-def]
+    """Pooled over the nine SMC-SS runs: our figures in the README (slip MAE 4.15 pp, skid MAE
+    5.34 mm/s, 3 % either way), which are within the paper's Tables 9-10 on its robot (7.06 pp,
+    12.35 mm/s)."""
     spec = EstimatorSpec()
     slip = skid = None
     for (_, c, _), path in campaign.items():
@@ -66,5 +80,6 @@ def test_held_out_estimator_errors_within_the_papers(campaign) -> None:  # type:
         skid = b if skid is None else skid + b
     assert slip is not None and skid is not None
     assert slip.n > 3000 and np.isfinite(slip.mae)
-    assert 100.0 * slip.mae <= 7.06
-    assert 1000.0 * skid.mae <= 12.35
+    assert 100.0 * slip.mae == pytest.approx(README_SLIP_MAE_PP, rel=0.03)
+    assert 1000.0 * skid.mae == pytest.approx(README_SKID_MAE_MMPS, rel=0.03)
+    assert README_SLIP_MAE_PP <= 7.06 and README_SKID_MAE_MMPS <= 12.35
