@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -30,7 +31,15 @@ def test_paper_table8(tmp_path: Path) -> None:
     assert list(blocks.columns) == ["block", "smc", "smc-ss"] and len(blocks) == 6
     framing = (out / "framing.txt").read_text()
     assert framing.splitlines()[1] == r.stdout.splitlines()[1]
-    assert (out / "nemenyi.csv").is_file() and (out / "conover.csv").is_file()
+    # the post hoc files hold the wrappers' values for these blocks (which tests/analysis/
+    # test_posthoc.py checks against the textbook formulas)
+    from ssmr_cli.analysis import stats
+
+    matrix = blocks.set_index("block")
+    for name, fn in (("nemenyi", stats.nemenyi), ("conover", stats.conover)):
+        written = pd.read_csv(out / f"{name}.csv", index_col=0)
+        assert list(written.columns) == ["smc", "smc-ss"]
+        np.testing.assert_allclose(written.to_numpy(), fn(matrix).to_numpy(), rtol=1e-6)
     assert "note: every block ranks the controllers the same way" in framing
 
 
@@ -105,7 +114,12 @@ def test_conover_p_adjust(tmp_path: Path) -> None:
                                  "conover_p_adjust: holm\n", "stats.yaml")
     r = run_cli("stats", str(cfg), "-o", str(tmp_path / "out"))
     assert r.exit_code == 0, r.output
-    assert (tmp_path / "out" / "conover.csv").is_file()
+    from ssmr_cli.analysis import stats
+
+    blocks = pd.read_csv(tmp_path / "out" / "blocks.csv").set_index("block")
+    written = pd.read_csv(tmp_path / "out" / "conover.csv", index_col=0)
+    np.testing.assert_allclose(written.to_numpy(), stats.conover(blocks, "holm").to_numpy(),
+                               rtol=1e-6)
 
 
 def test_help_shows_an_example() -> None:
