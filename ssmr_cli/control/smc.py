@@ -108,13 +108,13 @@ def smc_step(
     theta_rad: float,
     v_mps: float,
     w_radps: float,
-    x_d: float,
-    y_d: float,
-    theta_d: float,
-    v_d: float,
-    w_d: float,
-    dv_d: float,
-    dw_d: float,
+    x_d_m: float,
+    y_d_m: float,
+    theta_d_rad: float,
+    v_d_mps: float,
+    w_d_radps: float,
+    dv_d_mps2: float,
+    dw_d_radps2: float,
     gains: SmcGains,
     params: DynamicParams = NOMINAL,
     vy_mps: float | None = None,
@@ -130,8 +130,8 @@ def smc_step(
     g = gains
     p = params
     cth, sth = math.cos(theta_rad), math.sin(theta_rad)
-    ex, ey = x_d - x_m, y_d - y_m
-    e3 = wrap_angle(theta_d - theta_rad)
+    ex, ey = x_d_m - x_m, y_d_m - y_m
+    e3 = wrap_angle(theta_d_rad - theta_rad)
     # Eq. 24
     e1 = cth * ex + sth * ey
     e2 = -sth * ex + cth * ey
@@ -143,36 +143,36 @@ def smc_step(
     # Eq. 26; with a measured lateral velocity, Eq. 25 with it (= Eq. 26 with the robot's
     # actual x0 = -v_y / w in place of the nominal x0_hat).
     vy = -g.x0_hat_m * w_radps if vy_mps is None else vy_mps
-    de1 = w_radps * e2 + v_d * c3 + w_d * x0 * s3 - v_mps
-    de2 = -e1 * w_radps - vy + v_d * s3 - w_d * x0 * c3
+    de1 = w_radps * e2 + v_d_mps * c3 + w_d_radps * x0 * s3 - v_mps
+    de2 = -e1 * w_radps - vy + v_d_mps * s3 - w_d_radps * x0 * c3
     # Eq. 27
     s1 = g.lambda1 * e1 + de1
     s2 = g.lambda2 * e2 + de2
     # Eq. 30 drift with the nominal parameters
     f_v = (p.c3 / p.c1) * w_radps * w_radps - (p.c4 / p.c1) * v_mps
     f_w = -(p.c5 / p.c2) * v_mps * w_radps - (p.c6 / p.c2) * w_radps
-    dw_err = w_d - w_radps
+    dw_err = w_d_radps - w_radps
     # Eq. 33 (h1) and Eq. 34 split as h2 = a2 + d (f_w + lambda2 w)
-    common1 = v_d * (-dw_err * s3 + g.lambda1 * c3) + dv_d * c3 + dw_d * x0 * s3
-    common1 += w_d * (x0 * dw_err * c3 + g.lambda1 * x0 * s3)
+    common1 = v_d_mps * (-dw_err * s3 + g.lambda1 * c3) + dv_d_mps2 * c3 + dw_d_radps2 * x0 * s3
+    common1 += w_d_radps * (x0 * dw_err * c3 + g.lambda1 * x0 * s3)
     h1 = f_w * e2 + w_radps * (de2 + g.lambda1 * e2) - g.lambda1 * v_mps - f_v + common1
     a2 = (
         -w_radps * de1
-        + dv_d * s3
-        + dw_err * v_d * c3
-        - dw_d * x0 * c3
-        + dw_err * w_d * x0 * s3
-        + g.lambda2 * (v_d * s3 - w_d * x0 * c3)
+        + dv_d_mps2 * s3
+        + dw_err * v_d_mps * c3
+        - dw_d_radps2 * x0 * c3
+        + dw_err * w_d_radps * x0 * s3
+        + g.lambda2 * (v_d_mps * s3 - w_d_radps * x0 * c3)
     )
     # Eq. 37 with the singularity removed (module docstring): rho -> 0 where the s2 manifold
     # loses its direct authority (d -> 0); there the equivalent control is the one that keeps
-    # the robot on the desired trajectory (w = w_d), c2 (dw_d - f_w(w_d)).
+    # the robot on the desired trajectory (w = w_d_radps), c2 (dw_d_radps2 - f_w(w_d_radps)).
     dd = d * d
     rho = dd / (dd + g.delta_m * g.delta_m)
     inv_d = d / (dd + g.delta_m * g.delta_m)
-    f_wd = -(p.c5 / p.c2) * v_d * w_d - (p.c6 / p.c2) * w_d
+    f_wd = -(p.c5 / p.c2) * v_d_mps * w_d_radps - (p.c6 / p.c2) * w_d_radps
     w_hat = rho * -p.c2 * (f_w + g.lambda2 * w_radps) - p.c2 * a2 * inv_d
-    w_hat += (1.0 - rho) * p.c2 * (dw_d - f_wd + g.lambda3 * dw_err)
+    w_hat += (1.0 - rho) * p.c2 * (dw_d_radps2 - f_wd + g.lambda3 * dw_err)
     # Uncertainty bounds of h1, h2 over the band: only the Eq. 30 drift terms depend on c.
     b = g.band
     r_lo, r_hi = (1 - b) / (1 + b), (1 + b) / (1 - b)
@@ -184,8 +184,8 @@ def smc_step(
     c1_bar = p.c1 * (1 + b)
     c2_bar = p.c2 * (1 + b)
     # Eq. 43; the direction of the correction follows the sign of the authority of w on s2:
-    # -d/c2 directly and v_d cos(eps3) through the heading (reversing flips it).
-    auth = v_d * c3 - (x0_rob - e1) * g.authority_per_s
+    # -d/c2 directly and v_d_mps cos(eps3) through the heading (reversing flips it).
+    auth = v_d_mps * c3 - (x0_rob - e1) * g.authority_per_s
     direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
     w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
     w_r = clip(w_hat + w_bar, g.w_max_radps)

@@ -21,8 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class TerrainPreset:
+    """The parameters of the slip and skid processes of one terrain (see the module docstring;
+    keyword-only, so a preset reads as what each number is)."""
+
     name: str
     slip_base: float
     slip_turn_per_radps: float
@@ -42,19 +45,26 @@ class TerrainPreset:
 PRESETS: dict[str, TerrainPreset] = {
     p.name: p
     for p in (
-        TerrainPreset("asphalt", 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
-        TerrainPreset(
-            "grass", 0.15, 0.15, 0.2, 0.5, 0.04, 1.5, 0.03, 0.005, 1.0, 0.05, 0.016, 0.02, 0.03
-        ),
-        TerrainPreset(
-            "gravel", 0.12, 0.2, 0.4, 0.3, 0.05, 0.8, 0.05, 0.015, 0.5, 0.08, 0.03, 0.03, 0.02
-        ),
-        TerrainPreset(
-            "sand", 0.30, 0.3, 0.8, 0.6, 0.07, 2.0, 0.08, 0.015, 1.5, 0.05, 0.04, 0.015, 0.04
-        ),
-        TerrainPreset(
-            "clay", 0.22, 0.25, 0.7, 0.5, 0.06, 1.5, 0.07, 0.012, 1.0, 0.06, 0.03, 0.02, 0.03
-        ),
+        TerrainPreset(name="asphalt", slip_base=0.0, slip_turn_per_radps=0.0,
+            slip_acc_per_mps2=0.0, slip_slow=0.0, slip_noise=0.0, slip_tau_s=1.0, skid_turn=0.0,
+            skid_noise_mps=0.0, skid_tau_s=1.0, burst_rate_hz=0.0, burst_mps=0.0,
+            roughness_rad=0.0, slope_rad=0.0),
+        TerrainPreset(name="grass", slip_base=0.15, slip_turn_per_radps=0.15,
+            slip_acc_per_mps2=0.2, slip_slow=0.5, slip_noise=0.04, slip_tau_s=1.5, skid_turn=0.03,
+            skid_noise_mps=0.005, skid_tau_s=1.0, burst_rate_hz=0.05, burst_mps=0.016,
+            roughness_rad=0.02, slope_rad=0.03),
+        TerrainPreset(name="gravel", slip_base=0.12, slip_turn_per_radps=0.2,
+            slip_acc_per_mps2=0.4, slip_slow=0.3, slip_noise=0.05, slip_tau_s=0.8, skid_turn=0.05,
+            skid_noise_mps=0.015, skid_tau_s=0.5, burst_rate_hz=0.08, burst_mps=0.03,
+            roughness_rad=0.03, slope_rad=0.02),
+        TerrainPreset(name="sand", slip_base=0.3, slip_turn_per_radps=0.3, slip_acc_per_mps2=0.8,
+            slip_slow=0.6, slip_noise=0.07, slip_tau_s=2.0, skid_turn=0.08, skid_noise_mps=0.015,
+            skid_tau_s=1.5, burst_rate_hz=0.05, burst_mps=0.04, roughness_rad=0.015,
+            slope_rad=0.04),
+        TerrainPreset(name="clay", slip_base=0.22, slip_turn_per_radps=0.25,
+            slip_acc_per_mps2=0.7, slip_slow=0.5, slip_noise=0.06, slip_tau_s=1.5, skid_turn=0.07,
+            skid_noise_mps=0.012, skid_tau_s=1.0, burst_rate_hz=0.06, burst_mps=0.03,
+            roughness_rad=0.02, slope_rad=0.03),
     )
 }
 
