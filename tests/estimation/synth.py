@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
+from ssmr_cli.analysis import synthetic
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
-from ssmr_cli.model.kinematics import wheel_speeds
-from ssmr_cli.runs.schema import LOG_FILE, META_FILE, log_columns
+from ssmr_cli.model.kinematics import no_slip_velocity, wheel_speeds
+from ssmr_cli.runs.schema import log_columns
 
 
 def synth_log(n: int = 300, seed: int = 0, profile: RobotProfile = PIONEER_3AT,
@@ -28,8 +28,7 @@ def synth_log(n: int = 300, seed: int = 0, profile: RobotProfile = PIONEER_3AT,
     pitch = 0.1 * np.sin(t / 5.0 + seed)
     roll = 0.05 * np.cos(t / 7.0 + 2 * seed)
     wl, wr = wheel_speeds(v_prev, w_prev, profile.wheel_radius_m, profile.track_m)
-    v_ix = profile.wheel_radius_m * (wl + wr) / 2.0
-    w_i = profile.wheel_radius_m * (wr - wl) / profile.track_m
+    v_ix, w_i = no_slip_velocity(wl, wr, profile.wheel_radius_m, profile.track_m)
     s_true = 0.1 + 1.5 * pitch
     sigma_true = 0.4 * roll
     vx = v_ix * (1.0 - s_true)
@@ -56,9 +55,6 @@ def synth_log(n: int = 300, seed: int = 0, profile: RobotProfile = PIONEER_3AT,
 
 
 def write_run(folder: Path, log: pd.DataFrame, **meta: object) -> Path:
-    folder.mkdir(parents=True, exist_ok=True)
-    log.to_csv(folder / LOG_FILE, index=False)
-    (folder / META_FILE).write_text(
-        yaml.safe_dump({"name": folder.name, "manoeuvre": "synthetic", "controller": "smc",
-                        "trial": 1, **meta}), encoding="utf-8")
-    return folder
+    """A run folder with this log (the one synthetic-run writer, ssmr_cli.analysis.synthetic)."""
+    return synthetic.write_run(folder, log, {"name": folder.name, "manoeuvre": "synthetic",
+                                             "controller": "smc", "trial": 1, **meta})
