@@ -1,9 +1,12 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
 from ssmr_cli.model.trajectory import DesiredTrajectory, Manoeuvre
 
 BOW = Manoeuvre("bow", va_mps=0.2, wa_radps=0.2, freq_radps=0.1)
@@ -58,3 +61,17 @@ def test_virtual_robot_with_x0_moves_its_point_sideways_when_turning_on_the_spot
     a, b = traj.at(cusp - h), traj.at(cusp + h)
     speed = math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) / (2 * h)
     assert speed == pytest.approx(lead * abs(traj.at(cusp).w_radps), rel=1e-3)
+
+
+def test_initial_error_and_bow_cusps_eq_60(repo: Path) -> None:
+    """Eq. 60 as the shipped configs set it: the desired trajectory starts at (0.3 m, 0.1 m,
+    0 rad) with the robot at the origin, and the bow's v_d = 0 at t = 31.4, 62.8, 94.2 s."""
+    cfg = load_config(repo / "trajectories" / "bow.yaml", DriveConfig)
+    ie = cfg.initial_error
+    traj = DesiredTrajectory(cfg.manoeuvre.build(), cfg.manoeuvre.duration_s,
+                             (ie.e_x_m, ie.e_y_m, ie.e_theta_rad))
+    start = traj.at(0.0)
+    assert (start.x_m, start.y_m, start.theta_rad) == pytest.approx((0.3, 0.1, 0.0), abs=1e-12)
+    for cusp in (31.4159, 62.8319, 94.2478):
+        assert abs(traj.at(cusp).v_mps) < 1e-5
+        assert traj.at(cusp - 1.0).v_mps * traj.at(cusp + 1.0).v_mps < 0  # it reverses
