@@ -1,6 +1,6 @@
 # ssmr drive configs/sim/drive-simbytes.yaml: the full byte path (ARCOS, Xbus, UBX codecs and
 # LinksRobot) against the sim servers in this process, with no ports: simbytes:// URLs
-# (ssmr_cli/links/urlhandler/protocol_simbytes.py). Real time, like ssmr sim.
+# (ssmr_cli/sim/urlhandler/protocol_simbytes.py). Real time, like ssmr sim.
 manoeuvre:
   kind: circular
   duration_s: 45

@@ -14,7 +14,7 @@ Manoeuvre = Literal["straight", "circular", "bow"]
 
 
 def _terrain(v: str) -> str:
-    # the names sim:// accepts (ssmr_cli.robot.sim_backend.parse_sim_url): checked here, so a
+    # the names sim:// accepts (ssmr_cli.sim.urls.parse_sim_url): checked here, so a
     # bad name fails when the config is read, not when its first drive starts
     if v not in PRESETS:
         raise ValueError(f"unknown terrain {v!r}; expected one of {sorted(PRESETS)}")
