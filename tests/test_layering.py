@@ -44,6 +44,13 @@ def _package(module: str) -> str:
 
 MODULES = {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
+# Any other single top-level module (``ssmr_cli/x.py``, a small helper every layer may use) is
+# in the lowest layer too: it may import only the lowest layer's modules (acyclically), and
+# anything it imports from higher up is reported like any upward import.
+for _m, _path in MODULES.items():
+    if _path.parent == PACKAGE and _path.name != "__init__.py":
+        RANK.setdefault(_package(_m), 0)
+
 
 def _imports(module: str) -> list[tuple[str, int, bool]]:
     """(imported ssmr_cli module, line, inside a function) of every import in ``module``."""
@@ -91,7 +98,10 @@ def _upward(graph: dict[str, list[tuple[str, int, bool]]]) -> list[str]:
         here = _package(module)
         for target, line, inside in imports:
             there = _package(target)
-            if there != here and RANK.get(there, -1) >= RANK.get(here, -1):
+            r_here, r_there = RANK.get(here, -1), RANK.get(there, -1)
+            if r_here == r_there == 0:  # the lowest layer's modules: the cycle test applies
+                continue
+            if there != here and r_there >= r_here:
                 where = " (inside a function)" if inside else ""
                 bad.append(f"{module}:{line} imports {target}{where}: layer {there} is not "
                            f"below {here}")
