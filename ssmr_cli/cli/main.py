@@ -33,7 +33,9 @@ def _root(
 
 
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
-COMMANDS: tuple[str, ...] = ("drive", "campaign", "sim", "train", "evaluate", "stats", "plot")
+COMMANDS: tuple[str, ...] = (
+    "drive", "campaign", "sim", "train", "evaluate", "stats", "plot", "import_bag", "export",
+)
 
 for _name in COMMANDS:
     try:

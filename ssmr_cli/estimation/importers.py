@@ -214,10 +214,11 @@ def resample_drive(
     return log
 
 
-def _check_overwritable(out: Path, src: Path) -> None:
-    """An import writes into ``out`` only if it is new, empty, or an earlier import of a CSV
-    of the same name (re-running a training config re-imports): never over a drive's run or
-    anything else."""
+def _check_overwritable(out: Path, src: Path, importer: str = "drive",
+                        source_key: str = "source_csv") -> None:
+    """An import writes into ``out`` only if it is new, empty, or an earlier import (run.yaml
+    ``config.importer``) of a source of the same name (``config.<source_key>``; re-running a
+    config re-imports): never over a drive's run or anything else."""
     if not out.exists():
         return
     if not out.is_dir():
@@ -229,11 +230,11 @@ def _check_overwritable(out: Path, src: Path) -> None:
     except (OSError, yaml.YAMLError):
         meta = None
     cfg = meta.get("config") if isinstance(meta, dict) else None
-    if not (isinstance(cfg, dict) and cfg.get("importer") == "drive"):
+    if not (isinstance(cfg, dict) and cfg.get("importer") == importer):
         raise DataError(f"{out}: holds something other than an import (a run or other files); "
                         "the import will not overwrite it: choose another out folder")
-    if Path(str(cfg.get("source_csv", ""))).name != src.name:
-        raise DataError(f"{out}: holds the import of {cfg.get('source_csv')}, not of {src}; "
+    if Path(str(cfg.get(source_key, ""))).name != src.name:
+        raise DataError(f"{out}: holds the import of {cfg.get(source_key)}, not of {src}; "
                         "the import will not overwrite it: choose another out folder")
 
 

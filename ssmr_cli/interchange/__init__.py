@@ -1,0 +1,1 @@
+"""Conversions between run folders and other formats: DRIVE CSV, ROS bags, MCAP."""
