@@ -276,6 +276,8 @@ def read_bag(path: Path | str, cfg: ImportConfig, profile: RobotProfile) -> BagD
                                     ) from None
                 coll.stamps.append(stamp)
                 coll.rows.append(row)
+        except DataError:
+            raise
         except (AnyReaderError, ValueError, KeyError) as exc:  # pragma: no cover - corrupt bag
             raise DataError(f"{src}: cannot read the bag's messages: {exc}") from None
     finally:

@@ -157,9 +157,10 @@ def write_rosaria_bag(
     types = {"/RosAria/cmd_vel": "geometry_msgs/msg/Twist",
              "/RosAria/pose": "nav_msgs/msg/Odometry", "/imu/data": "sensor_msgs/msg/Imu",
              "/rtk/fix": "sensor_msgs/msg/NavSatFix", "/rtk/odom": "nav_msgs/msg/Odometry",
-             "/ssmr/desired": "nav_msgs/msg/Odometry"}
+             "/ssmr/desired": "nav_msgs/msg/Odometry",
+             "/joint_states": "sensor_msgs/msg/JointState"}
     for topic in msgs:
-        bag.add(topic, types.get(topic, "sensor_msgs/msg/Imu"))
+        bag.add(topic, types[topic])
     merged = sorted(((tk, topic, m) for topic, lst in msgs.items() for tk, m in lst),
                     key=lambda e: e[0])
     for tk, topic, m in merged:
