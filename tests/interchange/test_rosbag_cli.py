@@ -12,6 +12,8 @@ import yaml
 from typer.testing import CliRunner
 
 from ssmr_cli.cli.main import app
+from ssmr_cli.config.interchange import ImportConfig
+from ssmr_cli.config.loader import load_config
 
 from .bags import Storage, write_rosaria_bag
 from .conftest import sim_drive
@@ -96,6 +98,14 @@ def test_missing_bag_is_exit_3(tmp_path: Path) -> None:
     res = runner.invoke(app, ["import", str(cfg)])
     assert res.exit_code == 3
     assert f"{tmp_path / 'nowhere.bag'}: no such bag" in res.output
+
+
+def test_the_example_template_is_a_valid_config(repo: Path) -> None:
+    cfg = load_config(repo / "examples" / "rosbag" / "rosaria.yaml", ImportConfig)
+    assert cfg.topics.command.topic == "/RosAria/cmd_vel"
+    assert cfg.topics.ground_truth.topic == "/rtk/fix"
+    res = runner.invoke(app, ["import", str(repo / "examples" / "rosbag" / "rosaria.yaml")])
+    assert res.exit_code == 3 and "p3at-grass.bag: no such bag" in res.output
 
 
 def test_help_has_examples() -> None:
