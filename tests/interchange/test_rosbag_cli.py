@@ -60,6 +60,11 @@ def test_rosaria_bag_imports_trains_and_evaluates(storage: Storage, tmp_path: Pa
     per_run = pd.read_csv(tmp_path / "eval" / "per_run.csv")
     assert list(per_run["run"]) == ["p3at-0", "p3at-1"]
     assert (per_run["rms_dis_cm"] > 0).all() and (per_run["rms_dis_cm"] < 50).all()
+    plot = _write(tmp_path / "plot.yaml", {"formats": ["png"], "figures": [
+        {"runs": ["runs/p3at-0"], "kinds": ["trajectory", "errors", "slip_skid"]}]})
+    res = runner.invoke(app, ["plot", str(plot), "--output", str(tmp_path / "plots")])
+    assert res.exit_code == 0, res.output
+    assert len(list((tmp_path / "plots").rglob("*.png"))) == 3
 
 
 def test_export_then_import_from_the_command_line(tmp_path: Path) -> None:
