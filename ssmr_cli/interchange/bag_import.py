@@ -294,6 +294,12 @@ def read_bag(path: Path | str, cfg: ImportConfig, profile: RobotProfile) -> BagD
         wl, wr = wheel_speeds(odo.values[:, 6], odo.values[:, 7], r, tr)  # type: ignore[arg-type]
         by_role["wheel_speeds"] = Series(odo.topic, odo.msgtype, odo.t_ns,
                                          np.column_stack([wl, wr]))
+    gt = by_role["ground_truth"]
+    if gt.msgtype == "sensor_msgs/msg/NavSatFix":  # only fixes are positions: a stretch
+        fixed = gt.values[:, 3] >= 0  # without one is a gap (NavSatStatus.STATUS_NO_FIX = -1)
+        if not fixed.any():
+            raise DataError(f"{src}: topic {gt.topic}: no message has a fix (status >= 0)")
+        by_role["ground_truth"] = Series(gt.topic, gt.msgtype, gt.t_ns[fixed], gt.values[fixed])
     run_record = None
     if record is not None:
         try:
@@ -402,16 +408,13 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
     gt = data.roles["ground_truth"]
     tg = rel(gt)
     if gt.msgtype == "sensor_msgs/msg/NavSatFix":
-        fixed = gt.values[:, 3] >= 0  # NavSatStatus.STATUS_NO_FIX = -1
-        if not fixed.any():
-            raise DataError(f"{src}: topic {gt.topic}: no message has a fix (status >= 0)")
-        lat, lon, alt = (gt.values[fixed, j] for j in range(3))
+        lat, lon, alt = (gt.values[:, j] for j in range(3))  # fixes only (read_bag)
         east, north, _ = LocalEnu(float(lat[0]), float(lon[0]), float(alt[0])).to_enu(
             lat, lon, alt)
         roll_g, pitch_g, yaw_g = iroll, ipitch, np.unwrap(iyaw)
         lever = profile.gps_lever_m  # the antenna sits this far ahead of the tracked point
-        x = _interp(grid_s, tg[fixed], east) - lever * np.cos(yaw_g)
-        y = _interp(grid_s, tg[fixed], north) - lever * np.sin(yaw_g)
+        x = _interp(grid_s, tg, east) - lever * np.cos(yaw_g)
+        y = _interp(grid_s, tg, north) - lever * np.sin(yaw_g)
     else:
         groll, gpitch, gyaw = quat_to_euler(*(gt.values[:, j] for j in range(2, 6)))
         x = _interp(grid_s, tg, gt.values[:, 0])

@@ -251,6 +251,17 @@ def test_no_fix(drive_log: pd.DataFrame, tmp_path: Path) -> None:
         _import(_bag(tmp_path, drive_log, edit=edit), tmp_path / "run")
 
 
+def test_a_stretch_without_fix_is_a_gap(drive_log: pd.DataFrame, tmp_path: Path) -> None:
+    def edit(bag: BagWriter, msgs: Msgs) -> None:
+        for t, m in msgs["/rtk/fix"]:
+            if 10.0 < (t - T0_NS) / 1e9 < 11.0:
+                m.status.status = -1
+
+    with pytest.raises(DataError, match=r"topic /rtk/fix: no message for 1\.000 s .* after "
+                                        r"t = 10\.000 s"):
+        _import(_bag(tmp_path, drive_log, edit=edit), tmp_path / "run")
+
+
 @pytest.mark.parametrize("bag", ["missing.bag", "not-a-bag.bag"])
 def test_not_a_bag(bag: str, tmp_path: Path) -> None:
     (tmp_path / "not-a-bag.bag").write_bytes(b"#ROSBAG V2.0\nnonsense")
