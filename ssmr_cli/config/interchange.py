@@ -72,7 +72,8 @@ class TopicMap(StrictModel):
                 continue
             if cfg.topic in seen:
                 raise ValueError(f"{role}.topic: {cfg.topic} is already the {seen[cfg.topic]} "
-                                 "topic; one topic plays one role")
+                                 f"topic; one topic plays one role (set {seen[cfg.topic]}: "
+                                 "null or another topic)")
             seen[cfg.topic] = role
         return self
 

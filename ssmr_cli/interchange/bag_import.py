@@ -272,8 +272,10 @@ def read_bag(path: Path | str, cfg: ImportConfig, profile: RobotProfile) -> BagD
                     row = coll.extract(msg)
                 except _MissingJoint as exc:
                     raise DataError(f"{src}: topic {conn.topic}: the message at "
-                                    f"{stamp / 1e9:.9f} s has no velocity for joint(s) {exc}"
-                                    ) from None
+                                    f"{stamp / 1e9:.9f} s has no velocity for joint(s) {exc} "
+                                    "(name the wheel joints in topics.wheel_speeds.left and "
+                                    ".right, or set topics.wheel_speeds: null to take the "
+                                    "wheel speeds from the odometry)") from None
                 coll.stamps.append(stamp)
                 coll.rows.append(row)
         except DataError:

@@ -95,7 +95,8 @@ def test_one_topic_one_role(tmp_path: Path) -> None:
                                             "topics": {"imu": {"topic": "/RosAria/pose"}}})
     res = runner.invoke(app, ["import", str(cfg)])
     assert res.exit_code == 2
-    assert "topics.imu.topic: /RosAria/pose is already the odometry topic" in res.output
+    assert ("topics.imu.topic: /RosAria/pose is already the odometry topic; one topic plays "
+            "one role (set odometry: null or another topic)") in res.output
 
 
 def test_missing_bag_is_exit_3(tmp_path: Path) -> None:
