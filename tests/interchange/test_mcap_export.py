@@ -106,3 +106,21 @@ def test_wheel_odometry_is_the_no_slip_velocity(exported: Path, smc_ss_run: Path
     log = pd.read_csv(smc_ss_run / "log.csv")
     np.testing.assert_allclose(back["wheel_l_radps"], log["wheel_l_radps"], atol=1e-9)
     assert not math.isnan(back["wheel_r_radps"].iloc[-1])
+
+
+def test_round_trip_keeps_uneven_real_robot_cycles(smc_ss_run: Path, tmp_path: Path) -> None:
+    """A real robot's cycles jitter (SIPs every ~100 ms): the export stamps each row at its
+    own t_s and the import puts a row at each command, so the log comes back as it was."""
+    run = tmp_path / "jittered"
+    run.mkdir()
+    log = pd.read_csv(smc_ss_run / "log.csv")
+    rng = np.random.default_rng(7)
+    log["t_s"] = log["t_s"] + np.concatenate([[0.0], rng.uniform(-0.02, 0.02, len(log) - 1)])
+    log.to_csv(run / "log.csv", index=False)
+    (run / "run.yaml").write_text((smc_ss_run / "run.yaml").read_text(), encoding="utf-8")
+    bag = export_run(run, tmp_path / "bag")
+    back = pd.read_csv(import_bag(ImportConfig(bag=str(bag), out=str(tmp_path / "b"))) /
+                       "log.csv")
+    np.testing.assert_allclose(back["t_s"], log["t_s"], atol=1e-9)
+    np.testing.assert_allclose(back["s_v"], log["s_v"], atol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(back["x_m"], log["x_m"], atol=1e-12)
