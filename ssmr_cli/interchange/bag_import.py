@@ -220,7 +220,9 @@ def read_bag(path: Path | str, cfg: ImportConfig, profile: RobotProfile) -> BagD
                 raise DataError(f"{src}: topic {tc.topic} ({role}) has type {info.msgtype}, "
                                 f"expected {' or '.join(types)}")
             if info.msgcount == 0:
-                raise DataError(f"{src}: topic {tc.topic} ({role}) has no messages")
+                if role in required:
+                    raise DataError(f"{src}: topic {tc.topic} ({role}) has no messages")
+                continue  # an optional topic that is there but empty: as if it were not
             extract = (_joint_state(tc) if isinstance(tc, JointStateConfig)
                        else _EXTRACT[info.msgtype])
             collectors[tc.topic] = _Collector(tc.topic, info.msgtype, extract)

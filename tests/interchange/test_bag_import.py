@@ -166,6 +166,21 @@ def test_missing_topic(drive_log: pd.DataFrame, tmp_path: Path) -> None:
     assert not (tmp_path / "run").exists()
 
 
+def test_empty_topics(drive_log: pd.DataFrame, tmp_path: Path) -> None:
+    def edit(bag: BagWriter, msgs: Msgs) -> None:
+        msgs["/joint_states"] = []  # optional: as if it were not there
+
+    bag = _bag(tmp_path, drive_log, "ros1", edit=edit)
+    assert _import(bag, tmp_path / "run")["wheel_l_radps"].notna().all()  # from /RosAria/pose
+
+    def empty_imu(bag: BagWriter, msgs: Msgs) -> None:
+        msgs["/imu/data"] = []
+
+    bag = _bag(tmp_path / "b", drive_log, edit=empty_imu)
+    with pytest.raises(DataError, match=r"topic /imu/data \(imu\) has no messages"):
+        _import(bag, tmp_path / "run2")
+
+
 def test_no_wheel_speeds(drive_log: pd.DataFrame, tmp_path: Path) -> None:
     bag = _bag(tmp_path, drive_log, edit=_drop("/RosAria/pose"))
     with pytest.raises(DataError, match="no wheel speeds: neither /joint_states nor "
