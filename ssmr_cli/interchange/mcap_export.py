@@ -68,7 +68,11 @@ def export_run(folder: Path | str, out: Path | str, topics: TopicMap | None = No
         raise DataError(f"{out}: exists; the export will not overwrite it: choose another output")
     run = load_run(folder)
     log = run.log
-    profile: RobotProfile = PROFILES.get(run.robot or "", PROFILES["pioneer-3at"])
+    robot = run.robot or "pioneer-3at"  # a run.yaml that names none: the drives' default
+    if robot not in PROFILES:
+        raise DataError(f"{folder}: run.yaml: config.robot: unknown robot {robot!r} (the wheel "
+                        f"odometry needs its geometry); known: {', '.join(sorted(PROFILES))}")
+    profile: RobotProfile = PROFILES[robot]
     ts = get_typestore(Stores.ROS2_HUMBLE)
     types = ts.types
     Header, Time = types["std_msgs/msg/Header"], types["builtin_interfaces/msg/Time"]

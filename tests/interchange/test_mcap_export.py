@@ -96,6 +96,18 @@ def test_export_of_a_non_run(tmp_path: Path) -> None:
     assert not (tmp_path / "out").exists()
 
 
+def test_export_of_a_run_of_an_unknown_robot(smc_ss_run: Path, tmp_path: Path) -> None:
+    run = tmp_path / "other"
+    run.mkdir()
+    (run / "log.csv").write_text((smc_ss_run / "log.csv").read_text(), encoding="utf-8")
+    meta = yaml.safe_load((smc_ss_run / "run.yaml").read_text(encoding="utf-8"))
+    meta["config"]["robot"]["profile"] = "husky"
+    (run / "run.yaml").write_text(yaml.safe_dump(meta), encoding="utf-8")
+    with pytest.raises(DataError, match=r"other: run\.yaml: config\.robot: unknown robot 'husky'"):
+        export_run(run, tmp_path / "bag")
+    assert not (tmp_path / "bag").exists()
+
+
 def test_wheel_odometry_is_the_no_slip_velocity(exported: Path, smc_ss_run: Path,
                                                 tmp_path: Path) -> None:
     """Without the JointState topic the import falls back to /RosAria/pose's (v, w): Eq. 9
