@@ -112,9 +112,11 @@ def write_rosaria_bag(
     log: pd.DataFrame, path: Path, storage: Storage, ground_truth: str = "navsatfix",
     imu_hz: float = 100.0, edit: Callable[[BagWriter, dict[str, list[tuple[int, Any]]]],
                                           None] | None = None,
+    types: dict[str, str] | None = None,
 ) -> Path:
     """A RosAria-shaped bag of a drive's log (see the module docstring). ``edit`` may change
-    the per-topic message lists (topic -> [(t_ns, msg)]) before they are written."""
+    the per-topic message lists (topic -> [(t_ns, msg)]) before they are written; ``types``
+    gives the message type of a topic it adds or changes."""
     bag = BagWriter(path, storage)
     t = log["t_s"].to_numpy(float)
     t_ns = T0_NS + np.round(t * 1e9).astype(np.int64)
@@ -154,11 +156,11 @@ def write_rosaria_bag(
         msgs["/imu/data"].append((tk, bag.imu(tk, imu[c])))
     if edit is not None:
         edit(bag, msgs)
-    types = {"/RosAria/cmd_vel": "geometry_msgs/msg/Twist",
+    types = {**{"/RosAria/cmd_vel": "geometry_msgs/msg/Twist",
              "/RosAria/pose": "nav_msgs/msg/Odometry", "/imu/data": "sensor_msgs/msg/Imu",
              "/rtk/fix": "sensor_msgs/msg/NavSatFix", "/rtk/odom": "nav_msgs/msg/Odometry",
              "/ssmr/desired": "nav_msgs/msg/Odometry",
-             "/joint_states": "sensor_msgs/msg/JointState"}
+             "/joint_states": "sensor_msgs/msg/JointState"}, **(types or {})}
     for topic in msgs:
         bag.add(topic, types[topic])
     merged = sorted(((tk, topic, m) for topic, lst in msgs.items() for tk, m in lst),

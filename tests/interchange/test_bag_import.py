@@ -109,6 +109,24 @@ def test_joint_state_wheel_speeds_take_precedence(drive_log: pd.DataFrame,
             "topic": "/joint_states"}})
 
 
+def test_twist_stamped_commands(drive_log: pd.DataFrame, tmp_path: Path) -> None:
+    """TwistStamped (e.g. ROS 2 diff-drive controllers): the header stamp is the cycle."""
+    def stamped(bag: BagWriter, msgs: Msgs) -> None:
+        ts = bag.types["geometry_msgs/msg/TwistStamped"]
+        msgs["/RosAria/cmd_vel"] = [(t + 5_000_000, ts(header=bag.header(t), twist=m))
+                                    for t, m in msgs["/RosAria/cmd_vel"]]
+
+    bag = _bag(tmp_path, drive_log, "sqlite3", edit=stamped,
+               types={"/RosAria/cmd_vel": "geometry_msgs/msg/TwistStamped"})
+    imp = _import(bag, tmp_path / "run")
+    ref = _aligned(drive_log, imp)
+    np.testing.assert_allclose(imp["t_s"], drive_log["t_s"].iloc[1:], atol=1e-9)
+    np.testing.assert_allclose(imp["w_cmd_radps"], ref["w_cmd_radps"], atol=1e-12)
+    # recorded 5 ms after the stamp; the last command comes after the other topics' end
+    late = _import(bag, tmp_path / "run-bag", stamps="bag")
+    np.testing.assert_allclose(late["t_s"], drive_log["t_s"].iloc[1:-1] + 0.005, atol=1e-9)
+
+
 def test_rate_cycles(drive_log: pd.DataFrame, tmp_path: Path) -> None:
     imp = _import(_bag(tmp_path, drive_log), tmp_path / "run", cycle="rate", rate_hz=5.0)
     np.testing.assert_allclose(np.diff(imp["t_s"]), 0.2, atol=1e-9)
