@@ -16,7 +16,9 @@ speeds), /imu/data (Imu), /rtk/odom (the pose), /ssmr/desired (desired pose), /s
 (Float64: errors, estimates, labels) and /ssmr/run (run.yaml). ssmr import reads it back \
 to the same log. The bag is never overwritten.
 
-Example: ssmr export runs/straight-smc-grass-s0 --output runs/straight-smc-grass-s0-mcap
+Example, a shipped run of the simulator (writes examples/rosbag/circular-run-mcap):
+
+  ssmr export examples/rosbag/circular-run
 """
 
 

@@ -16,8 +16,11 @@ The config names the bag, the run folder to write and which topic plays which ro
 paths in it are relative to the config file. The run folder (log.csv at the robot's \
 control cycles, labels by Eqs. 10-15, run.yaml) is what train, evaluate and plot read.
 
-Example: ssmr import my-p3at.yaml, with a copy of the template \
-examples/rosbag/rosaria.yaml (every key, commented) whose bag: names your recording.
+Your recording: copy the template examples/rosbag/import-rosaria.yaml (every key, \
+commented) and set bag: to it. Example, reading back the bag that \
+"ssmr export examples/rosbag/circular-run" writes:
+
+  ssmr import examples/rosbag/import-circular-run.yaml
 """
 
 

@@ -34,7 +34,7 @@ def _root(
 
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
 COMMANDS: tuple[str, ...] = (
-    "drive", "campaign", "sim", "train", "evaluate", "stats", "plot", "import_bag", "export",
+    "drive", "campaign", "sim", "train", "evaluate", "stats", "plot", "export", "import_bag",
 )
 
 for _name in COMMANDS:

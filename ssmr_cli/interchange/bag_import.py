@@ -457,6 +457,8 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
         log["s_v"], log["sigma_v_mps"] = s_v, sigma_v
     for col, s in data.columns.items():
         log[col] = _held(grid, s)[:, 0]
+    if "comp_skipped" in data.columns:  # a flag: 1 / 0 / empty, as the drive's writer has it
+        log["comp_skipped"] = log["comp_skipped"].round().astype("Int64")
     if any(c in data.columns for c in TRUTH_COLUMNS):
         for col in TRUTH_COLUMNS:
             if col not in log:

@@ -3,6 +3,8 @@ trained on (both estimators, one epoch) and evaluated end to end."""
 
 from __future__ import annotations
 
+import shlex
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -107,11 +109,28 @@ def test_missing_bag_is_exit_3(tmp_path: Path) -> None:
 
 
 def test_the_example_template_is_a_valid_config(repo: Path) -> None:
-    cfg = load_config(repo / "examples" / "rosbag" / "rosaria.yaml", ImportConfig)
+    path = repo / "examples" / "rosbag" / "import-rosaria.yaml"
+    cfg = load_config(path, ImportConfig)
     assert cfg.topics.command.topic == "/RosAria/cmd_vel"
     assert cfg.topics.ground_truth.topic == "/rtk/fix"
-    res = runner.invoke(app, ["import", str(repo / "examples" / "rosbag" / "rosaria.yaml")])
+    res = runner.invoke(app, ["import", str(path)])
     assert res.exit_code == 3 and "p3at-grass.bag: no such bag" in res.output
+
+
+def test_help_examples_run_as_printed(repo: Path, tmp_path: Path,
+                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """export the shipped run, then import it back: the same log (in a copy of examples/)."""
+    shutil.copytree(repo / "examples" / "rosbag", tmp_path / "examples" / "rosbag")
+    monkeypatch.chdir(tmp_path)
+    for command in ("export", "import"):
+        helptext = runner.invoke(app, [command, "--help"], terminal_width=200).output
+        line = next(ln.strip() for ln in helptext.splitlines()
+                    if ln.strip().startswith(f"ssmr {command} "))
+        res = runner.invoke(app, shlex.split(line)[1:])
+        assert res.exit_code == 0, f"{line}\n{res.output}"
+    back = pd.read_csv(tmp_path / "runs" / "imported" / "circular-run" / "log.csv")
+    original = pd.read_csv(repo / "examples" / "rosbag" / "circular-run" / "log.csv")
+    pd.testing.assert_frame_equal(back, original, check_exact=False, rtol=1e-12, atol=1e-9)
 
 
 def test_help_has_examples() -> None:

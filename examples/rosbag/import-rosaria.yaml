@@ -1,4 +1,4 @@
-# ssmr import examples/rosbag/rosaria.yaml: a RosAria Pioneer 3-AT recording into a run folder.
+# ssmr import examples/rosbag/import-rosaria.yaml: a RosAria Pioneer 3-AT recording into a run folder.
 # A template: record your robot (rosbag record / ros2 bag record) and set `bag` to it. Every
 # key below is shown with its default except bag, out, topics.ground_truth and run.
 # Paths are relative to this file.
