@@ -119,8 +119,7 @@ def export_run(folder: Path | str, out: Path | str, topics: TopicMap | None = No
              if c in log and bool(log[c].notna().any())] if topics.columns_prefix else []
     extra_values = {c: col(c) if c != "comp_skipped" else _flag(log[c]) for c in extra}
     # the wheel odometry: no-slip velocity (Eqs. 11, 15), dead-reckoned from the first pose
-    v_i, w_i = (np.asarray(a, dtype=float) for a in no_slip_velocity(
-        wl, wr, profile.wheel_radius_m, profile.track_m))  # type: ignore[arg-type]
+    v_i, w_i = no_slip_velocity(wl, wr, profile.wheel_radius_m, profile.track_m)
     odo_x, odo_y, odo_th = (float(np.nan_to_num(v[0])) for v in (x, y, th))
 
     try:
