@@ -46,12 +46,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         with cli_errors():
             from ssmr_cli.estimation.train import load_train_config, run_training
+            from ssmr_cli.interchange.warthog import run_imports
 
             cfg = load_train_config(config, {
                 "epochs": epochs,
                 "out.checkpoint": str(checkpoint) if checkpoint is not None else None,
                 "out.metrics_csv": str(metrics_csv) if metrics_csv is not None else None,
             })
+            run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
             if quiet:
                 result = run_training(cfg)
             else:

@@ -61,11 +61,14 @@ from ssmr_cli.runs.schema import LOG_FILE
 
 
 class ImportConfig(StrictModel):
-    """A raw CSV to import into a run folder before training (see importers)."""
+    """A raw CSV to import into a run folder before training (``ssmr train`` runs the import,
+    :mod:`ssmr_cli.interchange.warthog`; training itself reads only run folders)."""
 
     csv: str
     out: str
     format: Literal["drive"] = "drive"
+    #: recorded in the run's run.yaml (e.g. grass, asphalt)
+    terrain: str = "unknown"
 
 
 class SplitConfig(StrictModel):
@@ -461,22 +464,15 @@ def train_estimators(
 
 
 def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainResult:
-    """Import raw CSVs (``data.imports``), load and split the runs, train, write the checkpoint
-    and the metrics CSV."""
+    """Load and split the runs, train, write the checkpoint and the metrics CSV. The run folders
+    must exist: ``data.imports`` is the caller's to run first (``ssmr train`` does, with
+    :func:`ssmr_cli.interchange.warthog.import_drive_csv`)."""
     ckpt_path = Path(cfg.out.checkpoint)
     metrics_path = Path(cfg.out.metrics_csv)
     _check_output(ckpt_path, "out.checkpoint")
     _check_output(metrics_path, "out.metrics_csv")
     if ckpt_path.resolve() == metrics_path.resolve():
         raise ConfigError("out: checkpoint and metrics_csv are the same file")
-    if cfg.data.imports:
-        from ssmr_cli.estimation.importers import import_drive_csv
-
-        for i, imp in enumerate(cfg.data.imports):
-            try:
-                import_drive_csv(imp.csv, imp.out, cfg.profile, cfg.rate_hz)
-            except DataError as exc:
-                raise DataError(f"data.imports[{i}]: {exc}") from None
     train_f, val_f, test_f = assign_runs(cfg.data)
     train_rows = _load(train_f, cfg)
     if val_f:

@@ -1,8 +1,9 @@
-"""Importing a real robot's logs into run folders (``log.csv`` + ``run.yaml``) for training.
+"""The DRIVE CSV layout (Clearpath Warthog logs) into run folders (``log.csv`` + ``run.yaml``).
 
-:func:`import_drive_csv` reads the CSV layout of the DRIVE data sets (norlab-ulaval/DRIVE, as in
-``shared/data/drive-warthog-grass``: rows at ~20 Hz in which each sensor refreshes at its own
-rate and repeats its last value in between) and resamples it onto the estimator's grid:
+:func:`import_drive_csv` reads the CSV layout of the DRIVE data sets (norlab-ulaval/DRIVE, as
+vendored in ``data/drive-warthog/``: rows at ~20 Hz in which each sensor refreshes at its own
+rate and repeats its last value in between; plain or gzip-compressed, ``.csv.gz``) and
+resamples it onto the estimator's grid:
 
 - grid: every 1/rate_hz s from the first to the last row, one log row per grid time t_k, as if
   it were a control cycle (t_{k-1}, t_k];
@@ -16,7 +17,9 @@ rate and repeats its last value in between) and resamples it onto the estimator'
   interpolation between refresh points -- holding it instead would lag the wheels by up to
   0.4 s behind the pose;
 - ground-truth pose (lidar ICP, ~10 Hz but irregular, 0.05-0.4 s apart, stamped with the 20 Hz
-  row it arrived in): the refresh points are the rows where ``icp_index`` increments; position
+  row it arrived in): the refresh points are the rows where ``icp_index`` increments, and the
+  first row with a pose; rows before localisation starts hold a zero position and the identity
+  quaternion (in one file with ``icp_index`` already 0) and are not poses; position
   and unwrapped roll/pitch/yaw are interpolated linearly to t_k; roll, pitch and yaw come from
   the ICP orientation, standing in for the AHRS orientation the robot's IMU would give (the CSV
   has none);
@@ -29,7 +32,9 @@ rate and repeats its last value in between) and resamples it onto the estimator'
   Eqs. 10-15 (:func:`~ssmr_cli.model.kinematics.slip_labels`) with the profile's geometry. The
   log's wheel columns hold the interpolated (unsmoothed) wheel speeds the estimator sees.
 
-Grid times outside the span of pose or wheel refresh points are dropped. Columns without a
+Grid times outside the span of pose or wheel refresh points are dropped, and so are grid times
+inside a logging gap, a step between rows longer than ``max_gap_s`` (0.2 s; the files have one
+of 0.33 s): the log then has a time gap there, which no training window crosses. Columns without a
 meaning for a log that has no controller (desired trajectory, tracking errors, SMC output,
 compensation) are left empty.
 """
@@ -37,8 +42,9 @@ compensation) are left empty.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -116,6 +122,23 @@ def _window_mean(y: FloatArray, h: int) -> FloatArray:
     return (c[2 * h + 1:] - c[:-2 * h - 1]) / (2 * h + 1)
 
 
+def pose_placeholder(raw: pd.DataFrame) -> npt.NDArray[np.bool_]:
+    """Rows whose ICP pose is the placeholder logged before localisation starts: position
+    exactly zero and the identity quaternion."""
+    zero = np.ones(len(raw), dtype=bool)
+    for col, value in (("icp_pos_x", 0.0), ("icp_pos_y", 0.0), ("icp_pos_z", 0.0),
+                       ("icp_quat_x", 0.0), ("icp_quat_y", 0.0), ("icp_quat_z", 0.0),
+                       ("icp_quat_w", 1.0)):
+        zero &= raw[col].to_numpy(float) == value
+    return zero
+
+
+def _inside_gaps(grid: FloatArray, t: FloatArray, max_gap_s: float) -> npt.NDArray[np.bool_]:
+    """Grid times strictly inside a step between rows longer than ``max_gap_s`` (s)."""
+    after = np.clip(np.searchsorted(t, grid, side="right"), 1, len(t) - 1)
+    return (t[after] - t[after - 1] > max_gap_s) & (grid > t[after - 1]) & (grid < t[after])
+
+
 def _interp(t_new: FloatArray, t: FloatArray, v: FloatArray) -> FloatArray:
     return np.interp(t_new, t, v, left=np.nan, right=np.nan)
 
@@ -123,6 +146,7 @@ def _interp(t_new: FloatArray, t: FloatArray, v: FloatArray) -> FloatArray:
 def resample_drive(
     raw: pd.DataFrame, profile: RobotProfile, rate_hz: float = 10.0,
     label_window_s: float = 1.0, max_hold_s: float = 1.0, source: str = "csv",
+    max_gap_s: float = 0.2,
 ) -> pd.DataFrame:
     """A DRIVE-layout frame resampled to a run log (BASE_COLUMNS), see the module docstring."""
     missing = [c for c in DRIVE_COLUMNS if c not in raw.columns]
@@ -149,8 +173,15 @@ def resample_drive(
         raise DataError(f"{source}: {t[-1] - t[0]:.3g} s of data is too short to resample: the "
                         f"label velocity needs more than {label_window_s:g} s")
 
-    # pose: ICP refresh points, then linear interpolation
-    icp = np.flatnonzero(np.concatenate([[True], np.diff(raw["icp_index"].to_numpy()) != 0]))
+    # pose: ICP refresh points (not the placeholder before localisation), linear interpolation
+    has_pose = ~pose_placeholder(raw)
+    if not has_pose.any():
+        raise DataError(f"{source}: no ICP pose in the file (every row has the zero position "
+                        "and identity quaternion of a robot not yet localised)")
+    first_pose = int(np.argmax(has_pose))
+    new_index = np.concatenate([[True], np.diff(raw["icp_index"].to_numpy()) != 0])
+    new_index[first_pose] = True
+    icp = np.flatnonzero(new_index & has_pose)
     ti = t[icp]
     roll, pitch, yaw = quat_to_euler(*(raw[f"icp_quat_{a}"].to_numpy(float)[icp]
                                        for a in "xyzw"))
@@ -205,10 +236,13 @@ def resample_drive(
         log[col] = imu[:, j]
     needed = ["x_m", "roll_rad", "wheel_l_radps", "wheel_r_radps", "gyro_x_radps"]
     ok = log[needed].notna().all(axis=1).to_numpy()
+    in_gap = _inside_gaps(grid, t, max_gap_s)
     if not ok.any():
         raise DataError(f"{source}: no time where pose, wheels and IMU all have values")
     first, last = np.flatnonzero(ok)[[0, -1]]
-    log = log.iloc[first:last + 1].reset_index(drop=True)
+    keep = np.zeros(len(log), dtype=bool)
+    keep[first:last + 1] = True
+    log = log[keep & ~in_gap].reset_index(drop=True)
     if bool(log[needed].isna().any().any()):
         raise DataError(f"{source}: a sensor has no data inside the run (check the CSV)")
     return log
@@ -242,7 +276,8 @@ def import_drive_csv(
     csv_path: Path | str, out_folder: Path | str, profile: RobotProfile, rate_hz: float = 10.0,
     terrain: str = "grass",
 ) -> Path:
-    """Write a run folder (log.csv + run.yaml) from a DRIVE-layout CSV; returns the folder."""
+    """Write a run folder (log.csv + run.yaml) from a DRIVE-layout CSV (plain or ``.csv.gz``);
+    returns the folder."""
     src = Path(csv_path)
     if not src.is_file():
         raise DataError(f"{src}: no such CSV file")
@@ -250,8 +285,9 @@ def import_drive_csv(
     _check_overwritable(out, src)
     data = src.read_bytes()
     try:
-        raw = pd.read_csv(src)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raw = pd.read_csv(src, compression="infer")  # .csv.gz: gzip, by the suffix
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError,
+            EOFError) as exc:
         raise DataError(f"{src}: cannot parse as CSV: {exc}") from None
     log = resample_drive(raw, profile, rate_hz, source=str(src))
     out.mkdir(parents=True, exist_ok=True)
@@ -279,3 +315,21 @@ def import_drive_csv(
     }
     (out / META_FILE).write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
     return out
+
+
+class ImportSpec(Protocol):
+    """One import of a training config (``data.imports[i]``)."""
+
+    csv: str
+    out: str
+    terrain: str
+
+
+def run_imports(imports: Sequence[ImportSpec], profile: RobotProfile, rate_hz: float) -> None:
+    """Import each DRIVE CSV of a training config into its run folder; an error names the
+    entry (``data.imports[i]``)."""
+    for i, imp in enumerate(imports):
+        try:
+            import_drive_csv(imp.csv, imp.out, profile, rate_hz, terrain=imp.terrain)
+        except DataError as exc:
+            raise DataError(f"data.imports[{i}]: {exc}") from None

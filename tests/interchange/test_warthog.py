@@ -11,8 +11,9 @@ import pytest
 import yaml
 
 from ssmr_cli.errors import DataError
-from ssmr_cli.estimation.importers import (
+from ssmr_cli.interchange.warthog import (
     import_drive_csv,
+    pose_placeholder,
     quat_to_euler,
     refresh_points,
     resample_drive,
@@ -95,16 +96,97 @@ def test_csv_without_needed_columns_is_a_data_error(tmp_path: Path) -> None:
         resample_drive(drive_frame(seconds=0.2), WARTHOG, 10.0)
 
 
-def test_real_warthog_run_has_the_documented_slip(shared: Path, tmp_path: Path) -> None:
-    # shared/data/drive-warthog-grass/README.md: "the median ratio v_x/v_Ix on these runs is
-    # about 0.955"
-    csv = shared / "data" / "drive-warthog-grass" / "grass_2024-08-08_15h56.csv"
-    if not csv.is_file():
-        pytest.skip(f"{csv} not found")
+DATA = Path(__file__).resolve().parents[2] / "data" / "drive-warthog"
+
+
+def _raw(name: str) -> pd.DataFrame:
+    return pd.read_csv(DATA / f"{name}.csv.gz")
+
+
+def test_real_warthog_run_has_the_documented_slip(tmp_path: Path) -> None:
+    # data/drive-warthog/README.md (the DRIVE data's summary): median vehicle slip about 4-5 %
+    # on grass (the v_x / v_Ix ratio of about 0.955 of its two-run predecessor)
+    csv = DATA / "grass_2024_8_8_15h56s39.csv.gz"
     log = pd.read_csv(import_drive_csv(csv, tmp_path / "w", WARTHOG) / "log.csv")
     v_ix = 0.3 * (log["wheel_l_radps"] + log["wheel_r_radps"]) / 2
     moving = log["s_v"].notna() & (v_ix.abs() > 0.3)
     assert np.median(1 - log.loc[moving, "s_v"]) == pytest.approx(0.955, abs=0.01)
+
+
+@pytest.mark.parametrize("name", sorted(p.name[:-len(".csv.gz")] for p in DATA.glob("*.csv.gz")))
+def test_every_vendored_run_imports_at_10_hz(name: str) -> None:
+    raw = _raw(name)
+    log = resample_drive(raw, WARTHOG, 10.0, source=name)
+    dt = np.diff(log["t_s"].to_numpy())
+    assert np.median(dt) == pytest.approx(0.1, abs=1e-9)
+    # every pose in the log is a real one (the placeholder before localisation is not)
+    assert not ((log["x_m"] == 0) & (log["y_m"] == 0) & (log["yaw_rad"] == 0)).any()
+    # labels are physical: the Warthog drives below 2 m/s, a slip label is a ratio
+    v_ix = 0.3 * (log["wheel_l_radps"] + log["wheel_r_radps"]) / 2
+    moving = log["s_v"].notna() & (v_ix.abs() > 0.3)
+    assert moving.sum() > 100
+    assert 0.0 < float(np.median(log.loc[moving, "s_v"])) < 0.1
+    assert float(log["sigma_v_mps"].abs().max()) < 2.0
+
+
+def test_pose_before_localisation_is_not_interpolated_from(tmp_path: Path) -> None:
+    # grass 14h46s15 logs 30 rows of the placeholder pose (zero position, identity
+    # quaternion) with icp_index 0, and its first real pose still has icp_index 0
+    raw = _raw("grass_2024_7_29_14h46s15")
+    placeholder = pose_placeholder(raw)
+    first = int(np.argmax(~placeholder))
+    assert first == 30 and placeholder[:30].all() and raw["icp_index"].iloc[first] == 0
+    log = resample_drive(raw, WARTHOG, 10.0)
+    # the log starts after the first real pose; its first position is that pose's
+    assert log["t_s"].iloc[0] >= raw["t_s"].iloc[first] - raw["t_s"].iloc[0]
+    np.testing.assert_allclose(log[["x_m", "y_m"]].iloc[0],
+                               raw[["icp_pos_x", "icp_pos_y"]].iloc[first], atol=0.05)
+    # without the placeholder rows the same log comes out (they carry no information)
+    again = resample_drive(raw.iloc[first:], WARTHOG, 10.0)
+    t_abs = log["t_s"].to_numpy() + raw["t_s"].iloc[0]
+    t_again = again["t_s"].to_numpy() + raw["t_s"].iloc[first]
+    np.testing.assert_allclose(np.interp(t_abs[5:20], t_again, again["x_m"]),
+                               log["x_m"].iloc[5:20], atol=1e-4)  # grids 0.1 mm apart
+
+
+def test_logging_gap_leaves_a_time_gap_no_window_crosses() -> None:
+    # grass 16h19s23 has one 0.33 s step between rows
+    raw = _raw("grass_2024_8_8_16h19s23")
+    t = raw["t_s"].to_numpy()
+    i = int(np.argmax(np.diff(t)))
+    assert t[i + 1] - t[i] == pytest.approx(0.333, abs=0.01)
+    log = resample_drive(raw, WARTHOG, 10.0)
+    lt = log["t_s"].to_numpy() + t[0]
+    assert not ((lt > t[i]) & (lt < t[i + 1])).any()
+    steps = np.diff(lt)
+    assert int((steps > 0.15).sum()) == 1 and 0.3 < steps.max() <= 0.5 + 1e-6
+    # a shorter hiccup (0.08 s in grass 14h46s15) is interpolated over: no gap
+    log2 = resample_drive(_raw("grass_2024_7_29_14h46s15"), WARTHOG, 10.0)
+    assert np.diff(log2["t_s"]).max() < 0.1 + 1e-6
+
+
+def test_gzip_csv_is_read_directly(tmp_path: Path) -> None:
+    plain = tmp_path / "drive.csv"
+    drive_frame().to_csv(plain, index=False)
+    gz = tmp_path / "drive.csv.gz"
+    drive_frame().to_csv(gz, index=False, compression="gzip")
+    a = pd.read_csv(import_drive_csv(plain, tmp_path / "a", WARTHOG) / "log.csv")
+    b = pd.read_csv(import_drive_csv(gz, tmp_path / "b", WARTHOG, terrain="asphalt") / "log.csv")
+    pd.testing.assert_frame_equal(a, b)
+    assert yaml.safe_load((tmp_path / "b" / "run.yaml").read_text())["terrain"] == "asphalt"
+    broken = tmp_path / "broken.csv.gz"
+    broken.write_bytes(gz.read_bytes()[:40])
+    with pytest.raises(DataError, match=r"broken\.csv\.gz: cannot parse as CSV"):
+        import_drive_csv(broken, tmp_path / "c", WARTHOG)
+
+
+def test_file_without_any_pose_is_a_data_error() -> None:
+    frame = drive_frame()
+    for col in ("icp_pos_x", "icp_pos_y", "icp_pos_z", "icp_quat_x", "icp_quat_y", "icp_quat_z"):
+        frame[col] = 0.0
+    frame["icp_quat_w"] = 1.0
+    with pytest.raises(DataError, match="no ICP pose in the file"):
+        resample_drive(frame, WARTHOG, 10.0, source="x.csv")
 
 
 def test_import_never_overwrites_a_run_or_another_import(tmp_path: Path) -> None:
