@@ -18,6 +18,8 @@ from rich.progress import (
 from ssmr_cli.cli.common import cli_errors
 
 if TYPE_CHECKING:  # torch is imported only when the command runs (start-up time)
+    import pandas as pd
+
     from ssmr_cli.estimation.train import ProgressEvent
 
 HELP = """Train the slip (CNN-LSTM-AE) and undesired-skid (CNN-LSTM) estimators from run folders.
@@ -45,7 +47,11 @@ def register(app: typer.Typer) -> None:
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     ) -> None:
         with cli_errors():
-            from ssmr_cli.estimation.train import load_train_config, run_training
+            from ssmr_cli.estimation.train import (
+                load_train_config,
+                run_cross_validation,
+                run_training,
+            )
             from ssmr_cli.interchange.warthog import run_imports
 
             cfg = load_train_config(config, {
@@ -54,6 +60,13 @@ def register(app: typer.Typer) -> None:
                 "out.metrics_csv": str(metrics_csv) if metrics_csv is not None else None,
             })
             run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
+            if cfg.cross_validation != "none":
+                cv = run_cross_validation(cfg, None if quiet else _dots)
+                typer.echo("")
+                typer.echo(_summary_text(cv.summary))
+                typer.echo(f"metrics per fold: {cv.metrics_path}")
+                typer.echo(f"summary: {cv.summary_path}")
+                return
             if quiet:
                 result = run_training(cfg)
             else:
@@ -79,6 +92,23 @@ def register(app: typer.Typer) -> None:
                            f"(val loss {rep.best_val_loss:.4f}), "
                            f"{rep.seconds_per_epoch:.2f} s/epoch")
             typer.echo(result.metrics.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+            if result.summary is not None:
+                typer.echo(_summary_text(result.summary))
+                typer.echo(f"summary over the test runs: {result.summary_path}")
             typer.echo(f"checkpoint: {result.checkpoint_path} "
                        f"(sha256 {result.checkpoint.file_sha256})")
             typer.echo(f"metrics: {result.metrics_path}")
+
+
+def _dots(ev: ProgressEvent) -> None:
+    """Cross-validation progress: one line per model per epoch (folds train many models)."""
+    if ev.val_loss is not None:
+        typer.echo(f"{ev.model} epoch {ev.epoch}/{ev.epochs}: train {ev.train_loss:.4f} "
+                   f"val {ev.val_loss:.4f}")
+
+
+def _summary_text(summary: pd.DataFrame) -> str:
+    cols = [c for c in ("model", "predictor", "folds", "runs", "mae_mean", "mae_std", "mae_unit",
+                        "mae_below_train_mean", "f1_pct_mean", "accuracy_pct_mean")
+            if c in summary.columns]
+    return str(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))

@@ -33,6 +33,13 @@ from torch import nn
 
 from ssmr_cli.config.loader import StrictModel, load_config
 from ssmr_cli.errors import ConfigError, DataError
+from ssmr_cli.estimation.baselines import (
+    BASELINE_KINDS,
+    Predictor,
+    constant_predictions,
+    fit_baseline,
+    window_summary,
+)
 from ssmr_cli.estimation.checkpoint import Checkpoint, robot_geometry
 from ssmr_cli.estimation.dataset import (
     RunRows,
@@ -100,8 +107,27 @@ class DataConfig(StrictModel):
 
 
 class OutputConfig(StrictModel):
-    checkpoint: str
+    """Where results go. ``checkpoint`` is required except in cross-validation, which trains
+    one model per fold and keeps none. ``summary_csv`` (mean and spread of every metric over
+    the folds, or over the test runs when there are several): default beside ``metrics_csv``,
+    ``<name>-summary.csv``."""
+
+    checkpoint: str | None = None
     metrics_csv: str
+    summary_csv: str | None = None
+
+    @property
+    def summary_path(self) -> Path:
+        if self.summary_csv is not None:
+            return Path(self.summary_csv)
+        m = Path(self.metrics_csv)
+        return m.with_name(f"{m.stem}-summary{m.suffix or '.csv'}")
+
+
+#: The predictors the metrics compare with the networks (``baselines``): ``constants`` are the
+#: training mean, training median and the test windows' own mean; the rest are
+#: :mod:`ssmr_cli.estimation.baselines` on window summaries.
+BaselineName = Literal["constants", "ridge", "ridge-l1", "gbm-l1"]
 
 
 class TrainConfig(StrictModel):
@@ -122,8 +148,14 @@ class TrainConfig(StrictModel):
     epochs: int = Field(30, ge=1)
     patience: int = Field(5, ge=1)
     learning_rate: float = Field(1e-3, gt=0.0)
-    #: mse, or huber (quadratic within 1 std of the label, linear beyond: heavy-tailed labels)
-    loss: Literal["mse", "huber"] = "mse"
+    #: mse; huber (quadratic within 1 std of the label, linear beyond: heavy-tailed labels);
+    #: l1 (the absolute error: the MAE the tables report, minimised by the median)
+    loss: Literal["mse", "huber", "l1"] = "mse"
+    #: leave-one-run-out: one fold per run of data.train, tested on that run and trained on the
+    #: others (the last val_tail_fraction of each validates); metrics per fold and a summary
+    cross_validation: Literal["none", "leave-one-run-out"] = "none"
+    #: predictors evaluated on the same validation and test windows as the networks
+    baselines: list[BaselineName] = Field(default_factory=list)
     slip_batch_size: int = Field(SlipArch().batch_size, ge=1)
     skid_batch_size: int = Field(SkidArch().batch_size, ge=1)
     max_train_windows: int | None = Field(None, ge=1)
@@ -144,6 +176,12 @@ class TrainConfig(StrictModel):
         k = self.period_s * self.rate_hz
         if abs(k - round(k)) > 1e-6 or round(k) < 1:
             raise ValueError("period_s: period_s * rate_hz must be a whole number of samples >= 1")
+        if self.cross_validation == "none" and self.out.checkpoint is None:
+            raise ValueError("out.checkpoint: required (only cross-validation keeps no model)")
+        if self.cross_validation != "none" and (self.data.val or self.data.test
+                                                or self.data.split):
+            raise ValueError("cross_validation: the folds come from data.train alone; "
+                             "remove data.val, data.test and data.split")
         return self
 
     @property
@@ -217,6 +255,16 @@ class TrainResult:
     metrics: pd.DataFrame
     reports: dict[str, FitReport]
     windows: dict[str, dict[str, int]]
+    summary: pd.DataFrame | None = None
+    summary_path: Path | None = None
+
+
+@dataclass
+class CrossValidationResult:
+    metrics_path: Path
+    summary_path: Path
+    metrics: pd.DataFrame
+    summary: pd.DataFrame
 
 
 # ----------------------------------------------------------------------------- data
@@ -301,12 +349,12 @@ def predict(model: nn.Module, scaler: Scaler, x: np.ndarray, batch: int = 1024) 
 def fit_model(
     name: str, model: nn.Module, train: WindowSet, val: WindowSet, scaler: Scaler,
     batch_size: int, epochs: int, patience: int, learning_rate: float, seed: int,
-    progress: ProgressFn | None = None, loss: Literal["mse", "huber"] = "mse",
+    progress: ProgressFn | None = None, loss: Literal["mse", "huber", "l1"] = "mse",
 ) -> FitReport:
-    """Adam on the MSE (or Huber loss) of standardised labels; stops after ``patience`` epochs
+    """Adam on the MSE (or Huber or L1 loss) of standardised labels; stops after ``patience`` epochs
     without a better validation loss and restores the best weights."""
-    crit: nn.Module = nn.MSELoss(reduction="sum") if loss == "mse" else nn.HuberLoss(
-        reduction="sum", delta=1.0)
+    crit: nn.Module = {"mse": nn.MSELoss(reduction="sum"), "l1": nn.L1Loss(reduction="sum"),
+                       "huber": nn.HuberLoss(reduction="sum", delta=1.0)}[loss]
     x = torch.from_numpy(scaler.transform_x(train.x))
     y = torch.from_numpy(scaler.transform_y(train.y))
     xv = torch.from_numpy(scaler.transform_x(val.x))
@@ -366,19 +414,46 @@ def _subsample(ws: WindowSet, limit: int | None, seed: int) -> WindowSet:
     return WindowSet(ws.x[idx], ws.y[idx], [ws.run[i] for i in idx], ws.end_row[idx])
 
 
+def metric_row(split: str, model: str, y: np.ndarray, y_hat: np.ndarray, threshold: float,
+               run: str = "all", predictor: str = "network") -> dict[str, Any]:
+    """One row of the metrics CSV: ``model`` (slip or skid) estimated by ``predictor`` on the
+    windows ``y`` of one split (``run``: one run's windows, or all)."""
+    if model == "slip":
+        s = slip_metrics(y, y_hat, threshold)
+        row = {"mae": s["mae"], "mae_unit": "pct", "smape_pct": s["smape_pct"],
+               "f1_pct": s["f1_pct"], "accuracy_pct": math.nan, "f1_threshold": threshold}
+    else:
+        k = skid_metrics(y, y_hat)
+        row = {"mae": k["mae"], "mae_unit": "mm/s", "smape_pct": k["smape_pct"],
+               "f1_pct": math.nan, "accuracy_pct": k["accuracy_pct"], "f1_threshold": math.nan}
+    return {"split": split, "model": model, "n_windows": len(y), **row, "run": run,
+            "predictor": predictor}
+
+
 def metrics_rows(split: str, slip_y: np.ndarray, slip_hat: np.ndarray, skid_y: np.ndarray,
                  skid_hat: np.ndarray, threshold: float) -> list[dict[str, Any]]:
-    """Two rows (slip, skid) of the metrics CSV for one split."""
-    s = slip_metrics(slip_y, slip_hat, threshold)
-    k = skid_metrics(skid_y, skid_hat)
-    return [
-        {"split": split, "model": "slip", "n_windows": len(slip_y), "mae": s["mae"],
-         "mae_unit": "pct", "smape_pct": s["smape_pct"], "f1_pct": s["f1_pct"],
-         "accuracy_pct": math.nan, "f1_threshold": threshold},
-        {"split": split, "model": "skid", "n_windows": len(skid_y), "mae": k["mae"],
-         "mae_unit": "mm/s", "smape_pct": k["smape_pct"], "f1_pct": math.nan,
-         "accuracy_pct": k["accuracy_pct"], "f1_threshold": math.nan},
-    ]
+    """Two rows (slip, skid) of the metrics CSV for one split, the networks' estimates."""
+    return [metric_row(split, "slip", slip_y, slip_hat, threshold),
+            metric_row(split, "skid", skid_y, skid_hat, threshold)]
+
+
+def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.ndarray],
+                threshold: float) -> list[dict[str, Any]]:
+    """Rows for every predictor's ``estimates`` of one split's windows: all windows, and each
+    run's on its own when the split has several runs. The test-mean constant is each group's
+    own mean (the best constant on that group)."""
+    names = np.asarray(ws.run)
+    groups = [("all", np.ones(len(ws), dtype=bool))] if len(set(ws.run)) != 1 else []
+    groups += [(r, names == r) for r in dict.fromkeys(ws.run)]
+    if len(set(ws.run)) > 1 and split == "val":
+        groups = groups[:1]
+    out = []
+    for run, sel in groups:
+        y = ws.y[sel].astype(np.float64)
+        for predictor, y_hat in estimates.items():
+            hat = np.full(len(y), y.mean()) if predictor == "test-mean" else y_hat[sel]
+            out.append(metric_row(split, model, y, hat, threshold, run, predictor))
+    return out
 
 
 def train_estimators(
@@ -429,14 +504,29 @@ def train_estimators(
                               scalers["skid"], cfg.skid_batch_size, cfg.epochs, cfg.patience,
                               cfg.learning_rate, cfg.seed, progress, cfg.loss),
         }
+        nets = {"slip": slip, "skid": skid}
+        fitted: dict[str, dict[str, Predictor]] = {m: {} for m in sets}
+        for m in sets:
+            summary = window_summary(sets[m]["train"].x, cfg.rate_hz)
+            for kind in BASELINE_KINDS:
+                if kind in cfg.baselines:
+                    fitted[m][kind] = fit_baseline(kind, summary,
+                                                   sets[m]["train"].y.astype(np.float64),
+                                                   cfg.seed)
         rows: list[dict[str, Any]] = []
         for split in ("val", "test"):
-            sl, sk = sets["slip"][split], sets["skid"][split]
-            if len(sl) == 0 and len(sk) == 0:
+            if len(sets["slip"][split]) == 0 and len(sets["skid"][split]) == 0:
                 continue
-            rows += metrics_rows(split, sl.y, predict(slip, scalers["slip"], sl.x),
-                                 sk.y, predict(skid, scalers["skid"], sk.x),
-                                 cfg.slip_f1_threshold)
+            for m in ("slip", "skid"):
+                ws = sets[m][split]
+                estimates = {"network": predict(nets[m], scalers[m], ws.x)}
+                if "constants" in cfg.baselines:
+                    estimates.update(constant_predictions(
+                        sets[m]["train"].y.astype(np.float64), ws.y.astype(np.float64)))
+                if fitted[m]:
+                    summary = window_summary(ws.x, cfg.rate_hz)
+                    estimates.update({k: b.predict(summary) for k, b in fitted[m].items()})
+                rows += _split_rows(split, m, ws, estimates, cfg.slip_f1_threshold)
     finally:
         torch.set_num_threads(old_threads)
     metrics = pd.DataFrame(rows)
@@ -463,16 +553,98 @@ def train_estimators(
     return ckpt, metrics, reports, counts
 
 
+def summarise(metrics: pd.DataFrame, over: str = "run") -> pd.DataFrame:
+    """Mean and spread of every metric of the test rows over the runs (in cross-validation,
+    the folds): one row per (model, predictor) with ``<metric>_mean``, ``<metric>_std``
+    (sample standard deviation, ddof 1), ``n`` and, where the training-mean constant was
+    evaluated, ``mae_below_train_mean`` (on how many runs the predictor's MAE is lower)."""
+    test = metrics[(metrics["split"] == "test") & (metrics["run"] != "all")]
+    out = []
+    for (model, predictor), g in test.groupby(["model", "predictor"], sort=False):
+        row: dict[str, Any] = {"model": model, "predictor": predictor, over + "s": len(g),
+                               "mae_unit": g["mae_unit"].iloc[0]}
+        for col in ("mae", "smape_pct", "f1_pct", "accuracy_pct"):
+            row[f"{col}_mean"] = float(g[col].mean())
+            row[f"{col}_std"] = float(g[col].std(ddof=1)) if len(g) > 1 else math.nan
+        ref = test[(test["model"] == model) & (test["predictor"] == "train-mean")]
+        if len(ref) == len(g):
+            below = g["mae"].to_numpy() < ref.set_index("run").loc[g["run"], "mae"].to_numpy()
+            row["mae_below_train_mean"] = int(below.sum())
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _write_together(frames: list[tuple[pd.DataFrame, Path]],
+                    checkpoint: tuple[Checkpoint, Path] | None = None) -> None:
+    """All the files or none: each written beside its target, then all renamed."""
+    tmps = [(p.with_name(p.name + ".partial"), p) for _, p in frames]
+    if checkpoint is not None:
+        tmps.append((checkpoint[1].with_name(checkpoint[1].name + ".partial"), checkpoint[1]))
+    try:
+        for (frame, _), (tmp, _) in zip(frames, tmps, strict=False):
+            frame.to_csv(tmp, index=False, float_format="%.4f")
+        if checkpoint is not None:
+            checkpoint[0].save(tmps[-1][0])
+        for tmp, final in tmps:
+            os.replace(tmp, final)
+    finally:
+        for tmp, _ in tmps:
+            tmp.unlink(missing_ok=True)
+
+
+def _check_outputs(cfg: TrainConfig) -> dict[str, Path]:
+    paths = {"out.metrics_csv": Path(cfg.out.metrics_csv),
+             "out.summary_csv": cfg.out.summary_path}
+    if cfg.cross_validation == "none" and cfg.out.checkpoint is not None:
+        paths["out.checkpoint"] = Path(cfg.out.checkpoint)
+    for name, path in paths.items():
+        _check_output(path, name)
+    seen: dict[Path, str] = {}
+    for name, path in paths.items():
+        if path.resolve() in seen:
+            raise ConfigError(f"out: {seen[path.resolve()]} and {name} are the same file")
+        seen[path.resolve()] = name
+    return paths
+
+
+def run_cross_validation(cfg: TrainConfig,
+                         progress: ProgressFn | None = None) -> CrossValidationResult:
+    """Leave one run out over ``data.train``: for each run, train on the others (the last
+    ``val_tail_fraction`` of each validates) and test on it. Writes the per-fold metrics CSV
+    (column ``fold``: the run left out) and the summary CSV (:func:`summarise`); keeps no
+    model."""
+    paths = _check_outputs(cfg)
+    runs, _, _ = assign_runs(cfg.data)
+    if len(runs) < 2:
+        raise ConfigError(f"cross_validation: leave-one-run-out needs at least 2 runs in "
+                          f"data.train, got {len(runs)}")
+    rows = _load(runs, cfg)
+    frames = []
+    for k, held_out in enumerate(rows):
+        pieces = [split_run_rows(r, cfg.data.val_tail_fraction)
+                  for j, r in enumerate(rows) if j != k]
+        _, metrics, _, _ = train_estimators(
+            cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
+            data_sha256([f for j, f in enumerate(runs) if j != k]), progress)
+        frames.append(metrics.assign(fold=held_out.name))
+    metrics = pd.concat(frames, ignore_index=True)
+    summary = summarise(metrics, "fold")
+    _write_together([(metrics, paths["out.metrics_csv"]), (summary, paths["out.summary_csv"])])
+    return CrossValidationResult(paths["out.metrics_csv"], paths["out.summary_csv"], metrics,
+                                 summary)
+
+
 def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainResult:
-    """Load and split the runs, train, write the checkpoint and the metrics CSV. The run folders
-    must exist: ``data.imports`` is the caller's to run first (``ssmr train`` does, with
-    :func:`ssmr_cli.interchange.warthog.import_drive_csv`)."""
-    ckpt_path = Path(cfg.out.checkpoint)
-    metrics_path = Path(cfg.out.metrics_csv)
-    _check_output(ckpt_path, "out.checkpoint")
-    _check_output(metrics_path, "out.metrics_csv")
-    if ckpt_path.resolve() == metrics_path.resolve():
-        raise ConfigError("out: checkpoint and metrics_csv are the same file")
+    """Load and split the runs, train, write the checkpoint and the metrics CSV (and, with
+    several test runs, the summary CSV over them). The run folders must exist:
+    ``data.imports`` is the caller's to run first (``ssmr train`` does, with
+    :func:`ssmr_cli.interchange.warthog.run_imports`). Cross-validation configs go to
+    :func:`run_cross_validation`."""
+    if cfg.cross_validation != "none":
+        raise ConfigError("cross_validation: this config cross-validates; use "
+                          "run_cross_validation (ssmr train does)")
+    paths = _check_outputs(cfg)
+    ckpt_path, metrics_path = paths["out.checkpoint"], paths["out.metrics_csv"]
     train_f, val_f, test_f = assign_runs(cfg.data)
     train_rows = _load(train_f, cfg)
     if val_f:
@@ -485,16 +657,11 @@ def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainR
     ckpt, metrics, reports, counts = train_estimators(
         cfg, train_rows, val_rows, test_rows, data_sha256(train_f + val_f), progress
     )
-    # both files or neither: write each beside its target, then rename both
-    tmp_ckpt = ckpt_path.with_name(ckpt_path.name + ".partial")
-    tmp_metrics = metrics_path.with_name(metrics_path.name + ".partial")
-    try:
-        ckpt.save(tmp_ckpt)
-        metrics.to_csv(tmp_metrics, index=False, float_format="%.4f")
-        os.replace(tmp_metrics, metrics_path)
-        os.replace(tmp_ckpt, ckpt_path)
-    finally:
-        for tmp in (tmp_ckpt, tmp_metrics):
-            tmp.unlink(missing_ok=True)
+    frames = [(metrics, metrics_path)]
+    summary = summarise(metrics) if len(test_rows) > 1 else None
+    if summary is not None:
+        frames.append((summary, paths["out.summary_csv"]))
+    _write_together(frames, (ckpt, ckpt_path))
     ckpt.path = ckpt_path
-    return TrainResult(ckpt, ckpt_path, metrics_path, metrics, reports, counts)
+    return TrainResult(ckpt, ckpt_path, metrics_path, metrics, reports, counts, summary,
+                       paths["out.summary_csv"] if summary is not None else None)

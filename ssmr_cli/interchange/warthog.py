@@ -274,7 +274,7 @@ def _check_overwritable(out: Path, src: Path, importer: str = "drive",
 
 def import_drive_csv(
     csv_path: Path | str, out_folder: Path | str, profile: RobotProfile, rate_hz: float = 10.0,
-    terrain: str = "grass",
+    terrain: str = "grass", label_window_s: float = 1.0,
 ) -> Path:
     """Write a run folder (log.csv + run.yaml) from a DRIVE-layout CSV (plain or ``.csv.gz``);
     returns the folder."""
@@ -289,7 +289,7 @@ def import_drive_csv(
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError,
             EOFError) as exc:
         raise DataError(f"{src}: cannot parse as CSV: {exc}") from None
-    log = resample_drive(raw, profile, rate_hz, source=str(src))
+    log = resample_drive(raw, profile, rate_hz, label_window_s, source=str(src))
     out.mkdir(parents=True, exist_ok=True)
     log.to_csv(out / LOG_FILE, index=False, float_format="%.9g")
     meta: dict[str, Any] = {
@@ -310,6 +310,7 @@ def import_drive_csv(
         "message": f"imported from {src.name} (DRIVE layout), resampled to {rate_hz:g} Hz",
         "rows": len(log),
         "config": {"importer": "drive", "robot": profile.name, "rate_hz": rate_hz,
+                   "label_window_s": label_window_s,
                    "source_csv": str(src), "source_sha256": hashlib.sha256(data).hexdigest()},
         "link_stats": {},
     }
