@@ -1,32 +1,49 @@
-# Train both estimators on the real Warthog runs on grass (shared/data/drive-warthog-grass):
-# train on the 16h19 run (190 s of driving; its last 20 %, cut in time, for early stopping),
-# test on the 15h56 run (63 s of driving). Run from the repository root:
+# The shipped Warthog estimators (ssmr_cli/estimation/checkpoints/warthog.pt): trained on all six
+# real Warthog runs on grass (data/drive-warthog, DRIVE project, BSD-3-Clause; the last 20 % of
+# each run, cut in time, for early stopping) and tested across terrain on the two asphalt runs,
+# each on its own (metrics per run and a summary with the spread), with the constant, ridge and
+# boosted-tree baselines on the same windows. Paths here are relative to this file:
 #   ssmr train configs/train/warthog.yaml
+#   cp runs/models/warthog.pt runs/models/warthog-metrics.csv ssmr_cli/estimation/checkpoints/
 robot: warthog                  # profile in ssmr_cli/model/geometry.py (r 0.3 m, track 1.08 m)
 data:
-  imports:                      # DRIVE-layout CSVs resampled to run folders first
-    - csv: ../shared/data/drive-warthog-grass/grass_2024-08-08_15h56.csv
-      out: runs/imported/warthog-grass-15h56
-    - csv: ../shared/data/drive-warthog-grass/grass_2024-08-08_16h19.csv
-      out: runs/imported/warthog-grass-16h19
-  train: [runs/imported/warthog-grass-16h19]
-  test: [runs/imported/warthog-grass-15h56]
-  val_tail_fraction: 0.2        # no val runs: the last 20 % of each training run validates
+  imports:                      # DRIVE CSVs resampled to 10 Hz run folders first
+    - {csv: ../../data/drive-warthog/grass_2024_7_18_16h59s20.csv.gz, out: ../../runs/imported/warthog/grass_2024_7_18_16h59s20,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/grass_2024_7_29_14h46s15.csv.gz, out: ../../runs/imported/warthog/grass_2024_7_29_14h46s15,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/grass_2024_7_29_14h4s53.csv.gz, out: ../../runs/imported/warthog/grass_2024_7_29_14h4s53,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/grass_2024_7_29_14h8s51.csv.gz, out: ../../runs/imported/warthog/grass_2024_7_29_14h8s51,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/grass_2024_8_8_15h56s39.csv.gz, out: ../../runs/imported/warthog/grass_2024_8_8_15h56s39,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/grass_2024_8_8_16h19s23.csv.gz, out: ../../runs/imported/warthog/grass_2024_8_8_16h19s23,
+       terrain: grass, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/asphalt_2024_9_20_8h13s12.csv.gz, out: ../../runs/imported/warthog/asphalt_2024_9_20_8h13s12,
+       terrain: asphalt, label_window_s: 2.0}
+    - {csv: ../../data/drive-warthog/asphalt_2024_9_25_12h8s57.csv.gz, out: ../../runs/imported/warthog/asphalt_2024_9_25_12h8s57,
+       terrain: asphalt, label_window_s: 2.0}
+  train: [../../runs/imported/warthog/grass_*]
+  test: [../../runs/imported/warthog/asphalt_*]
+  val_tail_fraction: 0.2
 window: 50                      # samples (5 s at 10 Hz)
-rate_hz: 10.0                   # one sample per 100 ms cycle
-period_s: 0.2                   # an estimate every 0.2 s (5 Hz, Fig. 16)
-min_wheel_speed_mps: 0.05       # rows with the faster wheel slower than this get no label
+rate_hz: 10.0
+period_s: 0.2
+min_wheel_speed_mps: 0.05
 slip_min_speed_mps: 0.2         # no slip label below this no-slip speed |v_Ix| (Eq. 11)
-max_abs_slip: 1.0               # slip labels beyond +-100 % are dropped
-slip_f1_threshold: 0.2          # F1 classes: s_v >= 0.2 is high slip
-epochs: 30
-patience: 5
+max_abs_slip: 1.0
+slip_f1_threshold: 0.2
+epochs: 15
+patience: 4
 learning_rate: 0.001
-loss: huber                     # the slip labels here are heavy-tailed (val MAE 13.4 % vs 14.5 % with mse)
+loss: l1                        # the tables' MAE; the slip labels are heavy-tailed
+baselines: [constants, ridge, gbm-l1]
+max_train_windows: 6000
 slip_batch_size: 64             # Table 1
 skid_batch_size: 128            # Table 1
 seed: 0
 threads: 1
 out:
-  checkpoint: runs/models/warthog-grass.pt
-  metrics_csv: runs/models/warthog-grass-metrics.csv
+  checkpoint: ../../runs/models/warthog.pt
+  metrics_csv: ../../runs/models/warthog-metrics.csv

@@ -76,6 +76,8 @@ class ImportConfig(StrictModel):
     format: Literal["drive"] = "drive"
     #: recorded in the run's run.yaml (e.g. grass, asphalt)
     terrain: str = "unknown"
+    #: span of the least-squares velocity behind the slip and skid labels, s
+    label_window_s: float = Field(1.0, gt=0.0)
 
 
 class SplitConfig(StrictModel):

@@ -324,6 +324,7 @@ class ImportSpec(Protocol):
     csv: str
     out: str
     terrain: str
+    label_window_s: float
 
 
 def run_imports(imports: Sequence[ImportSpec], profile: RobotProfile, rate_hz: float) -> None:
@@ -331,6 +332,7 @@ def run_imports(imports: Sequence[ImportSpec], profile: RobotProfile, rate_hz: f
     entry (``data.imports[i]``)."""
     for i, imp in enumerate(imports):
         try:
-            import_drive_csv(imp.csv, imp.out, profile, rate_hz, terrain=imp.terrain)
+            import_drive_csv(imp.csv, imp.out, profile, rate_hz, terrain=imp.terrain,
+                             label_window_s=imp.label_window_s)
         except DataError as exc:
             raise DataError(f"data.imports[{i}]: {exc}") from None

@@ -42,7 +42,7 @@ PIONEER_3AT = RobotProfile(
     gps_lever_m=0.0,
 )
 
-#: Clearpath Warthog (../shared/data/drive-warthog-grass): radius 0.3 m, track 1.08 m.
+#: Clearpath Warthog (DRIVE data, data/drive-warthog): radius 0.3 m, track 1.08 m.
 WARTHOG = RobotProfile(
     name="warthog",
     wheel_radius_m=0.3,

@@ -3,6 +3,7 @@ on the log's windows, the streaming (fast) engine equal to torch to 1e-5, resets
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -124,9 +125,9 @@ def test_bad_construction_is_a_model_error(checkpoint: Checkpoint, tmp_path: Pat
     assert est.describe()["checkpoint_sha256"] == checkpoint.file_sha256
     assert est.describe()["checkpoint"] == str(tmp_path / "m.pt")
     with pytest.raises(
-        ModelError, match="no checkpoint given and none shipped for robot 'warthog'"
+        ModelError, match="no checkpoint given and none shipped for robot 'unshipped'"
     ):
-        load_learned_estimator(None, WARTHOG)
+        load_learned_estimator(None, dataclasses.replace(WARTHOG, name="unshipped"))
 
 
 def test_padded_start_equals_the_padded_training_windows(checkpoint: Checkpoint) -> None:

@@ -208,3 +208,78 @@ def test_cli_overrides_are_validated_with_the_config(tmp_path: Path) -> None:
     assert res.exit_code == 2, res.output
     assert "t.yaml: epochs: Input should be greater than or equal to 1" in res.output
     assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("name", ["warthog-grass-cv.yaml", "warthog-asphalt-cv.yaml",
+                                  "warthog-asphalt-to-grass.yaml"])
+def test_warthog_configs_load_and_import_the_vendored_runs(repo: Path, name: str) -> None:
+    path = repo / "configs" / "train" / name
+    cfg = load_train_config(path)
+    assert cfg.robot == "warthog" and cfg.loss == "l1" and "constants" in cfg.baselines
+    for imp in cfg.data.imports:  # relative to the config file (the project's path rule)
+        assert (path.parent / imp.csv).is_file(), imp.csv
+        assert imp.terrain in imp.csv and imp.label_window_s == 2.0
+
+
+def test_leave_one_run_out_trains_one_model_per_run(tmp_path: Path) -> None:
+    from ssmr_cli.estimation.train import run_cross_validation
+
+    _runs(tmp_path, 3, rows=150)
+    cfg = TrainConfig(data=DataConfig(train=[str(tmp_path / "run-*")]),
+                      out=OutputConfig(metrics_csv=str(tmp_path / "cv.csv")),
+                      cross_validation="leave-one-run-out", baselines=["constants", "ridge"],
+                      window=20, epochs=1, max_train_windows=64)
+    res = run_cross_validation(cfg)
+    m = pd.read_csv(tmp_path / "cv.csv")
+    test = m[m["split"] == "test"]
+    # each fold tests on the run it left out, every predictor on the same windows
+    assert sorted(set(test["fold"])) == sorted(str(tmp_path / f"run-{i}") for i in range(3))
+    assert (test["fold"] == test["run"]).all()
+    assert set(test["predictor"]) == {"network", "train-mean", "train-median", "test-mean",
+                                      "ridge"}
+    assert test.groupby(["fold", "model"])["n_windows"].nunique().eq(1).all()
+    s = pd.read_csv(tmp_path / "cv-summary.csv")
+    assert res.summary_path == tmp_path / "cv-summary.csv"
+    row = s[(s["model"] == "slip") & (s["predictor"] == "network")].iloc[0]
+    maes = test[(test["model"] == "slip") & (test["predictor"] == "network")]["mae"]
+    assert row["folds"] == 3
+    np.testing.assert_allclose([row["mae_mean"], row["mae_std"]],
+                               [maes.mean(), maes.std(ddof=1)], rtol=1e-3)
+    tm = s[(s["model"] == "slip") & (s["predictor"] == "train-mean")].iloc[0]
+    assert tm["mae_below_train_mean"] == 0  # never below itself
+    assert not (tmp_path / "m.pt").exists()
+
+
+def test_cross_validation_config_errors(tmp_path: Path) -> None:
+    from ssmr_cli.estimation.train import run_cross_validation
+
+    with pytest.raises(ValueError, match=r"cross_validation: the folds come from data\.train"):
+        TrainConfig(data=DataConfig(train=["a"], test=["b"]),
+                    out=OutputConfig(metrics_csv="m.csv"), cross_validation="leave-one-run-out")
+    with pytest.raises(ValueError, match=r"out\.checkpoint: required"):
+        TrainConfig(data=DataConfig(train=["a"]), out=OutputConfig(metrics_csv="m.csv"))
+    _runs(tmp_path, 1, rows=150)
+    cfg = TrainConfig(data=DataConfig(train=[str(tmp_path / "run-*")]),
+                      out=OutputConfig(metrics_csv=str(tmp_path / "cv.csv")),
+                      cross_validation="leave-one-run-out", window=20, epochs=1)
+    with pytest.raises(ConfigError, match=r"needs at least 2 runs in data\.train, got 1"):
+        run_cross_validation(cfg)
+    with pytest.raises(ConfigError, match="use run_cross_validation"):
+        run_training(cfg)
+    same = OutputConfig(metrics_csv=str(tmp_path / "x.csv"), summary_csv=str(tmp_path / "x.csv"))
+    with pytest.raises(ConfigError, match=r"out\.metrics_csv and out\.summary_csv are the same"):
+        run_cross_validation(cfg.model_copy(update={"out": same}))
+
+
+def test_several_test_runs_get_rows_each_and_a_summary(tmp_path: Path) -> None:
+    _runs(tmp_path, 3, rows=150)
+    data = DataConfig(train=[str(tmp_path / "run-0")],
+                      test=[str(tmp_path / "run-1"), str(tmp_path / "run-2")])
+    result = run_training(_cfg(tmp_path, data, window=20, epochs=1, max_train_windows=64,
+                               baselines=["constants", "gbm-l1"]))
+    m = result.metrics
+    runs = set(m.loc[m["split"] == "test", "run"])
+    assert runs == {"all", str(tmp_path / "run-1"), str(tmp_path / "run-2")}
+    assert result.summary is not None and (tmp_path / "m-summary.csv").is_file()
+    assert set(result.summary["runs"]) == {2}
+    assert {"network", "gbm-l1", "train-mean"} <= set(result.summary["predictor"])
