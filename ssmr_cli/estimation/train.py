@@ -443,10 +443,10 @@ def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.n
                 threshold: float) -> list[dict[str, Any]]:
     """Rows for every predictor's ``estimates`` of one split's windows: all windows, and each
     run's on its own when the split has several runs. The test-mean constant is each group's
-    own mean (the best constant on that group)."""
+    own mean. Runs are named by their folder's name."""
     names = np.asarray(ws.run)
     groups = [("all", np.ones(len(ws), dtype=bool))] if len(set(ws.run)) != 1 else []
-    groups += [(r, names == r) for r in dict.fromkeys(ws.run)]
+    groups += [(Path(r).name, names == r) for r in dict.fromkeys(ws.run)]
     if len(set(ws.run)) > 1 and split == "val":
         groups = groups[:1]
     out = []
@@ -628,7 +628,7 @@ def run_cross_validation(cfg: TrainConfig,
         _, metrics, _, _ = train_estimators(
             cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
             data_sha256([f for j, f in enumerate(runs) if j != k]), progress)
-        frames.append(metrics.assign(fold=held_out.name))
+        frames.append(metrics.assign(fold=Path(held_out.name).name))
     metrics = pd.concat(frames, ignore_index=True)
     summary = summarise(metrics, "fold")
     _write_together([(metrics, paths["out.metrics_csv"]), (summary, paths["out.summary_csv"])])

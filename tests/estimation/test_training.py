@@ -233,7 +233,7 @@ def test_leave_one_run_out_trains_one_model_per_run(tmp_path: Path) -> None:
     m = pd.read_csv(tmp_path / "cv.csv")
     test = m[m["split"] == "test"]
     # each fold tests on the run it left out, every predictor on the same windows
-    assert sorted(set(test["fold"])) == sorted(str(tmp_path / f"run-{i}") for i in range(3))
+    assert sorted(set(test["fold"])) == [f"run-{i}" for i in range(3)]
     assert (test["fold"] == test["run"]).all()
     assert set(test["predictor"]) == {"network", "train-mean", "train-median", "test-mean",
                                       "ridge"}
@@ -279,7 +279,7 @@ def test_several_test_runs_get_rows_each_and_a_summary(tmp_path: Path) -> None:
                                baselines=["constants", "gbm-l1"]))
     m = result.metrics
     runs = set(m.loc[m["split"] == "test", "run"])
-    assert runs == {"all", str(tmp_path / "run-1"), str(tmp_path / "run-2")}
+    assert runs == {"all", "run-1", "run-2"}
     assert result.summary is not None and (tmp_path / "m-summary.csv").is_file()
     assert set(result.summary["runs"]) == {2}
     assert {"network", "gbm-l1", "train-mean"} <= set(result.summary["predictor"])
