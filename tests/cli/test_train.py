@@ -51,3 +51,33 @@ def test_help_has_an_example() -> None:
     res = runner.invoke(app, ["train", "--help"])
     assert res.exit_code == 0
     assert "configs/train/warthog.yaml" in res.output
+
+
+def test_train_imports_drive_csvs_then_cross_validates(tmp_path: Path) -> None:
+    from tests.interchange.test_warthog import drive_frame
+
+    imports = []
+    for i, slip in enumerate((0.05, 0.15)):
+        csv = tmp_path / f"drive-{i}.csv.gz"
+        drive_frame(seconds=20.0, slip=slip).to_csv(csv, index=False, compression="gzip")
+        imports.append({"csv": str(csv), "out": str(tmp_path / "imp" / f"run-{i}"),
+                        "terrain": "grass"})
+    cfg = {"robot": "warthog", "window": 20, "epochs": 1, "max_train_windows": 64,
+           "cross_validation": "leave-one-run-out", "baselines": ["constants"],
+           "slip_min_speed_mps": 0.2,
+           "data": {"imports": imports, "train": [str(tmp_path / "imp" / "run-*")]},
+           "out": {"metrics_csv": str(tmp_path / "out" / "cv.csv")}}
+    path = tmp_path / "cv.yaml"
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    res = runner.invoke(app, ["train", str(path), "-q"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "imp" / "run-1" / "log.csv").is_file()
+    assert yaml.safe_load((tmp_path / "imp" / "run-0" / "run.yaml").read_text())["terrain"] \
+        == "grass"
+    assert "train-mean" in res.output and "summary:" in res.output
+    assert (tmp_path / "out" / "cv-summary.csv").is_file()
+    # an import that fails names its entry
+    imports[1]["csv"] = str(tmp_path / "missing.csv.gz")
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    res = runner.invoke(app, ["train", str(path), "-q"])
+    assert res.exit_code != 0 and "data.imports[1]:" in res.output
