@@ -150,3 +150,32 @@ def test_padded_start_equals_the_padded_training_windows(checkpoint: Checkpoint)
     log_row = first_end - 49 + 1  # padded index -> log row
     assert got[log_row] is not None
     assert got[log_row].sigma_v_mps == pytest.approx(skid_ref[0], abs=1e-5)
+
+
+def test_shipped_warthog_checkpoint_comes_from_its_config(repo: Path, tmp_path: Path) -> None:
+    """ssmr_cli/estimation/checkpoints/warthog.pt is what `ssmr train configs/train/warthog.yaml`
+    writes: its config's settings, and the data hash of the vendored grass runs imported as
+    that config imports them."""
+    from ssmr_cli.estimation.checkpoint import load_checkpoint
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+    from ssmr_cli.estimation.train import data_sha256, load_train_config
+    from ssmr_cli.interchange.warthog import import_drive_csv
+
+    path = repo / "configs" / "train" / "warthog.yaml"
+    cfg = load_train_config(path)
+    ck = load_checkpoint(SHIPPED_CHECKPOINTS / "warthog.pt")
+    shipped = ck.extra["train_config"]
+    for key in ("window", "rate_hz", "loss", "epochs", "patience", "seed", "baselines",
+                "max_train_windows", "slip_min_speed_mps", "learning_rate"):
+        assert shipped[key] == getattr(cfg, key), key
+    folders = []
+    for imp in cfg.data.imports:
+        if "grass" in imp.csv:
+            out = tmp_path / Path(imp.out).name
+            import_drive_csv(path.parent / imp.csv, out, WARTHOG, cfg.rate_hz,
+                             terrain=imp.terrain, label_window_s=imp.label_window_s)
+            folders.append(out)
+    assert len(folders) == 6
+    assert ck.data_sha256 == data_sha256(folders)
+    est = load_learned_estimator(None, WARTHOG)  # the shipped one, for robot warthog
+    assert est.describe()["checkpoint_sha256"] == ck.file_sha256
