@@ -29,6 +29,10 @@ both models with early stopping and fixed seeds, and writes a checkpoint (weight
 features, scaler, window, rate, package version, hash of the training data) and a metrics \
 CSV (MAE, SMAPE, F1 for slip, direction accuracy for skid).
 
+With `cross_validation: leave-one-run-out` it trains one model pair per run instead, each \
+tested on the run it left out, and writes the metrics per fold and their mean and spread \
+(no checkpoint). `baselines:` adds constants, ridge and boosted trees on the same windows.
+
 Example, the real Warthog runs on grass, from the repository root: \
 ssmr train configs/train/warthog.yaml
 """
