@@ -3,7 +3,7 @@
 Read with the ``rosbags`` library (pure Python, no ROS install). The YAML's topic map
 (:class:`~ssmr_cli.config.interchange.TopicMap`) says which topic plays which role; the bag is
 read in one pass and resampled onto the robot's control cycles with the same rules as the DRIVE
-CSV importer (:mod:`ssmr_cli.estimation.importers`):
+CSV importer (:mod:`ssmr_cli.interchange.warthog`):
 
 - cycles: one log row per command message (``cycle: command``: a controller publishes one
   command per cycle), or every 1/rate_hz s from the bag's start (``cycle: rate``); only cycles
@@ -59,9 +59,7 @@ from ssmr_cli.config.interchange import (
 )
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.errors import DataError
-
-# the DRIVE importer's resampling rules (H20 moves that module to interchange/warthog.py)
-from ssmr_cli.estimation.importers import (
+from ssmr_cli.interchange.warthog import (  # the DRIVE importer's resampling rules
     _check_overwritable,
     _window_mean,
     _window_slope,
