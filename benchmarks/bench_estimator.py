@@ -2,7 +2,7 @@
 of both models at batch 1, and training time per epoch.
 
     python benchmarks/bench_estimator.py                       # untrained weights, window 50
-    python benchmarks/bench_estimator.py --checkpoint runs/models/warthog-grass.pt
+    python benchmarks/bench_estimator.py --checkpoint ssmr_cli/estimation/checkpoints/warthog.pt
 
 Timing does not depend on the weight values, so untrained models are fine. Reported:
 
