@@ -1,22 +1,13 @@
 """What the benchmarks print about the machine they ran on (shared by the bench_* scripts,
-which are run as ``python benchmarks/bench_X.py``, so this module is importable beside them)."""
+which are run as ``python benchmarks/bench_X.py``, so this module is importable beside them);
+``python benchmarks/machine.py`` prints it. Defined once, in the package (the reproduce report
+says the same)."""
 
 from __future__ import annotations
 
-import os
-import platform
-from pathlib import Path
+from ssmr_cli.analysis.reproduction import cpu_name, machine_line
 
+__all__ = ["cpu_name", "machine_line"]
 
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
-
-
-def machine_line() -> str:
-    return f"machine: {os.cpu_count()} cores, {cpu_name()}, Python {platform.python_version()}"
+if __name__ == "__main__":
+    print(machine_line())

@@ -7,7 +7,7 @@
 # `controller.estimator.kind: learned` uses when no checkpoint is given.
 robot: pioneer-3at
 data:
-  train: ["runs/campaign/*"]
+  train: ["../../runs/campaign/*"]   # paths here are relative to this file
   split: {val: 0.15, test: 0.15, seed: 0}
 window: 50                      # samples (5 s at 10 Hz, one per 100 ms control cycle)
 rate_hz: 10.0
@@ -20,5 +20,5 @@ threads: 2
 pad_start: true                  # the robot stands still before each run: pad the first window
 seed: 0
 out:
-  checkpoint: runs/models/pioneer-3at.pt
-  metrics_csv: runs/models/pioneer-3at-metrics.csv
+  checkpoint: ../../runs/models/pioneer-3at.pt
+  metrics_csv: ../../runs/models/pioneer-3at-metrics.csv

@@ -8,10 +8,10 @@ paper's own trials, a real robot's results) and feed it to the next stage.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pandas as pd
 
@@ -76,6 +76,9 @@ class EvaluationSettings:
     estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
     manoeuvre: str | None = None
     include_incomplete: bool = False
+    #: two runs of one (manoeuvre, controller, trial): ``error`` refuses the selection,
+    #: naming them; ``newest`` keeps the one whose run.yaml start_time is latest
+    duplicates: Literal["error", "newest"] = "error"
 
 
 @dataclass
@@ -86,6 +89,8 @@ class Evaluation:
     per_run: pd.DataFrame
     tallies: dict[str, tuple[Tally, Tally]] = field(default_factory=dict)
     problems: list[Problem] = field(default_factory=list)
+    #: run id -> run.yaml start_time (ISO 8601 UTC), for ``duplicates: newest``
+    started: dict[str, str] = field(default_factory=dict)
 
 
 def _estimator_kind(meta: dict[str, Any]) -> str:
@@ -151,6 +156,8 @@ def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> E
         taken[row["run"]] = folder
         rows.append(row)
         result.tallies[row["run"]] = (slip, skid)
+        if run.meta.get("start_time"):
+            result.started[row["run"]] = str(run.meta["start_time"])
     result.per_run = per_run_frame(rows)
     return result
 
@@ -219,18 +226,17 @@ def read_metrics_csv(path: Path | str) -> tuple[pd.DataFrame, list[Problem]]:
 
 
 def screen(
-    per_run: pd.DataFrame, expected_manoeuvre: str | None
+    per_run: pd.DataFrame, expected_manoeuvre: str | None,
+    duplicates: Literal["error", "newest"] = "error", started: Mapping[str, str] | None = None,
 ) -> tuple[pd.DataFrame, list[Problem]]:
-    """Leave out rows of another manoeuvre than ``expected_manoeuvre``, repeats of a run name
-    and repeats of a (manoeuvre, controller, trial) already seen; each becomes a Problem
-    naming the run. Afterwards run names are unique."""
+    """Leave out rows of another manoeuvre than ``expected_manoeuvre`` and repeats of a run
+    name, each a Problem naming the run; then :func:`resolve_duplicates`. Afterwards run
+    names are unique, and so is each (manoeuvre, controller, trial)."""
     problems: list[Problem] = []
     keep: list[bool] = []
-    seen: dict[tuple[str, str, int], str] = {}
     names: set[str] = set()
-    for run, manoeuvre, controller, trial in zip(
-        per_run["run"].astype(str), per_run["manoeuvre"].astype(str),
-        per_run["controller"].astype(str), per_run["trial"].astype(int).tolist(), strict=True
+    for run, manoeuvre in zip(
+        per_run["run"].astype(str), per_run["manoeuvre"].astype(str), strict=True
     ):
         if expected_manoeuvre is not None and manoeuvre != expected_manoeuvre:
             problems.append(Problem(run, (
@@ -242,17 +248,52 @@ def screen(
             problems.append(Problem(run, "another input has the same run name; left out"))
             keep.append(False)
             continue
-        key = (manoeuvre, controller, trial)
-        if key in seen:
-            problems.append(Problem(run, (
-                f"same manoeuvre, controller and trial ({manoeuvre}, {controller}, trial "
-                f"{trial}) as run {seen[key]!r}; left out")))
-            keep.append(False)
-            continue
-        seen[key] = run
         names.add(run)
         keep.append(True)
-    return per_run[keep].reset_index(drop=True), problems
+    kept, more = resolve_duplicates(per_run[keep].reset_index(drop=True), duplicates,
+                                    started or {})
+    return kept, problems + more
+
+
+def resolve_duplicates(
+    per_run: pd.DataFrame, duplicates: Literal["error", "newest"], started: Mapping[str, str]
+) -> tuple[pd.DataFrame, list[Problem]]:
+    """Runs that share a (manoeuvre, controller, trial) key. ``error``: a DataError naming
+    every colliding group, so a sort order never picks the run silently. ``newest``: the run
+    with the latest ``started`` time (run.yaml start_time) is kept and each other one becomes
+    a Problem; a group with a run without a start time (a metrics CSV row) is an error, as
+    none can be called the newest."""
+    key = ["manoeuvre", "controller", "trial"]
+    if per_run.empty:
+        return per_run, []
+    groups = [g for _, g in per_run.groupby(key, sort=False) if len(g) > 1]
+    if not groups:
+        return per_run, []
+
+    def label(g: pd.DataFrame) -> str:
+        m, c, t = g.iloc[0][key]
+        return f"({m}, {c}, trial {t}): {', '.join(map(repr, g['run']))}"
+
+    if duplicates == "error":
+        raise DataError(
+            f"{len(groups)} key(s) have more than one run (manoeuvre, controller, trial): "
+            + "; ".join(map(label, groups))
+            + ". Select one run per key, or set duplicates: newest to keep the newest")
+    undated = [g for g in groups if not all(r in started for r in g["run"])]
+    if undated:
+        raise DataError(
+            "duplicates: newest needs each colliding run's run.yaml start_time, and rows of "
+            "a metrics CSV have none: " + "; ".join(map(label, undated)))
+    problems, drop = [], []
+    for g in groups:
+        newest = max(g["run"], key=lambda r: started[r])
+        for idx, run in zip(g.index, g["run"], strict=True):
+            if run != newest:
+                drop.append(idx)
+                problems.append(Problem(run, (
+                    f"same manoeuvre, controller and trial as the newer run {newest!r} "
+                    f"(duplicates: newest); left out")))
+    return per_run.drop(index=drop).reset_index(drop=True), problems
 
 
 def estimator_summary(
@@ -290,7 +331,8 @@ def evaluate_inputs(
         if len(frame):
             frames.append(frame)
     combined = per_run_frame(pd.concat(frames, ignore_index=True) if frames else [])
-    result.per_run, problems = screen(combined, settings.manoeuvre)
+    result.per_run, problems = screen(combined, settings.manoeuvre, settings.duplicates,
+                                      result.started)
     result.problems.extend(problems)
     return result
 

@@ -11,12 +11,12 @@ from ssmr_cli.errors import DataError
 
 
 def metrics_csv_paths(config: Path, paths: Iterable[str], field: str = "metrics_csv") -> list[Path]:
-    """``paths`` (from the config field ``field``) relative to the config's folder. A missing
-    file is a DataError naming the config and the entry (``metrics_csv[1]``): the path alone
-    does not say which config set it, or that it was read relative to the config."""
+    """``paths`` (from the config field ``field``, already taken from the config's folder by
+    :mod:`ssmr_cli.config.paths`) as files. A missing file is a DataError naming the config
+    and the entry (``metrics_csv[1]``): the path alone does not say which config set it."""
     resolved = []
     for i, path in enumerate(paths):
-        full = config.parent / path
+        full = Path(path)
         if not full.is_file():
             raise DataError(f"{config}: {field}[{i}]: {full}: metrics CSV not found")
         resolved.append(full)

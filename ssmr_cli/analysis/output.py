@@ -38,10 +38,11 @@ def write_yaml(path: Path, data: Mapping[str, Any]) -> Path:
     return path
 
 
-def result_folder(output: Path | None, command: str, config: Path) -> tuple[Path, str | None]:
+def result_folder(output: Path | str | None, command: str,
+                  config: Path) -> tuple[Path, str | None]:
     """The fresh folder for a command's results: ``output`` or :func:`default_output`, made
     by :func:`fresh_folder`; the note says so when another name had to be taken."""
-    requested = output if output is not None else default_output(command, config)
+    requested = Path(output) if output is not None else default_output(command, config)
     folder = fresh_folder(requested)
     note = None if folder == requested else f"{requested} exists; writing to {folder} instead"
     return folder, note

@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.markup import escape
 
-from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.cli.common import announce_compile, cli_errors
+from ssmr_cli.config.paths import cli_path
 from ssmr_cli.errors import RunInterrupted
 
 if TYPE_CHECKING:
@@ -19,7 +20,8 @@ if TYPE_CHECKING:
 HELP = """Drive a grid of manoeuvres x controllers x terrains x seeds on the simulator.
 
 Each drive is an ordinary run folder (log.csv + run.yaml) under output_dir, indexed in
-campaign.csv. Example config (paths relative to the config file):
+campaign.csv. Manoeuvres are the shipped ones unless drive_configs gives files. Example
+config (paths relative to the config file; --output relative to the working directory):
 
   manoeuvres: [straight, circular, bow]
   controllers: [smc, smc-ss]
@@ -71,9 +73,10 @@ def _run(config: Path, output: Path | None) -> CampaignResult:
     from ssmr_cli.drive.campaign import run_campaign
 
     cfg = load_config(config, CampaignConfig)
-    base = config.resolve().parent
-    out = output if output is not None else base / cfg.output_dir
-    cfg.output_dir = str(out)
+    announce_compile(cfg.uses_checkpoint())  # the first SMC-SS drive compiles the engine
+    base = config.absolute().parent
+    if output is not None:
+        cfg.output_dir = str(cli_path(output))
 
     def report(item: CampaignItem, res: RunResult) -> None:
         typer.echo(f"{res.path.name}: {res.ended}")

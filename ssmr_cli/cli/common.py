@@ -1,14 +1,70 @@
-"""Shared CLI plumbing: turning SsmrError into a message and an exit code."""
+"""Shared CLI plumbing: turning SsmrError into a message and an exit code; saying when the
+estimator engine is about to compile."""
 
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 from ssmr_cli.errors import SsmrError
+
+if TYPE_CHECKING:
+    from ssmr_cli.config.drive import DriveConfig
+
+#: what ``ssmr drive`` / ``ssmr campaign`` print before the estimator engine compiles
+COMPILING = "compiling the estimator engine, once, ~5 s (later runs load it from numba's cache)"
+#: and on Ctrl-C before a drive's loop started (while the engine compiled, or the robot opened)
+INTERRUPTED_BEFORE_START = ("interrupted by the user (Ctrl-C) before the drive started "
+                            "(while preparing the estimator engine or opening the robot); "
+                            "no run written")
+
+
+def _untyped_flags(params: list[Any]) -> list[Any]:
+    # typer (0.2x) shows a type after every option, "<bool>" after a flag too (--quiet <bool>),
+    # which reads as if the flag took a value; an empty metavar hides it. Duck-typed: the
+    # click typer uses is its own in some versions, click itself in others
+    for p in params:
+        if getattr(p, "is_flag", False) and getattr(p, "metavar", "") is None:
+            p.metavar = ""
+    return params
+
+
+class Command(TyperCommand):
+    """A subcommand whose help shows flags without a ``<bool>`` placeholder."""
+
+    def get_params(self, ctx: Any) -> list[Any]:
+        return _untyped_flags(super().get_params(ctx))
+
+
+class Group(TyperGroup):
+    """The ``ssmr`` group, its help as :class:`Command`'s."""
+
+    def get_params(self, ctx: Any) -> list[Any]:
+        return _untyped_flags(super().get_params(ctx))
+
+
+def uses_engine(configs: Iterable[DriveConfig]) -> bool:
+    """Whether a drive of ``configs`` runs the learned estimator (SMC-SS, learned)."""
+    return any(c.controller.kind == "smc-ss" and c.controller.estimator.kind == "learned"
+               for c in configs)
+
+
+def announce_compile(needed: bool) -> bool:
+    """Print :data:`COMPILING` (stderr) if the engine is ``needed`` and neither loaded nor in
+    numba's cache; True if it did."""
+    if not needed:
+        return False
+    from ssmr_cli.estimation.kernels import engine_ready
+
+    if engine_ready():
+        return False
+    print(COMPILING, file=sys.stderr, flush=True)
+    return True
 
 
 @contextmanager

@@ -8,26 +8,38 @@ from typing import Annotated, Any
 
 import typer
 
-from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.cli.common import (
+    INTERRUPTED_BEFORE_START,
+    announce_compile,
+    cli_errors,
+    uses_engine,
+)
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
-from ssmr_cli.errors import ConfigError, ModelError
+from ssmr_cli.config.paths import cli_path, shipped_trajectory
+from ssmr_cli.errors import ConfigError, ModelError, RunInterrupted
 
 EXAMPLE = """
+A shipped manoeuvre by name (straight, circular, bow) or a config file; paths in a config are
+relative to it, --output to the working directory.
+
 Examples:
 
-  ssmr drive trajectories/circular.yaml
+  ssmr drive circular
 
-  ssmr drive trajectories/bow.yaml --controller smc-ss --estimator oracle \\
+  ssmr drive bow --controller smc-ss --estimator oracle \\
       --robot 'sim://grass?seed=3' --trial 2
 
-  ssmr drive trajectories/straight.yaml --robot /dev/ttyUSB0 --pose-source fusion \\
-      --terrain grass
+  ssmr drive straight --robot /dev/ttyUSB0 --pose-source odometry --terrain grass
+
+A real robot with the fusion pose also needs its IMU and GPS ports: set robot.imu.url and
+robot.gps.url in a config (configs/sim/drive-pty.yaml shows the keys).
 """
 
 
 def drive_command(
-    config: Annotated[Path, typer.Argument(help="Drive config (YAML), e.g. trajectories/bow.yaml")],
+    config: Annotated[Path, typer.Argument(
+        help="Drive config (YAML), or a shipped manoeuvre by name: straight, circular, bow")],
     controller: Annotated[
         str | None, typer.Option("--controller", "-c", help="smc | smc-ss (overrides the file)")
     ] = None,
@@ -66,10 +78,12 @@ def drive_command(
             "robot.terrain": terrain,
             "seed": seed,
             "trial": trial,
-            "output_dir": str(output) if output is not None else None,
+            "output_dir": cli_path(output),
             "name": name,
             "realtime": True if realtime else None,
         }
+        if not config.exists() and shipped_trajectory(str(config)).is_file():
+            config = shipped_trajectory(str(config))  # a shipped manoeuvre by name
         cfg = load_config(config, DriveConfig, overrides)
         url_seed = cfg.robot.url_seed()
         if seed is not None and url_seed is not None and url_seed != seed:
@@ -86,6 +100,11 @@ def drive_command(
                 return run_drive(cfg, progress)
             except (ConfigError, ModelError) as exc:
                 raise type(exc)(f"{config}: {exc}") from None
+            except KeyboardInterrupt:  # before the loop (which ends itself as interrupted)
+                print(f"error: {INTERRUPTED_BEFORE_START}", file=sys.stderr)
+                raise typer.Exit(code=RunInterrupted.exit_code) from None
+
+        announce_compile(uses_engine([cfg]))
 
         if quiet:
             result = drive(cfg)

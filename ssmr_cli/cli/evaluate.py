@@ -26,9 +26,12 @@ Relative paths in the config are relative to the config file.
 
 Example config:
 
+  output: ../runs/evaluate-grass   # default runs/evaluate-<config name>
   runs: ["../runs/straight-*", "../runs/circular-*"]  # folders or globs
   metrics_csv: []          # per-run metrics CSVs to add (the paper's trials)
   manoeuvre: null          # if set, runs of other manoeuvres are left out
+  duplicates: error        # two runs of one manoeuvre/controller/trial: error
+                           # (naming them) | newest (run.yaml start_time)
   baseline: smc            # improvement (base - new) / base x 100 over it
                            # (must have runs; null: no improvements)
   window: {start_s: 0.0}   # e.g. start_s: 10 leaves out the transient
@@ -40,7 +43,9 @@ Examples:
 
   ssmr evaluate examples/paper-tables/evaluate.yaml
 
-  ssmr evaluate my-runs.yaml --output runs/eval-grass
+  ssmr evaluate configs/campaign/paper-grass-evaluate.yaml  # after its campaign
+
+  ssmr evaluate runs/paper-grass/ --output runs/eval-paper  # a folder of runs
 """
 
 
@@ -48,8 +53,9 @@ Examples:
 ResultFolder = Annotated[
     Path | None,
     typer.Option("--output", "-o",
-                 help="Result folder (default runs/<command>-<config name>); never "
-                 "overwritten: if it exists, -2, -3... is appended"),
+                 help="Result folder (default: the config's output, else "
+                 "runs/<command>-<config name>); never overwritten: if it exists, -2, -3... "
+                 "is appended"),
 ]
 
 
@@ -70,54 +76,73 @@ def definitions(settings: EvaluationSettings) -> dict[str, str]:
 
 
 def evaluate_command(
-    config: Annotated[Path, typer.Argument(help="Evaluate config (YAML)")],
+    config: Annotated[Path, typer.Argument(
+        help="Evaluate config (YAML), or a folder of run folders (default settings)")],
     output: ResultFolder = None,
 ) -> None:
     """Evaluate run folders: per_run.csv, averages.csv, improvements.csv, estimators.csv,
     and tables/ in the layout of Tables 3-7 and 9-10. A baseline set in the config must
     have runs (exit 3, listing the controllers present)."""
     with cli_errors():
-        from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
-        from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
-        from ssmr_cli.analysis.tables import paper_tables, read_printed, write_table
-        from ssmr_cli.runs.reader import find_runs
+        from ssmr_cli.runs.reader import is_run_folder
 
-        cfg = load_config(config, EvaluateConfig)
-        base = config.parent
-        settings = cfg.settings()
-        csvs = metrics_csv_paths(config, cfg.metrics_csv)
-        try:
-            folders = find_runs(cfg.runs, base) if cfg.runs else []
-        except DataError as exc:
-            raise DataError(f"{config}: runs: {exc}") from None
-        printed = read_printed(base / cfg.printed.csv) if cfg.printed else None
+        if config.is_dir():  # the natural first guess: evaluate the runs in this folder
+            # ** : also the campaigns' subfolders (runs/paper-grass/...)
+            cfg = EvaluateConfig(runs=[str(config.absolute() / ("" if is_run_folder(config)
+                                                                else "**"))])
+            print(f"note: {config} is a folder: evaluating the run folders in it with the "
+                  "default settings (give a config YAML to choose runs, window, baseline...)")
+        else:
+            cfg = load_config(config, EvaluateConfig)
+        run_evaluate(cfg, config, output)
+
+
+def run_evaluate(cfg: EvaluateConfig, config: Path, output: Path | None) -> Path:
+    """What ``ssmr evaluate`` does with a loaded config (``config`` names it in messages and
+    settings.yaml; ``output``: the command line's folder); returns the result folder."""
+    from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
+    from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+    from ssmr_cli.analysis.tables import paper_tables, read_printed, write_table
+    from ssmr_cli.runs.reader import find_runs
+
+    settings = cfg.settings()
+    csvs = metrics_csv_paths(config, cfg.metrics_csv)
+    try:
+        folders = find_runs(cfg.runs) if cfg.runs else []
+    except DataError as exc:
+        raise DataError(f"{config}: runs: {exc}") from None
+    printed = read_printed(Path(cfg.printed.csv)) if cfg.printed else None
+    try:
         evaluation = evaluate_inputs(folders, csvs, settings)
-        for problem in evaluation.problems:
-            print(f"warning: {problem}", file=sys.stderr)
-        if evaluation.per_run.empty:
-            raise DataError("nothing to evaluate: every input was left out (see warnings)")
-        if cfg.strict and evaluation.problems:
-            raise DataError(f"{len(evaluation.problems)} input(s) had problems and strict is "
-                            "set; nothing written")
-        baseline_note = check_baseline(config, "baseline", cfg.baseline,
-                                       "baseline" in cfg.model_fields_set,
-                                       evaluation.per_run["controller"])
-        report = build_report(evaluation, cfg.baseline, printed,
-                              cfg.printed.average_decimals if cfg.printed else 2)
-        terrain_note = mixed_terrains_note(evaluation.per_run["terrain"])
-        folder, note = result_folder(output, "evaluate", config)
-        for text in (note, baseline_note, terrain_note):
-            if text:
-                print(f"note: {text}")
-        write_csvs(folder, report.frames())
-        (folder / "tables").mkdir()
-        estimators = report.estimators if len(report.estimators) else None
-        for table in paper_tables(report.per_run, estimators, cfg.baseline):
-            write_table(table, folder / "tables", ("csv",))
-        meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
-                                "definitions": definitions(settings)}
-        write_yaml(folder / "settings.yaml", meta)
-        _print_summary(report, folder)
+    except DataError as exc:  # e.g. two runs of one key: name the config that chose them
+        raise DataError(f"{config}: {exc}") from None
+    for problem in evaluation.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    if evaluation.per_run.empty:
+        raise DataError("nothing to evaluate: every input was left out (see warnings)")
+    if cfg.strict and evaluation.problems:
+        raise DataError(f"{len(evaluation.problems)} input(s) had problems and strict is "
+                        "set; nothing written")
+    baseline_note = check_baseline(config, "baseline", cfg.baseline,
+                                   "baseline" in cfg.model_fields_set,
+                                   evaluation.per_run["controller"])
+    report = build_report(evaluation, cfg.baseline, printed,
+                          cfg.printed.average_decimals if cfg.printed else 2)
+    terrain_note = mixed_terrains_note(evaluation.per_run["terrain"])
+    folder, note = result_folder(output or cfg.output, "evaluate", config)
+    for text in (note, baseline_note, terrain_note):
+        if text:
+            print(f"note: {text}")
+    write_csvs(folder, report.frames())
+    (folder / "tables").mkdir()
+    estimators = report.estimators if len(report.estimators) else None
+    for table in paper_tables(report.per_run, estimators, cfg.baseline):
+        write_table(table, folder / "tables", ("csv",))
+    meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
+                            "definitions": definitions(settings)}
+    write_yaml(folder / "settings.yaml", meta)
+    _print_summary(report, folder)
+    return folder
 
 
 def _print_summary(report: EvaluationReport, folder: Path) -> None:

@@ -6,10 +6,14 @@ import importlib
 
 import typer
 
+from ssmr_cli.cli.common import Command, Group
+
 app = typer.Typer(
     name="ssmr",
     help="Trajectory-tracking experiments for skid-steering mobile robots: drive SMC / SMC-SS on a "
-    "Pioneer 3-AT or its simulator, train slip/skid estimators, evaluate, test and plot.",
+    "Pioneer 3-AT or its simulator, train slip/skid estimators, evaluate, run the statistics and "
+    "plot.",
+    cls=Group,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -35,6 +39,7 @@ def _root(
 #: Subcommand modules under ssmr_cli.cli; each defines ``register(app)``.
 COMMANDS: tuple[str, ...] = (
     "drive", "campaign", "sim", "train", "evaluate", "stats", "plot", "export", "import_bag",
+    "reproduce",
 )
 
 for _name in COMMANDS:
@@ -45,6 +50,12 @@ for _name in COMMANDS:
             raise
         continue
     _module.register(app)
+
+for _info in app.registered_commands:
+    _info.cls = Command
+    if _info.short_help is None:  # the list of commands: the first sentence of each help
+        _text = " ".join((_info.help or "").split())
+        _info.short_help = _text.split(". ")[0].rstrip(".") + "."
 
 
 def main() -> None:

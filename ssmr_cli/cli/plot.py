@@ -27,14 +27,16 @@ Relative paths in the config are relative to the config file.
 
 Example config:
 
+  output: ../runs/plot-grass  # default runs/plot-<config name>
   formats: [png, pdf]
   figures:            # Figs. 4-15: one manoeuvre, e.g. SMC vs SMC-SS
-    - runs: [../runs/straight-smc-1, ../runs/straight-smc-ss-1]
+    - runs: ["../runs/straight-smc-grass-s0-t1-*",
+             "../runs/straight-smc-ss-grass-s0-t1-*"]
       kinds: [trajectory, states, errors, slip_skid]  # default: all
       name: straight-trial1           # default: <manoeuvre>-trial<N>;
                                       # sets must not write the same file
   estimator_figures:  # Figs. 16-17: runs end to end
-    - runs: [../runs/straight-smc-ss-1, ../runs/bow-smc-ss-1]
+    - runs: ["../runs/straight-smc-ss-grass-s0-t1-*"]
       quantities: [slip, skid]
   tables:             # Tables 3-7, 9-10 from an ssmr evaluate folder
     evaluation: ../runs/evaluate-grass
@@ -43,17 +45,19 @@ Example config:
 
 Examples:
 
-  ssmr plot figures.yaml
+  ssmr plot examples/paper-tables/plot.yaml
 
-  ssmr plot figures.yaml --output runs/plots-grass
+  ssmr plot configs/campaign/paper-grass-plot.yaml  # after its campaign and evaluate
 """
 
-def _load(patterns: list[str], base: Path, where: str) -> list[RunData]:
-    """The runs of one figure set; a pattern that finds nothing names the set's field."""
+
+def _load(patterns: list[str], where: str) -> list[RunData]:
+    """The runs of one figure set (paths already from the config's folder); a pattern that
+    finds nothing names the set's field."""
     from ssmr_cli.runs.reader import find_runs, load_run
 
     try:
-        folders = find_runs(patterns, base)
+        folders = find_runs(patterns)
     except DataError as exc:
         raise DataError(f"{where}.runs: {exc}") from None
     return [load_run(folder) for folder in folders]
@@ -68,59 +72,65 @@ def plot_command(
     <manoeuvre>-trial<N>), that is an error asking for name: (exit 2). A tables baseline set
     in the config must have runs in the evaluation (exit 3)."""
     with cli_errors():
-        from ssmr_cli.analysis.output import result_folder
-        from ssmr_cli.analysis.tables import paper_tables, write_table
-        from ssmr_cli.plotting.report import (
-            default_figure_name,
-            estimator_figures,
-            read_evaluation,
-            run_figures,
-            save_figures,
-        )
-
         cfg = load_config(config, PlotConfig)
-        base = config.parent
-        run_sets = [_load(spec.runs, base, f"{config}: figures[{i}]")
-                    for i, spec in enumerate(cfg.figures)]
-        names = [spec.name or default_figure_name(runs)
-                 for spec, runs in zip(cfg.figures, run_sets, strict=True)]
-        check_unique_outputs(config, [
-            *((f"figures[{i}]", name,
-               None if spec.name is not None else "<manoeuvre>-trial<N> of its runs",
-               [f"{name}_{kind}" for kind in spec.kinds])
-              for i, (spec, name) in enumerate(zip(cfg.figures, names, strict=True))),
-            *((f"estimator_figures[{i}]", est.name,
-               None if "name" in est.model_fields_set else "the default for estimator_figures",
-               [f"{est.name}_{q}" for q in est.quantities])
-              for i, est in enumerate(cfg.estimator_figures)),
-        ])
-        baseline_note = None
-        tables: list[Table] = []
-        if cfg.tables is not None:
-            per_run, summary = read_evaluation(base / cfg.tables.evaluation)
-            baseline_note = check_baseline(config, "tables.baseline", cfg.tables.baseline,
-                                           "baseline" in cfg.tables.model_fields_set,
-                                           per_run["controller"])
-            tables = paper_tables(per_run, summary, cfg.tables.baseline, cfg.tables.decimals,
-                                  cfg.tables.estimator_labels)
-        figures = []
-        for spec, runs, name in zip(cfg.figures, run_sets, names, strict=True):
-            figures += run_figures(runs, spec.kinds, name)
-        for i, est in enumerate(cfg.estimator_figures):
-            figures += estimator_figures(_load(est.runs, base, f"{config}: estimator_figures[{i}]"),
-                                         est.quantities, est.name)
-        folder, note = result_folder(output, "plot", config)
-        for text in (note, baseline_note):
-            if text:
-                print(f"note: {text}")
-        written = save_figures(figures, folder, cfg.formats)
-        if tables:
-            (folder / "tables").mkdir()
-            for table in tables:
-                written += write_table(table, folder / "tables")
-        for path in written:
-            print(path)
-        print(f"{len(written)} file(s) in {folder}")
+        run_plot(cfg, config, output)
+
+
+def run_plot(cfg: PlotConfig, config: Path, output: Path | None) -> list[Path]:
+    """What ``ssmr plot`` does with a loaded config (``config`` names it in messages;
+    ``output``: the command line's folder); returns the files written."""
+    from ssmr_cli.analysis.output import result_folder
+    from ssmr_cli.analysis.tables import paper_tables, write_table
+    from ssmr_cli.plotting.report import (
+        default_figure_name,
+        estimator_figures,
+        read_evaluation,
+        run_figures,
+        save_figures,
+    )
+
+    run_sets = [_load(spec.runs, f"{config}: figures[{i}]")
+                for i, spec in enumerate(cfg.figures)]
+    names = [spec.name or default_figure_name(runs)
+             for spec, runs in zip(cfg.figures, run_sets, strict=True)]
+    check_unique_outputs(config, [
+        *((f"figures[{i}]", name,
+           None if spec.name is not None else "<manoeuvre>-trial<N> of its runs",
+           [f"{name}_{kind}" for kind in spec.kinds])
+          for i, (spec, name) in enumerate(zip(cfg.figures, names, strict=True))),
+        *((f"estimator_figures[{i}]", est.name,
+           None if "name" in est.model_fields_set else "the default for estimator_figures",
+           [f"{est.name}_{q}" for q in est.quantities])
+          for i, est in enumerate(cfg.estimator_figures)),
+    ])
+    baseline_note = None
+    tables: list[Table] = []
+    if cfg.tables is not None:
+        per_run, summary = read_evaluation(Path(cfg.tables.evaluation))
+        baseline_note = check_baseline(config, "tables.baseline", cfg.tables.baseline,
+                                       "baseline" in cfg.tables.model_fields_set,
+                                       per_run["controller"])
+        tables = paper_tables(per_run, summary, cfg.tables.baseline, cfg.tables.decimals,
+                              cfg.tables.estimator_labels)
+    figures = []
+    for spec, runs, name in zip(cfg.figures, run_sets, names, strict=True):
+        figures += run_figures(runs, spec.kinds, name)
+    for i, est in enumerate(cfg.estimator_figures):
+        figures += estimator_figures(_load(est.runs, f"{config}: estimator_figures[{i}]"),
+                                     est.quantities, est.name)
+    folder, note = result_folder(output or cfg.output, "plot", config)
+    for text in (note, baseline_note):
+        if text:
+            print(f"note: {text}")
+    written = save_figures(figures, folder, cfg.formats)
+    if tables:
+        (folder / "tables").mkdir()
+        for table in tables:
+            written += write_table(table, folder / "tables")
+    for path in written:
+        print(path)
+    print(f"{len(written)} file(s) in {folder}")
+    return written
 
 
 def register(app: typer.Typer) -> None:

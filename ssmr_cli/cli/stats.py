@@ -38,9 +38,7 @@ in words).
 
 Examples:
 
-  ssmr stats examples/paper-tables/stats.yaml
-
-  ssmr stats my-stats.yaml --output runs/stats-grass
+  ssmr stats examples/paper-tables/stats.yaml --output runs/stats-paper
 """
 
 
@@ -51,38 +49,45 @@ def stats_command(
     """FAR test and Finner post hoc procedure on per-run metrics; writes table8.csv. A metric,
     manoeuvre, controller or control the data do not have is an error naming its field."""
     with cli_errors():
-        import pandas as pd
-
-        from ssmr_cli.analysis.evaluation import per_run_frame, read_metrics_csv
-        from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
-        from ssmr_cli.analysis.stats import SelectionError, significance
-
         cfg = load_config(config, StatsConfig)
-        frames = []
-        for path in metrics_csv_paths(config, cfg.metrics_csv):
-            frame, problems = read_metrics_csv(path)
-            for problem in problems:
-                print(f"warning: {problem}", file=sys.stderr)
-            frames.append(frame)
-        per_run = per_run_frame(pd.concat(frames, ignore_index=True))
-        try:
-            result = significance(
-                per_run, cfg.blocks, cfg.metrics, cfg.controllers, cfg.manoeuvres, cfg.control,
-                cfg.alpha, cfg.posthoc, cfg.conover_p_adjust,
-            )
-        except SelectionError as exc:
-            # the analysis names its argument; the config field has the same name
-            raise DataError(f"{config}: {exc.argument}: {exc}") from None
-        folder, note = result_folder(output, "stats", config)
-        if note:
-            print(f"note: {note}")
-        write_csvs(folder, result.frames())
-        summary = result.summary()
-        (folder / "framing.txt").write_text(summary, encoding="utf-8")
-        write_yaml(folder / "settings.yaml", {"config": str(config),
-                                              **cfg.model_dump(mode="json")})
-        print(summary, end="")
-        print(f"results in {folder}")
+        run_stats(cfg, config, output)
+
+
+def run_stats(cfg: StatsConfig, config: Path, output: Path | None) -> Path:
+    """What ``ssmr stats`` does with a loaded config (``config`` names it in messages;
+    ``output``: the command line's folder); returns the result folder."""
+    import pandas as pd
+
+    from ssmr_cli.analysis.evaluation import per_run_frame, read_metrics_csv
+    from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+    from ssmr_cli.analysis.stats import SelectionError, significance
+
+    frames = []
+    for path in metrics_csv_paths(config, cfg.metrics_csv):
+        frame, problems = read_metrics_csv(path)
+        for problem in problems:
+            print(f"warning: {problem}", file=sys.stderr)
+        frames.append(frame)
+    per_run = per_run_frame(pd.concat(frames, ignore_index=True))
+    try:
+        result = significance(
+            per_run, cfg.blocks, cfg.metrics, cfg.controllers, cfg.manoeuvres, cfg.control,
+            cfg.alpha, cfg.posthoc, cfg.conover_p_adjust,
+        )
+    except SelectionError as exc:
+        # the analysis names its argument; the config field has the same name
+        raise DataError(f"{config}: {exc.argument}: {exc}") from None
+    folder, note = result_folder(output or cfg.output, "stats", config)
+    if note:
+        print(f"note: {note}")
+    write_csvs(folder, result.frames())
+    summary = result.summary()
+    (folder / "framing.txt").write_text(summary, encoding="utf-8")
+    write_yaml(folder / "settings.yaml", {"config": str(config),
+                                          **cfg.model_dump(mode="json")})
+    print(summary, end="")
+    print(f"results in {folder}")
+    return folder
 
 
 def register(app: typer.Typer) -> None:

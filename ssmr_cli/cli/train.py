@@ -16,6 +16,7 @@ from rich.progress import (
 )
 
 from ssmr_cli.cli.common import cli_errors
+from ssmr_cli.config.paths import cli_path
 
 if TYPE_CHECKING:  # torch is imported only when the command runs (start-up time)
     import pandas as pd
@@ -33,8 +34,15 @@ With `cross_validation: leave-one-run-out` it trains one model pair per run inst
 tested on the run it left out, and writes the metrics per fold and their mean and spread \
 (no checkpoint). `baselines:` adds constants, ridge and boosted trees on the same windows.
 
-Example, the real Warthog runs on grass, from the repository root: \
-ssmr train configs/train/warthog.yaml
+Paths in the config are relative to it; --checkpoint and --metrics-csv to the working \
+directory.
+
+Examples (from the repository root): the real Warthog runs (grass, tested on asphalt), and the \
+simulated Pioneer's training campaign (after ssmr campaign configs/campaign/training-grass.yaml):
+
+  ssmr train configs/train/warthog.yaml
+
+  ssmr train configs/train/pioneer-sim.yaml
 """
 
 
@@ -60,8 +68,8 @@ def register(app: typer.Typer) -> None:
 
             cfg = load_train_config(config, {
                 "epochs": epochs,
-                "out.checkpoint": str(checkpoint) if checkpoint is not None else None,
-                "out.metrics_csv": str(metrics_csv) if metrics_csv is not None else None,
+                "out.checkpoint": cli_path(checkpoint),
+                "out.metrics_csv": cli_path(metrics_csv),
             })
             run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
             if cfg.cross_validation != "none":

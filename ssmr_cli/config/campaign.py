@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, Field, ValidationInfo, field_validator
+from pydantic import AfterValidator, Field, field_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath, resolve_path, shipped_trajectory
 from ssmr_cli.sim.terrain import PRESETS
 
 Manoeuvre = Literal["straight", "circular", "bow"]
@@ -29,46 +30,33 @@ def _model(v: str) -> str:
     return v
 
 
-def _has_drive_config(v: Manoeuvre, info: ValidationInfo) -> Manoeuvre:
-    # drive_configs is declared first, so it is in info.data unless it failed itself
-    configs = info.data.get("drive_configs")
-    if configs is not None and v not in configs:
-        raise ValueError(f"no drive config for {v!r}; drive_configs has {sorted(configs)}")
-    return v
-
-
-def resolve(base: Path, path: str) -> Path:
-    """A path from a campaign config, taken from the config file's folder ``base`` (an
-    absolute path stays as it is)."""
-    return (base / Path(path).expanduser()).resolve()
-
-
 class CampaignConfig(StrictModel):
-    """Each drive is ``trajectories/<manoeuvre>.yaml`` (or the given files) with the
+    """Each drive is the shipped ``<manoeuvre>.yaml`` (``ssmr_cli/trajectories/``, found by
+    name, so a copied config works) or the file ``drive_configs`` gives, with the
     controller, estimator, robot URL ``sim://<terrain>?seed=<seed>[&model=...]`` and trial
     number (its index among the seeds, from 1) set; run folders go to ``output_dir``.
 
     Every value of the grid is checked when the config is read (terrain and model names,
-    a drive config per manoeuvre) and by :meth:`path_problems` (the files exist), so that a
+    manoeuvre names) and by :meth:`path_problems` (the files exist), so that a
     bad grid fails before its first drive rather than in the middle of the campaign."""
 
-    drive_configs: dict[str, str] = Field(
-        default_factory=lambda: {
-            m: f"../../trajectories/{m}.yaml" for m in ("straight", "circular", "bow")
-        },
-        description="manoeuvre name -> drive config path (relative to this file)",
+    drive_configs: dict[str, ConfigPath] = Field(
+        default_factory=dict,
+        description="manoeuvre name -> drive config path (relative to this file); a manoeuvre "
+        "not listed uses the shipped one",
     )
-    manoeuvres: list[Annotated[Manoeuvre, AfterValidator(_has_drive_config)]] = Field(min_length=1)
+    manoeuvres: list[Manoeuvre] = Field(min_length=1)
     controllers: list[Literal["smc", "smc-ss"]] = Field(min_length=1)
     estimator: Literal["oracle", "learned"] = "learned"
-    checkpoint: str | None = Field(None, description="relative to this file")
+    checkpoint: ConfigPath | None = Field(None, description="relative to this file")
     terrains: list[Annotated[str, AfterValidator(_terrain)]] = Field(
         default_factory=lambda: ["grass"], min_length=1
     )
     model: Annotated[str, AfterValidator(_model)] | None = None
     seeds: list[int] = Field(min_length=1)
     pose_source: Literal["truth", "fusion", "odometry"] | None = None
-    output_dir: str = "runs/campaign"
+    #: relative to this file; unset: runs/campaign in the working directory
+    output_dir: ConfigPath = "runs/campaign"
 
     @field_validator("seeds")
     @classmethod
@@ -83,18 +71,24 @@ class CampaignConfig(StrictModel):
         """Whether any drive loads a learned estimator (and so needs its checkpoint)."""
         return self.estimator == "learned" and "smc-ss" in self.controllers
 
+    def drive_config_path(self, base: Path, manoeuvre: str) -> Path:
+        """The drive config of ``manoeuvre``: the one ``drive_configs`` gives, else the
+        shipped one of that name."""
+        given = self.drive_configs.get(manoeuvre)
+        return resolve_path(base, given) if given is not None else shipped_trajectory(manoeuvre)
+
     def checkpoint_path(self, base: Path) -> Path | None:
         """The checkpoint, taken from the config file's folder ``base`` like the other paths
-        (not from the working directory, as ``ssmr drive`` takes it)."""
-        return resolve(base, self.checkpoint) if self.checkpoint else None
+        (read from the file, it already is: :mod:`ssmr_cli.config.paths`)."""
+        return resolve_path(base, self.checkpoint) if self.checkpoint else None
 
     def path_problems(self, base: Path) -> list[str]:
         """``field: message`` for each file the grid needs that does not exist; ``base`` is
         the config file's folder. Empty when all are there."""
         problems = [
-            f"drive_configs.{m}: file not found: {resolve(base, self.drive_configs[m])}"
+            f"drive_configs.{m}: file not found: {self.drive_config_path(base, m)}"
             for m in dict.fromkeys(self.manoeuvres)
-            if not resolve(base, self.drive_configs[m]).is_file()
+            if not self.drive_config_path(base, m).is_file()
         ]
         ckpt = self.checkpoint_path(base)
         if ckpt is not None and self.uses_checkpoint() and not ckpt.is_file():

@@ -8,6 +8,7 @@ from urllib.parse import urlsplit
 from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.control.compensation import CompensationSettings
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
 from ssmr_cli.errors import ConfigError
@@ -122,7 +123,7 @@ class EstimatorConfig(StrictModel):
     Pioneer on grass)."""
 
     kind: Literal["oracle", "learned"] = "learned"
-    checkpoint: str | None = None
+    checkpoint: ConfigPath | None = None
 
 
 class ControllerConfig(StrictModel):
@@ -244,7 +245,8 @@ class DriveConfig(StrictModel):
     robot: RobotConfig = RobotConfig()
     trial: int = Field(1, ge=1)
     seed: int = Field(0, ge=0)
-    output_dir: str = "runs"
+    #: relative to the config file; unset: runs/ in the working directory
+    output_dir: ConfigPath = "runs"
     realtime: bool = False
 
     @field_validator("name")

@@ -3,11 +3,12 @@ convergence and estimator classes of the metrics, and a paper's printed values t
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, model_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
 
 if TYPE_CHECKING:  # the analysis stack (pandas, scipy) loads when the command runs
     from ssmr_cli.analysis.evaluation import EvaluationSettings
@@ -44,16 +45,20 @@ class PrintedConfig(StrictModel):
     """Values printed in a paper to check (table, manoeuvre, controller, metric, quantity,
     printed); improvements are allowed the rounding of averages to average_decimals."""
 
-    csv: str
+    csv: ConfigPath
     average_decimals: int = Field(2, ge=0, le=10)
 
 
 class EvaluateConfig(StrictModel):
-    runs: list[str] = Field(default_factory=list)
-    metrics_csv: list[str] = Field(default_factory=list)
+    #: the result folder (relative to this file); --output wins; unset: runs/evaluate-<name>
+    output: ConfigPath | None = None
+    runs: list[ConfigPath] = Field(default_factory=list)
+    metrics_csv: list[ConfigPath] = Field(default_factory=list)
     manoeuvre: str | None = None
     baseline: str | None = "smc"
     include_incomplete: bool = False
+    #: two runs of one (manoeuvre, controller, trial): error (name them) | newest (keep it)
+    duplicates: Literal["error", "newest"] = "error"
     strict: bool = False
     window: WindowConfig = Field(default_factory=WindowConfig)
     convergence: ConvergenceConfig = Field(default_factory=ConvergenceConfig)
@@ -77,4 +82,5 @@ class EvaluateConfig(StrictModel):
                                     self.estimator.skid_deadband_mps),
             manoeuvre=self.manoeuvre,
             include_incomplete=self.include_incomplete,
+            duplicates=self.duplicates,
         )

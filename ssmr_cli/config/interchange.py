@@ -11,6 +11,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.model.geometry import PROFILES
 
 #: Message types each role accepts (rosbags' normalised ``pkg/msg/Name``; ROS 1 bags read as
@@ -98,8 +99,9 @@ class ImportConfig(StrictModel):
     (else the time the bag recorded it); ``bag`` always the recording time. ``max_gap_s``: a
     longer silence of a needed topic, or its clock going back, is an error (a clock jump)."""
 
-    bag: str = Field(min_length=1)
-    out: str = Field(min_length=1)
+    #: relative to this file (ssmr_cli.config.paths)
+    bag: ConfigPath = Field(min_length=1)
+    out: ConfigPath = Field(min_length=1)
     robot: str = "pioneer-3at"
     topics: TopicMap = Field(default_factory=TopicMap)
     run: RunInfo = Field(default_factory=RunInfo)

@@ -9,6 +9,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from ssmr_cli.config.paths import BASE_KEY
 from ssmr_cli.errors import ConfigError
 
 
@@ -79,17 +80,23 @@ def read_yaml(path: Path | str) -> dict[str, Any]:
     return data
 
 
-def validate(model: type[M], data: dict[str, Any], source: str) -> M:
-    """Validate a mapping into ``model``; errors become one ConfigError naming ``source``."""
+def validate(model: type[M], data: dict[str, Any], source: str,
+             config_dir: Path | None = None) -> M:
+    """Validate a mapping into ``model``; errors become one ConfigError naming ``source``.
+    ``config_dir``: the folder of the file the mapping was read from, which relative paths
+    in it (:data:`ssmr_cli.config.paths.ConfigPath` fields) are taken from."""
+    context = {BASE_KEY: config_dir} if config_dir is not None else None
     try:
-        return model.model_validate(data)
+        return model.model_validate(data, context=context)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(source, exc)) from None
 
 
 def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | None = None) -> M:
     """Load ``path`` into ``model``. ``overrides`` maps dotted keys (``controller.kind``) to
-    values applied before validation (CLI options)."""
+    values applied before validation (CLI options: give their paths through
+    :func:`ssmr_cli.config.paths.cli_path`, so that they stay relative to the working
+    directory). Paths in the file are relative to the file (:mod:`ssmr_cli.config.paths`)."""
     data = read_yaml(path)
     for dotted, value in (overrides or {}).items():
         if value is None:
@@ -102,4 +109,4 @@ def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | No
                 raise ConfigError(f"{path}: {dotted}: cannot override inside a non-mapping value")
             node = nxt
         node[leaf] = value
-    return validate(model, data, str(path))
+    return validate(model, data, str(path), Path(path).absolute().parent)

@@ -8,6 +8,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
 
 FigureKind = Literal["trajectory", "states", "errors", "slip_skid"]
 Quantity = Literal["slip", "skid"]
@@ -27,25 +28,27 @@ def _png_pdf() -> list[Format]:
 
 
 class FigureSet(StrictModel):
-    runs: list[str] = Field(min_length=1)
+    runs: list[ConfigPath] = Field(min_length=1)
     kinds: list[FigureKind] = Field(default_factory=_all_kinds, min_length=1)
     name: str | None = Field(None, pattern=r"^[\w.-]+$")
 
 
 class EstimatorFigureSet(StrictModel):
-    runs: list[str] = Field(min_length=1)
+    runs: list[ConfigPath] = Field(min_length=1)
     quantities: list[Quantity] = Field(default_factory=_both_quantities, min_length=1)
     name: str = Field("estimator", pattern=r"^[\w.-]+$")
 
 
 class TablesConfig(StrictModel):
-    evaluation: str
+    evaluation: ConfigPath
     baseline: str | None = "smc"
     decimals: int = Field(2, ge=0, le=6)
     estimator_labels: dict[str, str] = Field(default_factory=dict)
 
 
 class PlotConfig(StrictModel):
+    #: the result folder (relative to this file); --output wins; unset: runs/plot-<name>
+    output: ConfigPath | None = None
     formats: list[Format] = Field(default_factory=_png_pdf, min_length=1)
     figures: list[FigureSet] = Field(default_factory=list)
     estimator_figures: list[EstimatorFigureSet] = Field(default_factory=list)

@@ -8,6 +8,7 @@ from typing import Literal
 from pydantic import Field
 
 from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
 
 #: statsmodels' p-value adjustments for Conover, by full name; the same list as
 #: ssmr_cli.analysis.stats.CONOVER_P_ADJUST (a test keeps them equal), spelled out here so
@@ -20,7 +21,9 @@ ConoverPAdjust = Literal[
 
 
 class StatsConfig(StrictModel):
-    metrics_csv: list[str] = Field(min_length=1)
+    #: the result folder (relative to this file); --output wins; unset: runs/stats-<name>
+    output: ConfigPath | None = None
+    metrics_csv: list[ConfigPath] = Field(min_length=1)
     metrics: list[str] = Field(default_factory=lambda: ["mean_dis_cm", "rms_dis_cm"],
                                min_length=1)
     blocks: Literal["trial", "manoeuvre", "all"] = "manoeuvre"

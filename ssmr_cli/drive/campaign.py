@@ -9,9 +9,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ssmr_cli.config.campaign import CampaignConfig, resolve
+from ssmr_cli.config.campaign import CampaignConfig
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.paths import resolve_path
 from ssmr_cli.drive.loop import RunResult, drive
 from ssmr_cli.errors import ConfigError
 
@@ -63,9 +64,11 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem) -> DriveCo
         "robot.pose_source": cfg.pose_source,
         "seed": item.seed,
         "trial": item.trial,
-        "output_dir": cfg.output_dir,
+        # as the campaign read it (its file's folder, or the working directory for the
+        # default), not from the drive config's folder
+        "output_dir": str(resolve_path(None, cfg.output_dir)),
     }
-    return load_config(resolve(base, cfg.drive_configs[item.manoeuvre]), DriveConfig, over)
+    return load_config(cfg.drive_config_path(base, item.manoeuvre), DriveConfig, over)
 
 
 def plan_campaign(
@@ -89,8 +92,8 @@ def plan_campaign(
             if not shipped.is_file():
                 problems.append(f"checkpoint: not set, and none shipped for {profile!r}: {shipped}")
             continue
-        ckpt = Path(est.checkpoint).expanduser().absolute()
-        if not ckpt.is_file():  # set in the drive config, so from the working directory
+        ckpt = Path(est.checkpoint)
+        if not ckpt.is_file():  # set in the drive config, so from the drive config's folder
             where = f"drive_configs.{it.manoeuvre}: controller.estimator.checkpoint"
             problems.append(f"{where}: checkpoint not found: {ckpt}")
     problems = list(dict.fromkeys(problems))

@@ -112,7 +112,8 @@ def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
         return OracleEstimator(robot)
     from ssmr_cli.estimation.online import load_learned_estimator
 
-    # a relative checkpoint path is taken from the working directory (as output_dir is)
+    # read from a file, the path is already the file's folder's (ssmr_cli.config.paths); a
+    # config built in Python gives it from the working directory
     ckpt = c.estimator.checkpoint
     path = str(Path(ckpt).expanduser().absolute()) if ckpt else None
     try:

@@ -32,6 +32,7 @@ Numerics (the torch models' float32, up to rounding; the engine is tested to 1e-
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numba as nb
@@ -142,6 +143,16 @@ def _gemm(out: npt.NDArray[np.float32], x: npt.NDArray[np.float32],
                 o0[j] += ((a0 * w0[j] + a1 * w1[j] + a2 * w2[j] + a3 * w3[j])
                           + (a4 * w4[j] + a5 * w5[j] + a6 * w6[j] + a7 * w7[j]))
         i += 1
+
+
+def engine_ready() -> bool:
+    """Whether :func:`push` is compiled in this process, or numba's on-disk cache beside this
+    module (``__pycache__/kernels.push-*.nbi``) holds it; if not, building the first engine
+    compiles it, ~5 s (callers say so first: the drive would otherwise sit silent at t = 0)."""
+    if push.signatures:
+        return True
+    here = Path(__file__)
+    return any(here.parent.glob(f"__pycache__/{here.stem}.push-*.nbi"))
 
 
 @nb.njit(**_JIT)

@@ -32,6 +32,7 @@ from pydantic import Field, model_validator
 from torch import nn
 
 from ssmr_cli.config.loader import StrictModel, load_config
+from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.errors import ConfigError, DataError
 from ssmr_cli.estimation.baselines import (
     BASELINE_KINDS,
@@ -71,8 +72,8 @@ class ImportConfig(StrictModel):
     """A raw CSV to import into a run folder before training (``ssmr train`` runs the import,
     :mod:`ssmr_cli.interchange.warthog`; training itself reads only run folders)."""
 
-    csv: str
-    out: str
+    csv: ConfigPath
+    out: ConfigPath
     format: Literal["drive"] = "drive"
     #: recorded in the run's run.yaml (e.g. grass, asphalt)
     terrain: str = "unknown"
@@ -96,13 +97,13 @@ class SplitConfig(StrictModel):
 
 
 class DataConfig(StrictModel):
-    """Run folders (paths or globs, relative to the working directory). Validation: ``val``
+    """Run folders (paths or globs, relative to the config file). Validation: ``val``
     runs if given; else ``split``; else the last ``val_tail_fraction`` of each training run
     (cut in time, no window crosses the cut)."""
 
-    train: list[str] = Field(min_length=1)
-    val: list[str] = Field(default_factory=list)
-    test: list[str] = Field(default_factory=list)
+    train: list[ConfigPath] = Field(min_length=1)
+    val: list[ConfigPath] = Field(default_factory=list)
+    test: list[ConfigPath] = Field(default_factory=list)
     split: SplitConfig | None = None
     val_tail_fraction: float = Field(0.2, gt=0.0, lt=1.0)
     imports: list[ImportConfig] = Field(default_factory=list)
@@ -114,9 +115,9 @@ class OutputConfig(StrictModel):
     the folds, or over the test runs when there are several): default beside ``metrics_csv``,
     ``<name>-summary.csv``."""
 
-    checkpoint: str | None = None
-    metrics_csv: str
-    summary_csv: str | None = None
+    checkpoint: ConfigPath | None = None
+    metrics_csv: ConfigPath
+    summary_csv: ConfigPath | None = None
 
     @property
     def summary_path(self) -> Path:

@@ -58,6 +58,7 @@ from ssmr_cli.config.interchange import (
     JointStateConfig,
 )
 from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.paths import resolve_path
 from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.warthog import (  # the DRIVE importer's resampling rules
     _check_overwritable,
@@ -516,12 +517,8 @@ def _bag_digest(path: Path) -> str:
 def import_bag(cfg: ImportConfig, base: Path | str = ".") -> Path:
     """Write the run folder (log.csv + run.yaml) of ``cfg.bag``; returns the folder. Relative
     ``bag`` and ``out`` are taken from ``base`` (the YAML's folder)."""
-    root = Path(base)
-    # the project's path rule, resolved here until the shared helper lands (issue 18)
-    bag = Path(cfg.bag).expanduser()
-    bag = bag if bag.is_absolute() else root / bag
-    out = Path(cfg.out).expanduser()
-    out = out if out.is_absolute() else root / out
+    # the project's path rule (read from a file, they already are the file's folder's)
+    bag, out = resolve_path(base, cfg.bag), resolve_path(base, cfg.out)
     profile = PROFILES[cfg.robot]
     _check_overwritable(out, bag, IMPORTER, "source_bag")
     data = read_bag(bag, cfg, profile)

@@ -5,7 +5,7 @@ dw/dt = -(c5/c2) v w - (c6/c2) w + w_r / c2
 
 (De La Cruz & Carelli 2008; Martins et al. 2008.) The paper gives no values for the Pioneer 3-AT;
 the nominal set is the Pioneer 3-DX-with-laser identification that the authors use as defaults
-(../shared/reference/pioneer-3at-dynamics.md), with a +/-25 % band for the uncertainty.
+(the pioneer-3at-dynamics fact sheet), with a +/-25 % band for the uncertainty.
 """
 
 from __future__ import annotations

@@ -13,7 +13,13 @@ from matplotlib.figure import Figure
 
 from ssmr_cli.analysis.metrics import SKID_COLUMNS, SLIP_COLUMNS
 from ssmr_cli.errors import DataError
-from ssmr_cli.plotting.style import DESIRED_STYLE, axes_or_new, paper_style, run_color
+from ssmr_cli.plotting.style import (
+    DESIRED_STYLE,
+    axes_or_new,
+    legend_above,
+    paper_style,
+    run_color,
+)
 
 
 @dataclass(frozen=True)
@@ -25,11 +31,13 @@ class Quantity:
     scale: float
     label: str
     unit: str
+    #: the short axis label (the full name would not fit beside one panel)
+    symbol: str
 
 
 QUANTITIES: dict[str, Quantity] = {
-    "slip": Quantity(*SLIP_COLUMNS, 100.0, "Slip ratio $s_v$", "%"),
-    "skid": Quantity(*SKID_COLUMNS, 1000.0, "Undesired skid $σ_v$", "mm/s"),
+    "slip": Quantity(*SLIP_COLUMNS, 100.0, "Slip ratio $s_v$", "%", "$s_v$"),
+    "skid": Quantity(*SKID_COLUMNS, 1000.0, "Undesired skid $σ_v$", "mm/s", "$σ_v$"),
 }
 
 
@@ -86,7 +94,8 @@ def estimator_figure(series: EstimatorSeries, axes: Sequence[Axes] | None = None
     with paper_style():
         fig, (ax_val, ax_err, ax_hist) = axes_or_new(axes, 3, nrows=3, height_in=4.6)
         samples = np.arange(series.actual.size)
-        ax_val.plot(samples, series.actual, label="Actual", **DESIRED_STYLE)
+        ax_val.plot(samples, series.actual, label=f"Actual {q.label[0].lower()}{q.label[1:]}",
+                    **DESIRED_STYLE)
         ax_val.plot(samples, series.predicted, color=run_color(1), label="Predicted",
                     linewidth=0.8)
         ax_err.plot(samples, series.error, color=run_color(0), linewidth=0.8, label="Error")
@@ -94,8 +103,8 @@ def estimator_figure(series: EstimatorSeries, axes: Sequence[Axes] | None = None
             for ax in (ax_val, ax_err):
                 ax.axvline(b, color="grey", linestyle=":", linewidth=0.7)
         ax_hist.hist(series.error, bins=bins, color=run_color(1), alpha=0.8)
-        ax_val.set(xlabel="Sample", ylabel=f"{q.label} ({q.unit})")
+        ax_val.set(xlabel="Sample", ylabel=f"{q.symbol} ({q.unit})")
         ax_err.set(xlabel="Sample", ylabel=f"Error ({q.unit})")
         ax_hist.set(xlabel=f"Error, predicted − actual ({q.unit})", ylabel="Count")
-        ax_val.legend(loc="best")
+        legend_above(ax_val)
     return fig

@@ -81,6 +81,40 @@ def run_color(index: int) -> str:
     return RUN_COLORS[index % len(RUN_COLORS)]
 
 
+def run_style(index: int) -> dict[str, Any]:
+    """Line style of the ``index``-th compared run: its colour, and a wider line for the first
+    (drawn first, underneath), so that where SMC-SS follows SMC closely both stay visible."""
+    return {"color": run_color(index), "linewidth": 1.6 if index == 0 else 0.9,
+            "zorder": 2 + 0.01 * index}
+
+
+def legend_above(ax: Axes) -> None:
+    """The legend in one row above the axes, outside the data (constrained layout makes room)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="lower left", bbox_to_anchor=(0.0, 1.02),
+                  ncols=len(handles), borderaxespad=0.0, handlelength=1.8, columnspacing=1.2)
+
+
+def fit_aspect(ax: Axes, xs: Iterable[Any], ys: Iterable[Any], max_ratio: float = 3.0) -> bool:
+    """A path panel in equal aspect (1 m = 1 m) when its extent is roughly square (a circle,
+    a bow); when one side is over ``max_ratio`` times the other (a straight line) equal axes
+    would show a thin line in a wide empty box, so each axis fits its data instead. Returns
+    whether the aspect is equal."""
+    import numpy as np
+
+    x = np.concatenate([np.asarray(v, dtype=float).ravel() for v in xs])
+    y = np.concatenate([np.asarray(v, dtype=float).ravel() for v in ys])
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    if x.size == 0 or y.size == 0:
+        return False
+    wx, wy = float(np.ptp(x)), float(np.ptp(y))
+    if min(wx, wy) > 0 and max(wx, wy) / min(wx, wy) <= max_ratio:
+        ax.set_aspect("equal", adjustable="datalim")
+        return True
+    return False
+
+
 def save_figure(fig: Figure, stem: Path, formats: Iterable[str] = ("png", "pdf"),
                 dpi: int = 300) -> list[Path]:
     """Save ``fig`` as ``<stem>.<format>`` for each format; returns the paths written."""

@@ -19,7 +19,14 @@ from matplotlib.figure import Figure
 
 from ssmr_cli.analysis.metrics import wrap_angle
 from ssmr_cli.errors import DataError
-from ssmr_cli.plotting.style import DESIRED_STYLE, axes_or_new, paper_style, run_color
+from ssmr_cli.plotting.style import (
+    DESIRED_STYLE,
+    axes_or_new,
+    fit_aspect,
+    legend_above,
+    paper_style,
+    run_style,
+)
 
 Logs = Mapping[str, pd.DataFrame]
 
@@ -55,26 +62,23 @@ def _col(log: pd.DataFrame, name: str, scale: float = 1.0) -> npt.NDArray[np.flo
     return log[name].to_numpy(dtype=float) * scale
 
 
-def _legend(ax: Axes) -> None:
-    ax.legend(loc="best", handlelength=1.8)
-
-
 def trajectory_figure(logs: Logs, axes: Sequence[Axes] | None = None) -> Figure:
     """Figs. 4, 8, 12: (top) the paths in the plane with the desired path, (bottom) the
-    distance error dis (Eq. 58) in cm against time."""
+    distance error dis (Eq. 58) in cm against time. The path panel is 1:1 when the path's
+    extent is roughly square; a straight line gets axes that fit it (:func:`fit_aspect`)."""
     check_logs(logs, "trajectory")
     with paper_style():
         fig, (ax_xy, ax_dis) = axes_or_new(axes, 2, nrows=2, height_in=4.4)
         first = next(iter(logs.values()))
         ax_xy.plot(_col(first, "x_d_m"), _col(first, "y_d_m"), label="Desired", **DESIRED_STYLE)
         for i, (label, log) in enumerate(logs.items()):
-            ax_xy.plot(_col(log, "x_m"), _col(log, "y_m"), color=run_color(i), label=label)
-            ax_dis.plot(_time(log), _col(log, "dis_m", 100.0), color=run_color(i), label=label)
-        ax_xy.set_aspect("equal", adjustable="datalim")
+            ax_xy.plot(_col(log, "x_m"), _col(log, "y_m"), label=label, **run_style(i))
+            ax_dis.plot(_time(log), _col(log, "dis_m", 100.0), label=label, **run_style(i))
+        fit_aspect(ax_xy, [_col(first, "x_d_m"), *(_col(log, "x_m") for log in logs.values())],
+                   [_col(first, "y_d_m"), *(_col(log, "y_m") for log in logs.values())])
         ax_xy.set(xlabel="x (m)", ylabel="y (m)")
         ax_dis.set(xlabel="Time (s)", ylabel="Distance error dis (cm)")
-        _legend(ax_xy)
-        _legend(ax_dis)
+        legend_above(ax_xy)  # one legend: the colours are the same in both panels
     return fig
 
 
@@ -99,11 +103,11 @@ def _time_panels(
         if panel.desired is not None:
             ax.plot(_time(first), panel.desired(first), label="Desired", **DESIRED_STYLE)
         for i, (label, log) in enumerate(logs.items()):
-            ax.plot(_time(log), panel.value(log), color=run_color(i), label=label)
+            ax.plot(_time(log), panel.value(log), label=label, **run_style(i))
         ax.set(ylabel=panel.ylabel)
     for ax in made[-ncols:]:
         ax.set(xlabel="Time (s)")
-    _legend(made[legend_panel])
+    legend_above(made[legend_panel])
     return fig
 
 
@@ -140,14 +144,16 @@ def errors_figure(logs: Logs, axes: Sequence[Axes] | None = None) -> Figure:
 
 
 def slip_skid_figure(logs: Logs, axes: Sequence[Axes] | None = None) -> Figure:
-    """Figs. 7, 11, 15: the actual undesired skid sigma_v in mm/s (left) and slip ratio s_v
-    in % (right) of each run against time (Eqs. 10-15); empty samples leave gaps."""
+    """Figs. 7, 11, 15: the actual undesired skid sigma_v in mm/s (top) and slip ratio s_v
+    in % (bottom) of each run against time (Eqs. 10-15); empty samples leave gaps. Stacked
+    rather than side by side (the paper's layout), so that at one column's width each time
+    axis keeps its ticks."""
     check_logs(logs, "slip_skid")
     with paper_style():
         return _time_panels(logs, axes, (
-            Panel("Undesired skid $σ_v$ (mm/s)", _scaled("sigma_v_mps", 1000.0)),
+            Panel("Skid $σ_v$ (mm/s)", _scaled("sigma_v_mps", 1000.0)),
             Panel("Slip $s_v$ (%)", _scaled("s_v", 100.0)),
-        ), ncols=2, height_in=2.0, legend_panel=1)
+        ), height_in=3.2)
 
 
 #: Figure kinds of :data:`TRACKING_FIGURES`, by the name a plot config uses.

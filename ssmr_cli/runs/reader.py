@@ -228,11 +228,13 @@ def find_runs(patterns: Iterable[str | Path], base: Path | str | None = None) ->
                 if is_run_folder(Path(m))
             ]
             if not matches:
-                raise DataError(f"{text}: matches no run folder (looked in {full.parent})")
+                where = "" if text == str(full) else f" (looked in {full.parent})"
+                raise DataError(f"{text}: matches no run folder{where}")
         elif full.exists():
             matches = [full]
         else:
-            raise DataError(f"{text}: no such run folder ({full})")
+            where = "" if text == str(full) else f" ({full})"
+            raise DataError(f"{text}: no such run folder{where}")
         for match in matches:
             key = match.resolve()
             if key not in seen:

@@ -92,15 +92,29 @@ def test_bad_folders_are_problems_and_the_rest_is_evaluated(runs: list[Path],
 
 def test_expected_manoeuvre_and_repeated_trials(runs: list[Path], tmp_path: Path) -> None:
     again = write_synthetic_run(tmp_path / "more", "bow", "smc", 1, duration_s=5.0)
-    _meta(again, name="bow-smc-1-again")
-    result = evaluate_inputs([*runs, again], [], EvaluationSettings(manoeuvre="bow"))
-    assert sorted(result.per_run["run"]) == ["bow-smc-1", "bow-smc-2", "bow-smc-ss-1",
+    _meta(again, name="bow-smc-1-again", start_time="2999-01-01T00:00:00+00:00")
+    # default duplicates: error -- the colliding runs are named, nothing is chosen by order
+    with pytest.raises(DataError, match=r"1 key\(s\) have more than one run .*\(bow, smc, "
+                       r"trial 1\): 'bow-smc-1', 'bow-smc-1-again'\. .*duplicates: newest"):
+        evaluate_inputs([*runs, again], [], EvaluationSettings(manoeuvre="bow"))
+    result = evaluate_inputs([*runs, again], [],
+                             EvaluationSettings(manoeuvre="bow", duplicates="newest"))
+    assert sorted(result.per_run["run"]) == ["bow-smc-1-again", "bow-smc-2", "bow-smc-ss-1",
                                              "bow-smc-ss-2"]
     messages = [str(p) for p in result.problems]
     assert sum("manoeuvre is 'straight' but this evaluation is of 'bow'" in m
                for m in messages) == 4
-    assert ("bow-smc-1-again: same manoeuvre, controller and trial (bow, smc, trial 1) as run "
-            "'bow-smc-1'; left out") in messages
+    assert ("bow-smc-1: same manoeuvre, controller and trial as the newer run "
+            "'bow-smc-1-again' (duplicates: newest); left out") in messages
+
+
+def test_newest_needs_start_times(runs: list[Path], tmp_path: Path) -> None:
+    csv = tmp_path / "m.csv"
+    evaluate_inputs([runs[4]], [], EvaluationSettings()).per_run.assign(
+        run="from-csv").to_csv(csv, index=False)
+    with pytest.raises(DataError, match=r"needs each colliding run's run.yaml start_time.*"
+                       r"'bow-smc-1', 'from-csv'"):
+        evaluate_inputs([runs[4]], [csv], EvaluationSettings(duplicates="newest"))
 
 
 def test_repeated_run_names_are_left_out(runs: list[Path], tmp_path: Path) -> None:

@@ -1,4 +1,4 @@
-"""FAR test and Finner procedure against ../shared/data/stats-reference (exact-arithmetic
+"""FAR test and Finner procedure against tests/fixtures/stats-reference (exact-arithmetic
 expected values for STAC's unit-test matrices, García & Herrera 2008 and García et al. 2010 as
 shipped with scmamp, and a synthetic case with exact ties), framings, and the scikit-posthocs
 wrappers."""
@@ -21,7 +21,7 @@ from ssmr_cli.analysis.evaluation import read_metrics_csv
 from ssmr_cli.errors import DataError
 
 REPO = Path(__file__).resolve().parents[2]
-REFERENCE = REPO / ".." / "shared" / "data" / "stats-reference"
+REFERENCE = Path(__file__).resolve().parents[1] / "fixtures" / "stats-reference"
 PAPER_TRIALS = REPO / "examples" / "paper-tables" / "paper-trials.csv"
 
 RTOL = 1e-9
@@ -33,10 +33,8 @@ FINNER_ATOL = 1e-15
 
 
 def _load(name: str) -> dict:
-    path = REFERENCE / name
-    if not path.is_file():
-        pytest.skip(f"reference data not found at {path}")
-    return json.loads(path.read_text(encoding="utf-8"))
+    # vendored with the tests: a missing file is a failure, never a skip
+    return json.loads((REFERENCE / name).read_text(encoding="utf-8"))
 
 
 CASE_IDS = ["garcia_etal_2010", "garcia_herrera_2008", "stac_unittest_abc", "stac_unittest_tr5",

@@ -10,13 +10,21 @@ from ssmr_cli.analysis.inputs import check_baseline, metrics_csv_paths, mixed_te
 from ssmr_cli.errors import DataError
 
 
-def test_metrics_csvs_are_taken_from_the_configs_folder(tmp_path: Path) -> None:
+def test_metrics_csvs_are_taken_from_the_configs_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from ssmr_cli.config.loader import load_config
+    from ssmr_cli.config.stats import StatsConfig
+
     (tmp_path / "a.csv").write_text("run\n")
     cfg = tmp_path / "e.yaml"
-    assert metrics_csv_paths(cfg, ["a.csv"]) == [tmp_path / "a.csv"]
+    cfg.write_text("metrics_csv: [a.csv, b.csv]\n")
+    monkeypatch.chdir(tmp_path.parent)  # another working directory
+    paths = load_config(cfg, StatsConfig).metrics_csv
+    assert metrics_csv_paths(cfg, paths[:1]) == [tmp_path / "a.csv"]
     with pytest.raises(DataError, match=r"e\.yaml: metrics_csv\[1\]: .*b\.csv: metrics CSV "
                                         r"not found"):
-        metrics_csv_paths(cfg, ["a.csv", "b.csv"])
+        metrics_csv_paths(cfg, paths)
 
 
 def test_a_baseline_needs_runs_when_the_config_sets_it(tmp_path: Path) -> None:

@@ -45,6 +45,24 @@ def test_help_shows_the_example_config_as_written() -> None:
     assert "controllers: [smc, smc-ss]" in r.output and "terrains: [grass]" in r.output
 
 
+def test_a_copied_config_finds_the_shipped_manoeuvres(tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    # no drive_configs: the manoeuvre is the shipped straight.yaml, found by name; output_dir
+    # is relative to the config file, not to the working directory (another folder here)
+    (tmp_path / "copied").mkdir()
+    cfg = tmp_path / "copied" / "c.yaml"
+    cfg.write_text(yaml.safe_dump({"manoeuvres": ["straight"], "controllers": ["smc"],
+                                   "terrains": ["asphalt"], "seeds": [0], "output_dir": "out"}))
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    r = CliRunner().invoke(app, ["campaign", "../copied/c.yaml"])
+    assert r.exit_code == 0, r.output
+    (run,) = pd.read_csv(tmp_path / "copied" / "out" / "campaign.csv")["run"]
+    meta = yaml.safe_load((tmp_path / "copied" / "out" / run / "run.yaml").read_text())
+    assert meta["config"]["manoeuvre"]["duration_s"] == 45  # the shipped straight line
+    assert not list((tmp_path / "elsewhere").iterdir())
+
+
 def test_exit_code_counts_only_this_invocations_drives(tmp_path: Path) -> None:
     cfg = _campaign(tmp_path)
     out = tmp_path / "out"
@@ -64,7 +82,7 @@ def test_exit_code_counts_only_this_invocations_drives(tmp_path: Path) -> None:
     [
         ({"terrains": ["asphalt", "nowhere"]}, "terrains[1]: unknown terrain 'nowhere'"),
         ({"model": "bogus"}, "model: unknown model 'bogus'"),
-        ({"manoeuvres": ["circular"]}, "manoeuvres[0]: no drive config for 'circular'"),
+        ({"manoeuvres": ["zigzag"]}, "manoeuvres[0]: Input should be 'straight'"),
         ({"drive_configs": {"straight": "nope.yaml"}}, "drive_configs.straight: file not found"),
         (
             {"controllers": ["smc", "smc-ss"], "estimator": "learned", "checkpoint": "no.pt"},

@@ -21,7 +21,7 @@ def test_help_lists_subcommands_and_examples() -> None:
     r = subprocess.run([*CMD, "--help"], capture_output=True, text=True, check=True)
     assert "drive" in r.stdout
     r = subprocess.run([*CMD, "drive", "--help"], capture_output=True, text=True, check=True)
-    assert "ssmr drive trajectories/circular.yaml" in r.stdout
+    assert "ssmr drive circular" in r.stdout and "<bool>" not in r.stdout
 
 
 def test_drive_writes_a_run(tmp_path: Path) -> None:
@@ -113,3 +113,43 @@ def test_version_alone_prints_it() -> None:
     assert r.returncode == 0 and r.stdout.strip() == __version__
     r = subprocess.run(CMD, capture_output=True, text=True)  # no command: the help
     assert "Usage: " in r.stdout and "drive" in r.stdout
+
+
+def test_the_engine_compile_is_announced_and_ctrl_c_during_it_explained(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Before an SMC-SS drive whose estimator engine is not compiled or cached, a message says
+    so (instead of a silent ~5 s at t = 0); Ctrl-C before the loop starts says what happened
+    and exits 130 with nothing written."""
+    from typer.testing import CliRunner
+
+    from ssmr_cli.cli.common import COMPILING, INTERRUPTED_BEFORE_START
+    from ssmr_cli.cli.main import app
+    from ssmr_cli.drive import loop
+    from ssmr_cli.estimation import kernels
+
+    def interrupted(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(kernels, "engine_ready", lambda: False)
+    monkeypatch.setattr(loop, "drive", interrupted)
+    args = ["drive", "straight", "-q", "-o", str(tmp_path / "runs")]
+    r = CliRunner().invoke(app, [*args, "--controller", "smc-ss"])
+    assert r.exit_code == 130
+    assert r.stderr.splitlines() == [COMPILING, f"error: {INTERRUPTED_BEFORE_START}"]
+    assert not (tmp_path / "runs").exists()
+    r = CliRunner().invoke(app, args)  # SMC: no engine, no message
+    assert r.stderr.splitlines() == [f"error: {INTERRUPTED_BEFORE_START}"]
+    monkeypatch.setattr(kernels, "engine_ready", lambda: True)  # compiled or cached: quiet
+    r = CliRunner().invoke(app, [*args, "--controller", "smc-ss"])
+    assert r.stderr.splitlines() == [f"error: {INTERRUPTED_BEFORE_START}"]
+
+
+def test_engine_ready_after_the_first_engine() -> None:
+    from ssmr_cli.estimation import kernels
+    from ssmr_cli.estimation.checkpoint import load_checkpoint
+    from ssmr_cli.estimation.fast import StreamingEngine
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+
+    StreamingEngine(load_checkpoint(SHIPPED_CHECKPOINTS / "pioneer-3at.pt"))
+    assert kernels.engine_ready()

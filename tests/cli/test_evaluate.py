@@ -136,14 +136,14 @@ def test_nothing_evaluable_is_a_data_error(tmp_path: Path) -> None:
     ("baseline: smc\n", 2, "give run folders (runs) or per-run metrics CSVs (metrics_csv)"),
     ("runs: [a]\nwindow: {start_s: 5, end_s: 2}\n", 2, "window: end_s must be "
                                                         "greater than start_s"),
-    ("runs: ['nothing-*']\n", 3, "evaluate.yaml: runs: nothing-*: matches no run folder"),
+    ("runs: ['nothing-*']\n", 3, "evaluate.yaml: runs: {dir}/nothing-*: matches no run folder"),
     ("metrics_csv: [absent.csv]\n", 3, "evaluate.yaml: metrics_csv[0]: "),
     ("metrics_csv: [absent.csv]\n", 3, "absent.csv: metrics CSV not found"),
 ])
 def test_config_and_input_errors(tmp_path: Path, text: str, code: int, match: str) -> None:
     r = run_cli("evaluate", str(write_config(tmp_path, text)), "-o", str(tmp_path / "out"))
     assert r.exit_code == code
-    assert match in r.stderr
+    assert match.replace("{dir}", str(tmp_path)) in r.stderr  # paths from the config's folder
     assert not (tmp_path / "out").exists()
 
 
@@ -211,3 +211,29 @@ def test_runs_of_several_terrains_get_a_note(tmp_path: Path, runs_root: Path) ->
     meta_path.write_text(yaml.safe_dump(meta))
     r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out2"))
     assert "are averaged together" not in r.stdout
+
+
+def test_a_folder_of_runs_is_evaluated_with_default_settings(
+    tmp_path: Path, runs_root: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # `ssmr evaluate runs/` is the natural first guess; campaigns' subfolders count too
+    write_synthetic_run(runs_root / "campaign", "bow", "smc", 1, duration_s=5.0)
+    monkeypatch.chdir(tmp_path)
+    r = run_cli("evaluate", "runs/", "-o", "out")
+    assert r.exit_code == 0, r.output
+    assert "runs is a folder: evaluating the run folders in it" in r.stdout
+    assert "evaluated 5 run(s) of 3 manoeuvre(s); results in out" in r.stdout
+
+
+def test_the_config_output_is_relative_to_the_config(tmp_path: Path, runs_root: Path,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    cfg = write_config(tmp_path, "runs: ['runs/*']\noutput: results/eval\n")
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    r = run_cli("evaluate", str(cfg))
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "results" / "eval" / "per_run.csv").is_file()
+    assert not list((tmp_path / "elsewhere").iterdir())
+    r = run_cli("evaluate", str(cfg), "-o", "here")  # the command line wins, from the cwd
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "elsewhere" / "here" / "per_run.csv").is_file()

@@ -69,7 +69,7 @@ def test_one_figure_as_svg(root: Path) -> None:
      "straight-smc-1: no row has both s_v and s_v_hat"),
     ("tables: {evaluation: runs}\n", 3, "not an evaluation folder (no per_run.csv)"),
     ("figures:\n  - runs: [runs/nope]\n", 3,
-     "plot.yaml: figures[0].runs: runs/nope: no such run folder"),
+     "plot.yaml: figures[0].runs: {dir}/runs/nope: no such run folder"),
     ("formats: [png]\n", 2, "nothing to make: give figures, estimator_figures or tables"),
     ("figures:\n  - runs: [runs/bow-smc-1]\n    kinds: [heatmap]\n", 2,
      "plot.yaml: figures[0].kinds[0]: Input should be"),
@@ -90,7 +90,7 @@ def test_one_figure_as_svg(root: Path) -> None:
 def test_nothing_written_on_errors(root: Path, text: str, code: int, match: str) -> None:
     r = run_cli("plot", str(write_config(root, text, "plot.yaml")), "-o", str(root / "p"))
     assert r.exit_code == code
-    assert match in r.stderr
+    assert match.replace("{dir}", str(root)) in r.stderr  # paths from the config's folder
     assert not (root / "p").exists()
 
 
@@ -118,5 +118,5 @@ def test_default_tables_baseline_without_runs_is_a_note(root: Path) -> None:
 
 def test_help_shows_an_example() -> None:
     r = run_cli("plot", "--help")
-    assert r.exit_code == 0 and "ssmr plot figures.yaml" in r.stdout
+    assert r.exit_code == 0 and "ssmr plot examples/paper-tables/plot.yaml" in r.stdout
     assert "formats: [png, pdf]" in r.stdout  # not eaten as rich markup

@@ -68,8 +68,8 @@ def _campaign(tmp_path: Path, **over: Any) -> Path:
         ),
         ({"model": "bogus"}, r"c\.yaml: model: unknown model 'bogus'; expected one of \['physics'"),
         (
-            {"manoeuvres": ["circular", "bow"]},
-            r"c\.yaml: manoeuvres\[1\]: no drive config for 'bow'",
+            {"manoeuvres": ["circular", "zigzag"]},
+            r"c\.yaml: manoeuvres\[1\]: Input should be 'straight', 'circular' or 'bow'",
         ),
     ],
 )

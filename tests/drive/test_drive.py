@@ -199,23 +199,35 @@ def test_a_missing_checkpoint_is_an_error_and_leaves_no_run(tmp_path: Path) -> N
     assert not (tmp_path / "out").exists()  # not even the output folder
 
 
-def test_a_relative_checkpoint_is_resolved_and_recorded(tmp_path: Path,
+@pytest.mark.parametrize("where", ["config", "command line"])
+def test_a_relative_checkpoint_is_resolved_and_recorded(tmp_path: Path, where: str,
                                                          monkeypatch: pytest.MonkeyPatch) -> None:
-    """A relative checkpoint path is taken from the working directory, and run.yaml records
-    the file actually used, in the config too."""
+    """A relative checkpoint path in a config file is taken from the file's folder, one on
+    the command line from the working directory; run.yaml records the file actually used, in
+    the config too."""
     import shutil
 
+    from ssmr_cli.config.paths import cli_path
     from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
 
     (tmp_path / "models").mkdir()
+    (tmp_path / "cwd" / "models").mkdir(parents=True)
     shutil.copy(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "models" / "m.pt")
-    monkeypatch.chdir(tmp_path)
-    cfg = _cfg("straight", tmp_path, **{
-        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
-        "controller.estimator.checkpoint": "models/m.pt", "manoeuvre.duration_s": 1.0})  # fmt: skip
+    shutil.copy(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "cwd" / "models" / "m.pt")
+    monkeypatch.chdir(tmp_path / "cwd")
+    drive = yaml.safe_load((TRAJECTORIES / "straight.yaml").read_text())
+    drive["manoeuvre"]["duration_s"] = 1.0
+    drive["controller"].update(kind="smc-ss", estimator={"kind": "learned"})
+    if where == "config":
+        drive["controller"]["estimator"]["checkpoint"] = "models/m.pt"
+    (tmp_path / "d.yaml").write_text(yaml.safe_dump(drive))
+    over = {} if where == "config" else {
+        "controller.estimator.checkpoint": cli_path("models/m.pt")}
+    cfg = load_config(tmp_path / "d.yaml", DriveConfig, {"output_dir": str(tmp_path), **over})
     res = loop.drive(cfg)
     meta = yaml.safe_load((res.path / "run.yaml").read_text())
-    used = str(tmp_path / "models" / "m.pt")
+    used = str(tmp_path / "models" / "m.pt") if where == "config" else str(
+        tmp_path / "cwd" / "models" / "m.pt")
     assert meta["estimator"]["checkpoint"] == used
     assert meta["config"]["controller"]["estimator"]["checkpoint"] == used
 

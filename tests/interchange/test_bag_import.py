@@ -162,7 +162,7 @@ def test_paths_are_relative_to_the_yaml(drive_log: pd.DataFrame, tmp_path: Path,
     path.write_text(yaml.safe_dump({"bag": "rec-mcap", "out": "../runs/p3at",
                                     "topics": NAVSAT}), encoding="utf-8")
     monkeypatch.chdir(tmp_path.parent)
-    assert import_from_yaml(path) == cfg_dir / "../runs/p3at"
+    assert import_from_yaml(path) == tmp_path / "runs" / "p3at"  # ".." dropped textually
     assert (tmp_path / "runs" / "p3at" / "log.csv").is_file()
 
 

@@ -44,7 +44,8 @@ def test_rosaria_bag_imports_trains_and_evaluates(storage: Storage, tmp_path: Pa
                     "terrain": "grass"}})
         res = runner.invoke(app, ["import", str(cfg)])
         assert res.exit_code == 0, res.output
-        assert f"imported 250 cycles (24.9 s) into {bags / f'../runs/p3at-{i}'}" in res.output
+        out = tmp_path / "runs" / f"p3at-{i}"  # from the YAML's folder, ".." dropped
+        assert f"imported 250 cycles (24.9 s) into {out}" in res.output
     train = _write(tmp_path / "train.yaml", {
         "robot": "pioneer-3at", "window": 20, "epochs": 1, "max_train_windows": 64,
         "data": {"train": [str(tmp_path / "runs" / "p3at-0")],

@@ -27,7 +27,7 @@ from ssmr_cli.links.arcos.codec import (
 )
 from ssmr_cli.links.framing import PacketError
 
-# /work/shared/reference/arcos.md, "Golden packets (checked against ARIA)" and the VEL2 example
+# arcos fact sheet, "Golden packets (checked against ARIA)" and the VEL2 example
 GOLDEN = [
     (SYNC0, "fa fb 03 00 00 00"),
     (SYNC1, "fa fb 03 01 00 01"),

@@ -22,7 +22,7 @@ from ssmr_cli.links.arcos.units import (
 
 
 def test_subclass_table_matches_the_aria_parameter_files() -> None:
-    # /work/shared/reference/arcos.md, "Pioneer 3-AT parameters"
+    # arcos fact sheet, "Pioneer 3-AT parameters"
     assert UNITS_BY_SUBCLASS["p3at-sh"].dist_conv_mm == 1.0
     assert UNITS_BY_SUBCLASS["p3at"].dist_conv_mm == 0.465
     for units in (P3AT, P3AT_SH):

@@ -27,7 +27,7 @@ from ssmr_cli.links.ubx.codec import (
     parse_ubx,
 )
 
-# /work/shared/reference/sensors.md §2 (✅: pyubx2 round-tripped)
+# sensors fact sheet §2 (✅: pyubx2 round-tripped)
 CFG_RATE_5HZ = "B5 62 06 08 06 00 C8 00 01 00 01 00 DE 6A"
 CFG_MSG_NAV_PVT = "B5 62 06 01 08 00 01 07 00 01 00 01 00 00 19 E4"
 

@@ -25,7 +25,7 @@ from ssmr_cli.links.xbus.codec import (
     rover_output_configuration,
 )
 
-# /work/shared/reference/sensors.md §1 (✅: reproduced from MT Manager captures)
+# sensors fact sheet §1 (✅: reproduced from MT Manager captures)
 ROVER_CONFIG = (
     "FA FF C0 1C 10 20 FF FF 10 60 FF FF 20 30 00 64 20 10 00 64 80 20 00 64 40 20 00 64 "
     "40 30 00 64 A5"

@@ -70,6 +70,21 @@ def test_trajectory_figure(logs: dict[str, pd.DataFrame]) -> None:
     np.testing.assert_allclose(ax_dis.get_lines()[1].get_ydata(), 100 * logs["SMC-SS"]["dis_m"])
     np.testing.assert_allclose(ax_xy.get_lines()[0].get_xdata(), logs["SMC"]["x_d_m"])
     assert fig.get_figwidth() == pytest.approx(3.5)  # one paper column
+    assert ax_xy.get_aspect() == 1.0  # a circle: 1 m = 1 m
+    # SMC (first, underneath) wider than SMC-SS, so both show where they overlap
+    assert ax_xy.get_lines()[1].get_linewidth() > ax_xy.get_lines()[2].get_linewidth()
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "bow"])
+def test_a_long_thin_path_gets_axes_that_fit_it(manoeuvre: str) -> None:
+    # equal axes over a 14 m straight line used to show a thin line in a 20 m-wide box
+    log = synthetic_log(manoeuvre, seed=1, duration_s=40.0)
+    fig = trajectory_figure({"SMC": log})
+    ax_xy = fig.axes[0]
+    assert ax_xy.get_aspect() == "auto"
+    lo, hi = ax_xy.get_ylim() if manoeuvre == "straight" else ax_xy.get_xlim()
+    span = np.ptp(log["y_m" if manoeuvre == "straight" else "x_m"])
+    assert hi - lo < 1.5 * span
 
 
 def test_states_figure(logs: dict[str, pd.DataFrame]) -> None:
@@ -100,9 +115,14 @@ def test_errors_figure(logs: dict[str, pd.DataFrame]) -> None:
 def test_slip_skid_figure(logs: dict[str, pd.DataFrame]) -> None:
     fig = slip_skid_figure(logs)
     ax_skid, ax_slip = fig.axes
-    assert labels(ax_skid) == ("Time (s)", "Undesired skid $σ_v$ (mm/s)")
+    assert labels(ax_skid) == ("", "Skid $σ_v$ (mm/s)")  # shares the time axis below
     assert labels(ax_slip) == ("Time (s)", "Slip $s_v$ (%)")
-    assert legend_texts(ax_slip) == ["SMC", "SMC-SS"]
+    assert legend_texts(ax_skid) == ["SMC", "SMC-SS"]
+    # stacked (one column wide, each time axis keeps its ticks), the legend above the data
+    assert ax_skid.get_position().y0 > ax_slip.get_position().y1
+    assert ax_skid.get_legend().get_bbox_to_anchor().y0 >= ax_skid.bbox.y1
+    fig.canvas.draw()
+    assert len([t for t in ax_slip.get_xticklabels() if t.get_text()]) >= 4
     np.testing.assert_allclose(ax_slip.get_lines()[0].get_ydata(), 100 * logs["SMC"]["s_v"])
 
 
@@ -134,7 +154,7 @@ def test_slip_skid_needs_actual_values(logs: dict[str, pd.DataFrame]) -> None:
 
 
 @pytest.mark.parametrize(("quantity", "ylabel", "scale"), [
-    ("slip", "Slip ratio $s_v$ (%)", 100.0), ("skid", "Undesired skid $σ_v$ (mm/s)", 1000.0),
+    ("slip", "$s_v$ (%)", 100.0), ("skid", "$σ_v$ (mm/s)", 1000.0),
 ])
 def test_estimator_figure(logs: dict[str, pd.DataFrame], quantity: str, ylabel: str,
                           scale: float) -> None:
@@ -145,7 +165,12 @@ def test_estimator_figure(logs: dict[str, pd.DataFrame], quantity: str, ylabel: 
     fig = estimator_figure(series, bins=20)
     ax_val, ax_err, ax_hist = fig.axes
     assert labels(ax_val) == ("Sample", ylabel)
-    assert [ln.get_label() for ln in ax_val.get_lines()][:2] == ["Actual", "Predicted"]
+    assert [ln.get_label() for ln in ax_val.get_lines()][:2] == [
+        "Actual slip ratio $s_v$" if quantity == "slip" else "Actual undesired skid $σ_v$",
+        "Predicted"]
+    fig.canvas.draw()  # nothing clipped: the y-label inside the figure
+    label = ax_val.yaxis.label.get_window_extent()
+    assert label.y0 >= 0 and label.y1 <= fig.bbox.y1
     assert len(ax_val.get_lines()) == 3  # actual, predicted, one run boundary
     np.testing.assert_allclose(ax_err.get_lines()[0].get_ydata(), series.error)
     column = "s_v" if quantity == "slip" else "sigma_v_mps"

@@ -1,6 +1,6 @@
 """ArcosClient: drive a Pioneer (ARCOS firmware, MobileSim/AMRISim, or our simulator).
 
-Connection as ARIA does it (``/work/shared/reference/arcos.md``): SYNC0, SYNC1, SYNC2 (each
+Connection as ARIA does it (the arcos fact sheet): SYNC0, SYNC1, SYNC2 (each
 echoed; the SYNC2 echo names the robot and its subclass), OPEN, CONFIG with about 1 s to
 answer, ENABLE 1; then velocity commands, a keep-alive at least every 500 ms, and SIPs every
 cycle; on the way out ENABLE 0 and CLOSE.

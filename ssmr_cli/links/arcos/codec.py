@@ -1,6 +1,6 @@
 """Pioneer ARCOS packets, both directions (pure: no I/O, no clock).
 
-Facts from ``/work/shared/reference/arcos.md`` (ARIA ``ArRobotPacket.cpp``, ``ArRobot.cpp``,
+Facts from the arcos fact sheet (ARIA ``ArRobotPacket.cpp``, ``ArRobot.cpp``,
 ``ArCommands.h``; AMRISim ``EmulatePioneer.cc``). A packet is::
 
     FA FB | N | kind | data ... | checksum (high byte first)

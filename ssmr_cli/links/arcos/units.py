@@ -2,7 +2,7 @@
 
 The subclass string of the SYNC2 reply decides the units (ARIA parameter files
 ``p3at-sh.p`` for ARCOS, ``p3at.p`` for the old P2OS; values in
-``/work/shared/reference/arcos.md``). The simulator side builds SIPs from SI values with
+the arcos fact sheet). The simulator side builds SIPs from SI values with
 :func:`make_sip`; the client side turns a decoded SIP into a :class:`SipState`.
 """
 

@@ -1,6 +1,6 @@
 """u-blox UBX: framing, byte-exact NAV encoders for the simulator, pyubx2 for the rest.
 
-Facts from ``/work/shared/reference/sensors.md`` §2 (pyubx2 1.4.0, KumarRobotics ublox_msgs,
+Facts from the sensors fact sheet §2 (pyubx2 1.4.0, KumarRobotics ublox_msgs,
 C94-M8P user guide). A frame is ``B5 62 | class | id | len u16 LE | payload | CK_A CK_B``
 with an 8-bit Fletcher checksum over class..payload.
 

@@ -1,6 +1,6 @@
 """Local east-north-up metres around an origin fix (a field of about 100 m).
 
-The formula of ``/work/shared/reference/sensors.md`` §3: with s = sin φ0 on WGS-84
+The formula of the sensors fact sheet §3: with s = sin φ0 on WGS-84
 (a = 6378137 m, e² = 0.00669438),
 
     R_N = a / √(1 − e² s²),   R_M = R_N (1 − e²) / (1 − e² s²),

@@ -1,6 +1,6 @@
 """Xsens Xbus messages (MTi-3), both directions (pure: no I/O, no clock).
 
-Facts from ``/work/shared/reference/sensors.md`` §1 (MTi User Manual MT0605P.E §5.3, §5.7;
+Facts from the sensors fact sheet §1 (MTi User Manual MT0605P.E §5.3, §5.7;
 ethzasl_xsens_driver ``mtdef.py``; xspublic ``xsdataidentifier.h``). A message is::
 
     FA | BID (FF) | MID | LEN | [EXT_HI EXT_LO if LEN = FF] | DATA | CS

@@ -1,6 +1,6 @@
 """ARCOS server: the Pioneer 3-AT's controller as ARIA, p2os and our ArcosClient see it.
 
-Protocol facts from ``/work/shared/reference/arcos.md``. Connection states:
+Protocol facts from the arcos fact sheet. Connection states:
 
 ``idle`` --SYNC0--> ``sync1`` --SYNC1--> ``sync2`` --SYNC2--> ``ready`` --OPEN--> ``open``
 

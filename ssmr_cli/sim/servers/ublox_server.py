@@ -1,4 +1,4 @@
-"""UBX server: the C94-M8P rover (``/work/shared/reference/sensors.md`` §2).
+"""UBX server: the C94-M8P rover (the sensors fact sheet §2).
 
 Each simulated 5 Hz RTK fix goes out as NAV-PVT followed by NAV-HPPOSLLH of the same epoch
 (iTOW), positions from the simulator's east/north metres around ``origin`` through

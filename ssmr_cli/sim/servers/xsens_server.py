@@ -1,4 +1,4 @@
-"""Xbus server: the MTi-3 as the rover's IMU (``/work/shared/reference/sensors.md`` §1).
+"""Xbus server: the MTi-3 as the rover's IMU (the sensors fact sheet §1).
 
 Starts in Measurement with the rover output configuration (100 Hz, float32, ENU). Answers
 GoToConfig (0x30 -> 0x31), SetOutputConfiguration (0xC0 -> 0xC1 echoing what it applied),

@@ -26,4 +26,4 @@ robot:
   pose_source: truth  # truth (simulator) | fusion (GPS+IMU+odometry) | odometry
 trial: 1
 seed: 0
-output_dir: runs
+# output_dir: runs    # default: runs/ in the working directory (a path here is relative to this file)

@@ -1,12 +1,10 @@
-# Bow-shape manoeuvre (paper, Sec. VI-C): v_d = 0.2 sin(0.1 t) m/s, w_d = 0.2 cos(0.1 t) rad/s,
-# 110 s (cusps, where v_d = 0 and the robot turns on the spot, at t = 31.4, 62.8 and 94.2 s).
-# Run: ssmr drive trajectories/bow.yaml [--controller smc-ss] [--robot sim://grass?seed=3]
+# Circular manoeuvre (paper, Sec. VI-B): v_d = 0.2 m/s, w_d = 0.2 rad/s, 45 s.
+# Run: ssmr drive trajectories/circular.yaml [--controller smc-ss] [--robot sim://grass?seed=3]
 manoeuvre:
-  kind: bow
-  duration_s: 110
-  va_mps: 0.2
-  wa_radps: 0.2
-  freq_radps: 0.1
+  kind: circular
+  duration_s: 45
+  v0_mps: 0.2
+  w0_radps: 0.2
 initial_error:        # Eq. 60: e = (0.3 m, 0.1 m, 0 rad)
   e_x_m: 0.3
   e_y_m: 0.1
@@ -28,4 +26,4 @@ robot:
   pose_source: truth  # truth (simulator) | fusion (GPS+IMU+odometry) | odometry
 trial: 1
 seed: 0
-output_dir: runs
+# output_dir: runs    # default: runs/ in the working directory (a path here is relative to this file)

@@ -1,0 +1,194 @@
+"""The report of ``ssmr reproduce``: our results beside the paper's printed values, and where
+they differ, as Markdown (report.md) and a self-contained HTML page (report.html, figures
+inline). Reads only what evaluate, stats and plot wrote (their CSVs and figure files)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import os
+import platform
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from ssmr_cli.analysis.tables import controller_title, manoeuvre_title, metric_header
+
+#: Tables 6 and 7 are the averages and improvements of Tables 3-5 (their Average rows repeat
+#: Table 6): the side-by-side shows these two.
+COMPARED_TABLES = ("Table 6", "Table 7")
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux /proc/cpuinfo), else what :mod:`platform` knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def machine_line() -> str:
+    """``machine: N cores, CPU, Python X.Y.Z``: what produced a report's or benchmark's numbers
+    (the learned estimators' float32 results differ slightly between CPUs)."""
+    return f"machine: {os.cpu_count()} cores, {cpu_name()}, Python {platform.python_version()}"
+
+
+@dataclass
+class Report:
+    """A report as blocks: ``("h", level, text)``, ``("p", text)``, ``("pre", text)``,
+    ``("table", frame)``, ``("img", path, caption)``; rendered by :func:`to_markdown` and
+    :func:`to_html`."""
+
+    title: str
+    blocks: list[tuple] = field(default_factory=list)
+
+    def h(self, level: int, text: str) -> None:
+        self.blocks.append(("h", level, text))
+
+    def p(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def pre(self, text: str) -> None:
+        self.blocks.append(("pre", text))
+
+    def table(self, frame: pd.DataFrame) -> None:
+        self.blocks.append(("table", frame))
+
+    def img(self, path: Path, caption: str) -> None:
+        self.blocks.append(("img", path, caption))
+
+
+def side_by_side(comparison: pd.DataFrame) -> pd.DataFrame:
+    """Tables 6-7 cells of evaluate's printed_comparison.csv as rows: the paper's value, ours,
+    the difference, and whether ours is within the paper's rounding (``same``), or differs."""
+    rows = []
+    for _, r in comparison.iterrows():
+        if str(r["table"]) not in COMPARED_TABLES:
+            continue
+        ours, paper = float(r["computed"]), float(r["printed"])
+        quantity = "improvement (%)" if r["quantity"] == "improvement_pct" else "average"
+        rows.append({
+            "table": r["table"], "manoeuvre": manoeuvre_title(str(r["manoeuvre"])),
+            "controller": controller_title(str(r["controller"])),
+            "metric": metric_header(str(r["metric"])).csv, "quantity": quantity,
+            "paper": paper, "ours": round(ours, 2) if math.isfinite(ours) else math.nan,
+            "ours - paper": round(ours - paper, 2) if math.isfinite(ours) else math.nan,
+            "verdict": "same (within rounding)" if bool(r["consistent"]) else "differs",
+        })
+    return pd.DataFrame(rows, columns=["table", "manoeuvre", "controller", "metric", "quantity",
+                                       "paper", "ours", "ours - paper", "verdict"])
+
+
+def direction_summary(rows: pd.DataFrame) -> str:
+    """How often SMC-SS improves on SMC (Table 7's sign) in the paper and in ours."""
+    impr = rows[rows["quantity"] == "improvement (%)"]
+    if impr.empty:
+        return "No improvements compared."
+    paper = int((impr["paper"] > 0).sum())
+    ours = int((impr["ours"] > 0).sum())
+    agree = int(((impr["paper"] > 0) == (impr["ours"] > 0)).sum())
+    return (f"SMC-SS improves on SMC in {paper} of {len(impr)} Table 7 cells in the paper and "
+            f"in {ours} of {len(impr)} here; the direction agrees in {agree} of {len(impr)}.")
+
+
+def stats_rows(far: pd.DataFrame, finner: pd.DataFrame, far_p: float | None,
+               finner_p: float | None, alpha: float) -> pd.DataFrame:
+    """Table 8: our FAR and Finner p-values beside the paper's, and whether the decision at
+    ``alpha`` (reject equal performance) is the same."""
+    ours_far = float(far["p_value"].iloc[0])
+    vs = finner[finner["family"] == "vs_control"]
+    ours_finner = float(vs["p_finner"].min()) if len(vs) else math.nan
+    rows = []
+    for name, ours, paper in (("FAR test p", ours_far, far_p),
+                              ("Finner post hoc p", ours_finner, finner_p)):
+        same = paper is not None and (ours < alpha) == (paper < alpha)
+        rows.append({"quantity": name, "paper": paper if paper is not None else math.nan,
+                     "ours": round(ours, 4),
+                     "decision at alpha": ("same" if same else "differs") if paper else "",
+                     "ours rejects": ours < alpha})
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def _cell(value: object) -> str:
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:g}"
+    return str(value)
+
+
+def to_markdown(report: Report, folder: Path) -> str:
+    """Markdown; images link to their files, relative to ``folder`` (where report.md is)."""
+    out = [f"# {report.title}", ""]
+    for block in report.blocks:
+        kind = block[0]
+        if kind == "h":
+            out += ["#" * block[1] + " " + block[2], ""]
+        elif kind == "p":
+            out += [block[1], ""]
+        elif kind == "pre":
+            out += ["```text", block[1], "```", ""]
+        elif kind == "table":
+            frame: pd.DataFrame = block[1]
+            out.append("| " + " | ".join(map(str, frame.columns)) + " |")
+            out.append("|" + "---|" * len(frame.columns))
+            for _, row in frame.iterrows():
+                out.append("| " + " | ".join(_cell(v).replace("|", "\\|") for v in row) + " |")
+            out.append("")
+        elif kind == "img":
+            out += [f"![{block[2]}]({block[1].relative_to(folder).as_posix()})", ""]
+    return "\n".join(out)
+
+
+def to_html(report: Report) -> str:
+    """One self-contained page: the figures (PNG) inline as data URIs."""
+    parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+             f"<title>{html.escape(report.title)}</title>",
+             "<style>body{font-family:sans-serif;max-width:60em;margin:auto;padding:1em}"
+             "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;"
+             "padding:2px 6px;text-align:right}td:first-child{text-align:left}"
+             "figure{display:inline-block;margin:0.5em;width:22em}img{width:100%}"
+             "td.differs{background:#fde2e2}</style></head><body>",
+             f"<h1>{html.escape(report.title)}</h1>"]
+    for block in report.blocks:
+        kind = block[0]
+        if kind == "h":
+            parts.append(f"<h{block[1]}>{html.escape(block[2])}</h{block[1]}>")
+        elif kind == "p":
+            parts.append(f"<p>{html.escape(block[1])}</p>")
+        elif kind == "pre":
+            parts.append(f"<pre>{html.escape(block[1])}</pre>")
+        elif kind == "table":
+            frame = block[1]
+            head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
+            body = []
+            for _, row in frame.iterrows():
+                cells = "".join(
+                    f'<td{" class=differs" if _cell(v) == "differs" else ""}>'
+                    f"{html.escape(_cell(v))}</td>" for v in row)
+                body.append(f"<tr>{cells}</tr>")
+            parts.append(f"<table><tr>{head}</tr>{''.join(body)}</table>")
+        elif kind == "img":
+            data = base64.b64encode(block[1].read_bytes()).decode("ascii")
+            parts.append(f'<figure><img alt="{html.escape(block[2])}" '
+                         f'src="data:image/png;base64,{data}"><figcaption>'
+                         f"{html.escape(block[2])}</figcaption></figure>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def figure_caption(path: Path) -> str:
+    """``straight-trial1_trajectory.png`` -> ``straight-trial1: trajectory``."""
+    name, _, kind = path.stem.rpartition("_")
+    return f"{name}: {kind.replace('_', ' ')}" if name else path.stem
+
+
+def pngs(paths: Sequence[Path]) -> list[Path]:
+    return [p for p in paths if p.suffix == ".png"]

@@ -1,0 +1,80 @@
+"""``ssmr reproduce``: a (short) campaign, evaluate, stats and plot into one folder, and the
+report beside the paper's printed values."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from ssmr_cli.cli.main import app
+
+from ..conftest import REPO, TRAJECTORIES
+
+
+def _config(tmp_path: Path, **over: object) -> Path:
+    """A 12-drive campaign (3 manoeuvres x SMC, SMC-SS learned x seeds 0-1, 8 s each, asphalt)
+    and the paper-grass reproduce config around it."""
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    for m in ("straight", "circular", "bow"):
+        drive = yaml.safe_load((TRAJECTORIES / f"{m}.yaml").read_text())
+        drive["manoeuvre"]["duration_s"] = 8
+        (configs / f"{m}.yaml").write_text(yaml.safe_dump(drive))
+    (configs / "campaign.yaml").write_text(yaml.safe_dump({
+        "drive_configs": {m: f"{m}.yaml" for m in ("straight", "circular", "bow")},
+        "manoeuvres": ["straight", "circular", "bow"], "controllers": ["smc", "smc-ss"],
+        "estimator": "learned", "terrains": ["asphalt"], "seeds": [0, 1],
+        "output_dir": "ignored"}))
+    cfg = yaml.safe_load((REPO / "configs" / "reproduce" / "paper-grass.yaml").read_text())
+    cfg.update(output="out", campaign="campaign.yaml", formats=["png"],
+               printed=str(REPO / "examples" / "paper-tables" / "printed.csv"), **over)
+    path = configs / "reproduce.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+@pytest.mark.slow
+def test_reproduce_writes_one_folder_with_the_report(tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    cfg = _config(tmp_path)
+    monkeypatch.chdir(tmp_path)  # not the config's folder: output is relative to the config
+    r = CliRunner().invoke(app, ["reproduce", str(cfg)])
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "configs" / "out"
+    assert sorted(p.name for p in out.iterdir()) == [
+        "campaign", "evaluate", "plot", "report.html", "report.md", "stats"]
+    assert len(pd.read_csv(out / "campaign" / "campaign.csv")) == 12
+    assert not (tmp_path / "configs" / "ignored").exists()
+    per_run = pd.read_csv(out / "evaluate" / "per_run.csv")
+    assert sorted(per_run["controller"].unique()) == ["smc", "smc-ss"]
+    assert (out / "stats" / "table8.csv").is_file()
+    assert (out / "plot" / "bow-trial1_trajectory.png").is_file()
+    assert (out / "plot" / "estimator_slip.png").is_file()
+    report = (out / "report.md").read_text()
+    # our Tables 6-7 beside the paper's printed cells, with a verdict each
+    assert "| table | manoeuvre | controller | metric | quantity | paper | ours |" in report
+    assert "| Table 6 | Straight-line | SMC | M dis (cm) | average | 15.55 |" in report
+    assert "printed cells differ from ours by more than rounding" in report
+    assert "| FAR test p | 0.034 |" in report and "| Finner post hoc p | 0.004 |" in report
+    assert "![bow-trial1: trajectory](plot/bow-trial1_trajectory.png)" in report
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == len(list((out / "plot").glob("*.png")))
+
+
+def test_a_bad_stage_config_fails_before_the_campaign(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, stats={"metrics": ["mean_dis_cm"], "blocks": "weekly"})
+    r = CliRunner().invoke(app, ["reproduce", str(cfg)])
+    assert r.exit_code == 2
+    assert f"{cfg}: stats: blocks: Input should be" in r.stderr
+    assert not (tmp_path / "configs" / "out").exists()
+
+
+def test_keys_reproduce_sets_are_refused(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, evaluate={"runs": ["x"]})
+    r = CliRunner().invoke(app, ["reproduce", str(cfg)])
+    assert r.exit_code == 2
+    assert f"{cfg}: evaluate.runs: set by reproduce (the campaign's runs)" in r.stderr
