@@ -11,7 +11,7 @@ from ssmr_cli.sim import MODELS
 from ssmr_cli.sim.terrain import PRESETS
 from ssmr_cli.sim.urls import parse_sim_url
 from ssmr_cli.sim.vehicle import VehicleLevelSim
-from ssmr_cli.types import Observation, average_imu
+from ssmr_cli.types import Observation
 
 
 class SimRobot:
@@ -47,7 +47,7 @@ class SimRobot:
             odom_x_m=ox,
             odom_y_m=oy,
             odom_theta_rad=oth,
-            imu=average_imu(s.drain_imu()),
+            imu=s.drain_imu_average(),
             gps=gps[-1] if gps else None,
             gps_new=bool(gps),
             truth=s.truth(),

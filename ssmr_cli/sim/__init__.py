@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from ssmr_cli.sim.physics import PhysicsSim
-from ssmr_cli.sim.vehicle import VehicleLevelSim
+from ssmr_cli.sim.compiled import CompiledPhysicsSim, CompiledVehicleSim
 
-#: Vehicle models selectable by ``sim://TERRAIN?model=NAME``.
-MODELS: dict[str, Any] = {"vehicle": VehicleLevelSim, "physics": PhysicsSim}
+#: Vehicle models selectable by ``sim://TERRAIN?model=NAME``: the reference models
+#: (ssmr_cli.sim.physics, ssmr_cli.sim.vehicle) run by compiled kernels (ssmr_cli.sim.compiled)
+MODELS: dict[str, Any] = {"vehicle": CompiledVehicleSim, "physics": CompiledPhysicsSim}
 #: The model of ``sim://TERRAIN`` without ``model=``: the wheel-terrain physics, whose slip and
 #: skid emerge from forces (the vehicle-level model imposes them as random processes).
 DEFAULT_MODEL = "physics"

@@ -16,7 +16,7 @@ import numpy as np
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.model.kinematics import side_speeds
 from ssmr_cli.sim.sensors import GpsModel, ImuModel, NoiseSource, SensorNoise
-from ssmr_cli.types import GpsFix, ImuSample
+from ssmr_cli.types import GpsFix, ImuSample, average_imu
 
 
 class SimModelBase(ABC):
@@ -102,6 +102,11 @@ class SimModelBase(ABC):
     def drain_imu(self) -> list[ImuSample]:
         out, self._imu_out = self._imu_out, []
         return out
+
+    def drain_imu_average(self) -> ImuSample | None:
+        """:func:`~ssmr_cli.sim.sensors.average_imu` of :meth:`drain_imu` (what one control
+        cycle's observation holds); the compiled models compute it without the samples."""
+        return average_imu(self.drain_imu())
 
     def drain_gps(self) -> list[GpsFix]:
         out, self._gps_out = self._gps_out, []

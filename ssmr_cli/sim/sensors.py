@@ -32,16 +32,36 @@ class SensorNoise:
 
 
 class NoiseSource:
-    """Buffered standard normals from a numpy Generator (fast scalar draws, deterministic)."""
+    """Standard normals from a numpy Generator, drawn ``block`` at a time (deterministic).
 
-    def __init__(self, rng: np.random.Generator) -> None:
+    The values are read in order from ``stream[pos:]``: Python code calls the source, the
+    compiled kernels (ssmr_cli.sim.physics_kernels) read the array and hand back the new
+    position, so both consume one sequence. Each block is used last value first (the order of
+    the list this class used to pop from), so the sequence for a seed is unchanged."""
+
+    def __init__(self, rng: np.random.Generator, block: int = 8192) -> None:
         self._rng = rng
-        self._buf: list[float] = []
+        self._block = block
+        self.stream = np.empty(0)
+        self.pos = 0
+
+    def reserve(self, n: int) -> None:
+        """Make at least ``n`` values available from ``pos`` (drawing further blocks)."""
+        have = len(self.stream) - self.pos
+        if have >= n:
+            return
+        parts = [self.stream[self.pos:]]
+        while have < n:
+            parts.append(self._rng.standard_normal(self._block)[::-1])
+            have += self._block
+        self.stream = np.concatenate(parts)
+        self.pos = 0
 
     def __call__(self) -> float:
-        if not self._buf:
-            self._buf = self._rng.standard_normal(8192).tolist()
-        return self._buf.pop()
+        if self.pos >= len(self.stream):
+            self.reserve(1)
+        self.pos += 1
+        return float(self.stream[self.pos - 1])
 
 
 def specific_force(

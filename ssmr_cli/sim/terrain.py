@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ssmr_cli.sim.sensors import NoiseSource
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TerrainPreset:
@@ -79,8 +81,8 @@ class SlipProcess:
     def __init__(self, preset: TerrainPreset, rng: np.random.Generator, dt_s: float) -> None:
         self.p = preset
         self.dt = dt_s
-        self._rng = rng
-        self._buf: list[float] = []
+        #: the process's own normals (its draws never shift the sensors' noise)
+        self.noise = NoiseSource(rng, block=4096)
         self._ou_s = 0.0
         self._ou_k = 0.0
         self._burst = 0.0
@@ -94,9 +96,7 @@ class SlipProcess:
         self._a_acc = 1.0 - math.exp(-dt_s / ACC_TAU_S)
 
     def _normal(self) -> float:
-        if not self._buf:
-            self._buf = self._rng.standard_normal(4096).tolist()
-        return self._buf.pop()
+        return self.noise()
 
     def _uniform(self) -> float:
         return 0.5 * (1.0 + math.erf(self._normal() / math.sqrt(2.0)))

@@ -47,7 +47,7 @@ def hold(
 
 
 def test_registered_and_selectable_by_url() -> None:
-    assert MODELS["physics"] is PhysicsSim
+    assert issubclass(MODELS["physics"], PhysicsSim)
     assert parse_sim_url("sim://grass?model=physics&seed=4").model == "physics"
     from ssmr_cli.model.geometry import PIONEER_3AT
 

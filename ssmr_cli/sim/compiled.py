@@ -1,0 +1,263 @@
+"""The simulator's vehicle models as the drive runs them: the reference models
+(:class:`~ssmr_cli.sim.physics.PhysicsSim`, :class:`~ssmr_cli.sim.vehicle.VehicleLevelSim`)
+with their state held in float arrays and advanced a whole cycle per call by the compiled
+kernels of :mod:`ssmr_cli.sim.physics_kernels` (same numbers, bit for bit:
+tests/sim/test_physics_kernels.py).
+
+Each class subclasses its reference model: the constructor (the seeded draws, the ground, the
+parameters) is the reference's; the state attributes the reference code reads and writes
+(``x``, ``w_side``, ``odom``, ...) are properties over the state array, so the reference's
+constructor initialises it and the public accessors read it. The kernels are
+compiled or loaded from numba's cache in the constructor (:func:`physics_kernels.warm_up`),
+before a drive's first cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ssmr_cli.model.kinematics import no_slip_velocity, undesired_skid, vehicle_slip, wrap_angle
+from ssmr_cli.sim import physics_kernels as K
+from ssmr_cli.sim.base import SimModelBase
+from ssmr_cli.sim.physics import PhysicsSim
+from ssmr_cli.sim.vehicle import VehicleLevelSim
+from ssmr_cli.types import GpsFix, ImuSample, TruthState
+
+def _scalar(i: int) -> property:
+    def get(self: Any) -> float:
+        return float(self._st[i])
+
+    def put(self: Any, value: float) -> None:
+        self._st[i] = value
+
+    return property(get, put)
+
+
+def _view(i: int, n: int) -> property:
+    """A list-like state field (``w_side``, ``odom``): indexing writes into the array."""
+
+    def get(self: Any) -> np.ndarray:
+        return self._st[i:i + n]
+
+    def put(self: Any, value: Any) -> None:
+        self._st[i:i + n] = value
+
+    return property(get, put)
+
+
+def _triple(i: int) -> property:
+    def get(self: Any) -> tuple[float, float, float]:
+        a, b, c = self._st[i:i + 3].tolist()
+        return a, b, c
+
+    def put(self: Any, value: tuple[float, float, float]) -> None:
+        self._st[i:i + 3] = value
+
+    return property(get, put)
+
+
+def _params(names: dict[str, int], values: dict[str, float]) -> np.ndarray:
+    if set(values) != set(names):
+        raise AssertionError(f"kernel parameters differ: {sorted(set(values) ^ set(names))}")
+    return np.array([float(values[n]) for n in names])
+
+
+class _Compiled(SimModelBase):
+    """The sensor side shared by both compiled models: noise, sample buffers, draining."""
+
+    _st: np.ndarray
+    _ODOM = 0  # offset of odom x, y, theta, travel left, right in the state array
+
+    def _init_compiled(self) -> None:
+        nz = self.imu.noise
+        self._sen = _params(K.SEN, {
+            "dt": self.dt_s, "track": self.profile.track_m, "angle": nz.angle_rad,
+            "yaw": nz.yaw_rad, "gyro": nz.gyro_radps, "acc": nz.acc_mps2, "gps": nz.gps_m,
+            "lever": self.gps.lever_m, "b0": self.imu.bias[0], "b1": self.imu.bias[1],
+            "b2": self.imu.bias[2],
+        })  # fmt: skip
+        self._gps_m = nz.gps_m
+        self._ticks = np.array([0, 0, self._imu_every, self._gps_every], np.int64)
+        self._imu_buf = np.empty((16, K.IMU_COLS))
+        self._imu_n = 0
+        self._gps_buf = np.empty((4, K.GPS_COLS))
+        self._imu_mean = np.empty(K.IMU_COLS)
+
+    def _kernel(self, n: int) -> tuple[int, int]:
+        """Advance ``n`` ticks from ``self._ticks``; returns (k, new GPS rows)."""
+        raise NotImplementedError
+
+    def advance(self, duration_s: float) -> None:
+        n = round(duration_s / self.dt_s)
+        if n <= 0:
+            return
+        self._noise.reserve(n * K.NOISE_PER_TICK)
+        if self._imu_n + n > len(self._imu_buf):
+            grown = np.empty((2 * (self._imu_n + n), K.IMU_COLS))
+            grown[:self._imu_n] = self._imu_buf[:self._imu_n]
+            self._imu_buf = grown
+        if n // self._gps_every + 1 > len(self._gps_buf):
+            self._gps_buf = np.empty((n // self._gps_every + 1, K.GPS_COLS))
+        self._ticks[0] = n
+        self._ticks[1] = self._k
+        k, n_gps = self._kernel(n)
+        self._k = k
+        self.t_s = k * self.dt_s
+        pending = self._gps_pending
+        if n_gps:
+            s = self._gps_m
+            for t, e, nn in self._gps_buf[:n_gps].tolist():
+                pending.append(GpsFix(t, e, nn, "fixed", s))
+        while pending and pending[0].t_s + self._gps_latency <= self.t_s + 1e-9:
+            self._gps_out.append(pending.pop(0))
+
+    def _step(self) -> None:
+        self.advance(self.dt_s)
+
+    def drain_imu(self) -> list[ImuSample]:
+        rows = self._imu_buf[:self._imu_n].tolist()
+        self._imu_n = 0
+        return [ImuSample(r[0], r[1], r[2], wrap_angle(r[3]), *r[4:]) for r in rows]
+
+    def drain_imu_average(self) -> ImuSample | None:
+        if self._imu_n == 0:
+            return None
+        K.mean_imu(self._imu_buf, self._imu_n, self._imu_mean)
+        self._imu_n = 0
+        r = self._imu_mean.tolist()
+        return ImuSample(r[0], r[1], r[2], wrap_angle(r[3]), *r[4:])
+
+    def odometry(self) -> tuple[float, float, float]:
+        x, y, th = self._st[self._ODOM:self._ODOM + 3].tolist()
+        return x, y, th
+
+
+class CompiledPhysicsSim(_Compiled, PhysicsSim):
+    """:class:`PhysicsSim` (the force-level model) advanced by ``physics_advance``."""
+
+    _ODOM = K.ODOM0
+    x = _scalar(K.X)
+    y = _scalar(K.Y)
+    psi = _scalar(K.PSI)
+    u = _scalar(K.U)
+    v = _scalar(K.V)
+    r = _scalar(K.R)
+    _du = _scalar(K.DU)
+    _dv = _scalar(K.DV)
+    _v_sp = _scalar(K.VSP)
+    _w_sp = _scalar(K.WSP)
+    roll = _scalar(K.ROLL)
+    pitch = _scalar(K.PITCH)
+    w_side = _view(K.WL, 2)
+    _integ = _view(K.INTEG_L, 2)
+    _mu_side = _view(K.MU_L, 2)
+    odom = _view(K.ODOM0, 3)
+    wheel_travel = _view(K.TRAV_L, 2)
+    _spec = _triple(K.SPEC0)
+    _rates = _triple(K.RATE0)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        K.warm_up()
+        self._st = np.zeros(len(K.STATE))
+        super().__init__(*args, **kwargs)
+        b, gp, prof, g = self.body, self.ground_params, self.profile, self.ground
+        self._par = _params(K.PAR, {
+            "trans_accel": b.trans_accel_mps2, "rot_accel": b.rot_accel_radps2,
+            "wheel_radius": prof.wheel_radius_m, "track": prof.track_m,
+            "max_wheel": prof.max_wheel_radps, "substeps": self.substeps,
+            "mass": b.mass_kg, "cog_h": b.cog_height_m, "wb": self._wb,
+            "y_contact": b.y_contact_m, "iz": self._iz, "st_f": self._static[0],
+            "st_r": self._static[1], "x_front": b.x_front_m, "x_rear": b.x_rear_m,
+            "rad_eff": self._rad_eff, "kc": self._kc, "kc_y": self._kc_y, "v_eps": b.v_eps_mps,
+            "f_rr": self.true.rolling_coeff, "slow": gp.static_sinkage, "v_slow": b.v_slow_mps,
+            "lat_k": gp.lateral_ratio, "v_rr": b.v_rr_mps, "kp": b.kp_nms, "ki": b.ki_nm,
+            "stall": b.side_stall_torque_nm, "no_load": b.no_load_radps,
+            "viscous": b.side_viscous_nms, "coulomb": b.side_coulomb_nm,
+            "inertia": b.side_inertia_kgm2, "mu": self.true.mu, "ref": self._ref_m,
+            "gx0": g._gx0, "gy0": g._gy0,
+        })  # fmt: skip
+        self._waves = np.array(g._waves, float).reshape(-1, 4)
+        self._patches = np.array(g._patches, float).reshape(-1, 4)
+        self._init_compiled()
+
+    def _kernel(self, n: int) -> tuple[int, int]:
+        nz = self._noise
+        k, nz.pos, self._imu_n, n_gps = K.physics_advance(
+            self._st, self._par, self._waves, self._patches, self._sen, self._ticks,
+            self.v_cmd, self.w_cmd, nz.stream, nz.pos, self._imu_buf, self._imu_n,
+            self._gps_buf, 0,
+        )  # fmt: skip
+        return k, n_gps
+
+    def wheel_speeds(self) -> tuple[float, float]:
+        wl, wr = self._st[K.WL:K.WR + 1].tolist()
+        return self._encoder(wl, wr)
+
+    def truth(self) -> TruthState:
+        x, y, psi, u, v, r = self._st[:6].tolist()
+        d = self._ref_m
+        return TruthState(x + d * math.cos(psi), y + d * math.sin(psi), psi, u, v + r * d, r)
+
+    def actual_slip(self) -> tuple[float, float]:
+        prof = self.profile
+        wl, wr = self._st[K.WL:K.WR + 1].tolist()
+        v_ix, w_i = no_slip_velocity(wl, wr, prof.wheel_radius_m, prof.track_m)
+        u, v, r = self._st[K.U:K.R + 1].tolist()
+        return vehicle_slip(v_ix, u), undesired_skid(w_i, v + r * self._ref_m, prof.x0_m)
+
+
+class CompiledVehicleSim(_Compiled, VehicleLevelSim):
+    """:class:`VehicleLevelSim` (Eq. 30 + Eq. 16) advanced by ``vehicle_advance``."""
+
+    _ODOM = K.VODOM0
+    x = _scalar(K.VXX)
+    y = _scalar(K.VY)
+    theta = _scalar(K.VTH)
+    v_i = _scalar(K.VVI)
+    w_i = _scalar(K.VWI)
+    v_x = _scalar(K.VVX)
+    v_y = _scalar(K.VVY)
+    w = _scalar(K.VW)
+    a_x = _scalar(K.VAX)
+    a_y = _scalar(K.VAY)
+    s_v = _scalar(K.VSV)
+    sigma_v = _scalar(K.VSIG)
+    roll = _scalar(K.VROLL)
+    pitch = _scalar(K.VPITCH)
+    _rough_r = _scalar(K.VRR)
+    _rough_p = _scalar(K.VRP)
+    _rates = _triple(K.VRATE0)
+    odom = _view(K.VODOM0, 3)
+    wheel_travel = _view(K.VTRAV_L, 2)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        K.warm_up()
+        self._st = np.zeros(len(K.VSTATE))
+        super().__init__(*args, **kwargs)
+        d, p, sl, prof = self.true.dynamics, self.terrain, self.slip, self.profile
+        self._par = _params(K.VPAR, {
+            "c1": d.c1, "c2": d.c2, "c3": d.c3, "c4": d.c4, "c5": d.c5, "c6": d.c6,
+            "x0": self.true.x0_m, "c_m": prof.c_m, "wheel_radius": prof.wheel_radius_m,
+            "max_wheel": prof.max_wheel_radps, "slip_base": p.slip_base,
+            "slip_turn": p.slip_turn_per_radps, "slip_acc": p.slip_acc_per_mps2,
+            "slip_slow": p.slip_slow, "slip_noise": p.slip_noise, "skid_turn": p.skid_turn,
+            "skid_noise": p.skid_noise_mps, "burst_rate": p.burst_rate_hz,
+            "burst_mps": p.burst_mps, "a_s": sl._a_s, "a_k": sl._a_k, "q_s": sl._q_s,
+            "q_k": sl._q_k, "a_acc": sl._a_acc, "roughness": p.roughness_rad,
+            "slope": p.slope_rad, "slope_dir": self.true.slope_dir_rad,
+        })  # fmt: skip
+        if sl.dt != self.dt_s:
+            raise AssertionError("the slip process must tick with the model")
+        self._init_compiled()
+
+    def _kernel(self, n: int) -> tuple[int, int]:
+        nz, sn = self._noise, self.slip.noise
+        sn.reserve(n * K.SLIP_NOISE_PER_TICK)
+        k, nz.pos, sn.pos, self._imu_n, n_gps = K.vehicle_advance(
+            self._st, self._par, self._sen, self._ticks, self.v_cmd, self.w_cmd,
+            nz.stream, nz.pos, sn.stream, sn.pos, self._imu_buf, self._imu_n, self._gps_buf, 0,
+        )  # fmt: skip
+        return k, n_gps

@@ -1,0 +1,551 @@
+"""The compiled (numba) step of the simulator's two vehicle models and their sensors.
+
+:mod:`ssmr_cli.sim.physics` (the force-level model) and :mod:`ssmr_cli.sim.vehicle` (the
+vehicle-level model, Eq. 30 + Eq. 16) stay the readable reference; the kernels here are the
+same arithmetic, statement for statement and in the same order (no ``fastmath``: no
+reassociation, no fused multiply-add), so a compiled run gives the reference's numbers bit for
+bit (tests/sim/test_physics_kernels.py runs both). :mod:`ssmr_cli.sim.compiled` holds the
+model classes that keep their state in the arrays these kernels advance.
+
+One call advances a model ``n`` ticks of ``dt_s`` (a whole control cycle), sampling the IMU
+(100 Hz) and GPS (5 Hz) as ``SimModelBase._tick_sensors`` does and writing the samples into
+row buffers, so the per-call dispatch (~2 us) is paid once per cycle, not per tick. The noise
+comes from the model's :class:`ssmr_cli.sim.sensors.NoiseSource` stream (an array and a read
+position), which Python code (the encoders) reads too, so the draws interleave exactly as in
+the reference. The IMU yaw is returned unwrapped; the caller wraps it (``math.remainder``,
+which numba does not provide) when it builds the samples.
+
+Compilation: ``cache=True`` (numba's on-disk cache next to this file, or numba's user cache
+directory if that is read-only). :func:`warm_up` compiles or loads every kernel once per
+process; the model classes call it in their constructors, i.e. before a drive's first cycle.
+The first compile takes a few seconds (``benchmarks/bench_sim.py`` reports it); loading the
+cache well under one.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numba as nb
+import numpy as np
+import numpy.typing as npt
+
+F64 = npt.NDArray[np.float64]
+
+#: no fastmath (bit-for-bit IEEE arithmetic, as CPython's); "numpy" error model: no
+#: ZeroDivisionError checks (the reference's denominators are bounded away from zero)
+_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False,
+                        "error_model": "numpy"}
+
+GRAVITY = 9.81  # = ssmr_cli.sim.sensors.GRAVITY_MPS2 (that module imports this one's caller)
+
+#: noise draws per tick at most: IMU 9 + GPS 2 (+ 2 for the vehicle model's roughness)
+NOISE_PER_TICK = 13
+#: slip-process draws per tick at most (2 OU + burst: uniform, sign, uniform)
+SLIP_NOISE_PER_TICK = 5
+IMU_COLS = 10  # t, roll, pitch, yaw (unwrapped), gyro x y z, acc x y z
+GPS_COLS = 3  # t, east, north (at the antenna)
+
+
+def _names(*names: str) -> dict[str, int]:
+    return {n: i for i, n in enumerate(names)}
+
+
+# -- sensor parameters (shared by both models): ``sen`` ----------------------------------------
+SEN = _names("dt", "track", "angle", "yaw", "gyro", "acc", "gps", "lever", "b0", "b1", "b2")
+(S_DT, S_TRACK, S_ANGLE, S_YAW, S_GYRO, S_ACC, S_GPS, S_LEVER,
+ S_B0, S_B1, S_B2) = range(len(SEN))  # fmt: skip
+
+# -- physics model: parameters ``par`` and state ``st`` ----------------------------------------
+PAR = _names(
+    "trans_accel", "rot_accel", "wheel_radius", "track", "max_wheel", "substeps",
+    "mass", "cog_h", "wb", "y_contact", "iz", "st_f", "st_r", "x_front", "x_rear",
+    "rad_eff", "kc", "kc_y", "v_eps", "f_rr", "slow", "v_slow", "lat_k", "v_rr",
+    "kp", "ki", "stall", "no_load", "viscous", "coulomb", "inertia", "mu", "ref", "gx0", "gy0",
+)
+(P_TRANS, P_ROT, P_RAD, P_TRACK, P_WMAX, P_SUBSTEPS,
+ P_MASS, P_COGH, P_WB, P_YC, P_IZ, P_STF, P_STR, P_XF, P_XR,
+ P_RADEFF, P_KC, P_KCY, P_VEPS, P_FRR, P_SLOW, P_VSLOW, P_LATK, P_VRR,
+ P_KP, P_KI, P_STALL, P_NOLOAD, P_VISC, P_COUL, P_INERTIA, P_MU, P_REF, P_GX0, P_GY0,
+ ) = range(len(PAR))  # fmt: skip
+STATE = _names(
+    "x", "y", "psi", "u", "v", "r", "wl", "wr", "integ_l", "integ_r", "du", "dv",
+    "v_sp", "w_sp", "roll", "pitch", "mu_l", "mu_r", "spec0", "spec1", "spec2",
+    "rate0", "rate1", "rate2", "odom0", "odom1", "odom2", "trav_l", "trav_r",
+)
+(X, Y, PSI, U, V, R, WL, WR, INTEG_L, INTEG_R, DU, DV,
+ VSP, WSP, ROLL, PITCH, MU_L, MU_R, SPEC0, SPEC1, SPEC2,
+ RATE0, RATE1, RATE2, ODOM0, ODOM1, ODOM2, TRAV_L, TRAV_R) = range(len(STATE))  # fmt: skip
+
+# -- vehicle-level model: parameters ``vpar`` and state ``vst`` (odometry etc. as above) -------
+VPAR = _names(
+    "c1", "c2", "c3", "c4", "c5", "c6", "x0", "c_m", "wheel_radius", "max_wheel",
+    "slip_base", "slip_turn", "slip_acc", "slip_slow", "slip_noise", "skid_turn",
+    "skid_noise", "burst_rate", "burst_mps", "a_s", "a_k", "q_s", "q_k", "a_acc",
+    "roughness", "slope", "slope_dir",
+)
+(C1, C2, C3, C4, C5, C6, VX0, VCM, VRAD, VWMAX,
+ SL_BASE, SL_TURN, SL_ACC, SL_SLOW, SL_NOISE, SK_TURN,
+ SK_NOISE, BURST_RATE, BURST_MPS, A_S, A_K, Q_S, Q_K, A_ACC,
+ ROUGH, SLOPE, SLOPE_DIR) = range(len(VPAR))  # fmt: skip
+VSTATE = _names(
+    "x", "y", "theta", "v_i", "w_i", "v_x", "v_y", "w", "a_x", "a_y", "s_v", "sigma_v",
+    "roll", "pitch", "rough_r", "rough_p", "rate0", "rate1", "rate2",
+    "odom0", "odom1", "odom2", "trav_l", "trav_r",
+    "ou_s", "ou_k", "burst", "burst_left", "v_prev", "acc_f",
+)
+(VXX, VY, VTH, VVI, VWI, VVX, VVY, VW, VAX, VAY, VSV, VSIG,
+ VROLL, VPITCH, VRR, VRP, VRATE0, VRATE1, VRATE2,
+ VODOM0, VODOM1, VODOM2, VTRAV_L, VTRAV_R,
+ VOU_S, VOU_K, VBURST, VBURST_LEFT, VV_PREV, VACC_F) = range(len(VSTATE))  # fmt: skip
+
+
+@nb.njit(**_JIT)
+def _tick_sensors(
+    sen: F64, k: int, imu_every: int, gps_every: int, x: float, y: float, theta: float,
+    roll: float, pitch: float, r0: float, r1: float, r2: float,
+    s0: float, s1: float, s2: float, noise: F64, pos: int,
+    imu: F64, n_imu: int, gps: F64, n_gps: int,
+) -> tuple[int, int, int, int]:
+    """``SimModelBase._tick_sensors`` with ``ImuModel.sample`` and ``GpsModel.fix``: returns
+    (k, pos, n_imu, n_gps) after the tick."""
+    k += 1
+    t = k * sen[S_DT]
+    if k % imu_every == 0:
+        row = imu[n_imu]
+        row[0] = t
+        row[1] = roll + sen[S_ANGLE] * noise[pos]
+        row[2] = pitch + sen[S_ANGLE] * noise[pos + 1]
+        row[3] = theta + sen[S_YAW] * noise[pos + 2]
+        row[4] = r0 + sen[S_B0] + sen[S_GYRO] * noise[pos + 3]
+        row[5] = r1 + sen[S_B1] + sen[S_GYRO] * noise[pos + 4]
+        row[6] = r2 + sen[S_B2] + sen[S_GYRO] * noise[pos + 5]
+        row[7] = s0 + sen[S_ACC] * noise[pos + 6]
+        row[8] = s1 + sen[S_ACC] * noise[pos + 7]
+        row[9] = s2 + sen[S_ACC] * noise[pos + 8]
+        pos += 9
+        n_imu += 1
+    if k % gps_every == 0:
+        s = sen[S_GPS]
+        lever = sen[S_LEVER]
+        row = gps[n_gps]
+        row[0] = t
+        row[1] = x + lever * math.cos(theta) + s * noise[pos]
+        row[2] = y + lever * math.sin(theta) + s * noise[pos + 1]
+        pos += 2
+        n_gps += 1
+    return k, pos, n_imu, n_gps
+
+
+@nb.njit(**_JIT)
+def _dead_reckon(st: F64, o: int, dt: float, track: float, v_i: float, w_i: float) -> None:
+    """``SimModelBase._dead_reckon`` on st[o:o+5] = odom x, y, theta, travel left, right."""
+    half = 0.5 * track * w_i
+    st[o + 3] += dt * (v_i - half)
+    st[o + 4] += dt * (v_i + half)
+    oth = st[o + 2] + 0.5 * dt * w_i
+    st[o] += dt * v_i * math.cos(oth)
+    st[o + 1] += dt * v_i * math.sin(oth)
+    st[o + 2] += dt * w_i
+
+
+@nb.njit(**_JIT)
+def _update_ground(st: F64, par: F64, waves: F64, patches: F64) -> None:
+    """``PhysicsSim._update_ground`` (``GroundField.attitude`` and ``friction_factor``)."""
+    x, y, psi = st[X], st[Y], st[PSI]
+    gx, gy = par[P_GX0], par[P_GY0]
+    for i in range(waves.shape[0]):
+        c = waves[i, 0] * math.cos(waves[i, 1] * x + waves[i, 2] * y + waves[i, 3])
+        gx += c * waves[i, 1]
+        gy += c * waves[i, 2]
+    c, s = math.cos(psi), math.sin(psi)
+    g_fwd = gx * c + gy * s
+    g_left = -gx * s + gy * c
+    pitch = -math.atan(g_fwd)
+    roll = math.atan(g_left * math.cos(pitch))
+    st[ROLL], st[PITCH] = roll, pitch
+    c, s = math.cos(psi), math.sin(psi)
+    yc = par[P_YC]
+    mu = par[P_MU]
+    for side in range(2):
+        px = x - yc * s if side == 0 else x + yc * s
+        py = y + yc * c if side == 0 else y - yc * c
+        f = 1.0
+        for i in range(patches.shape[0]):
+            f += patches[i, 0] * math.sin(patches[i, 1] * px + patches[i, 2] * py + patches[i, 3])
+        st[MU_L + side] = mu * f
+
+
+@nb.njit(**_JIT)
+def _motor(
+    st: F64, par: F64, s: int, w: float, w_sp: float, t_load: float, c_side: float, h: float
+) -> tuple[float, float]:
+    """``PhysicsSim._motor``: (net torque on the wheels, implicit diagonal J + h dtau/dw)."""
+    e = w_sp - w
+    tau = par[P_KP] * e + par[P_KI] * st[INTEG_L + s]
+    ts = par[P_STALL]
+    hi = ts * (1.0 - w / par[P_NOLOAD])
+    lo = -ts * (1.0 + w / par[P_NOLOAD])
+    if hi > ts:
+        hi = ts
+    if lo < -ts:
+        lo = -ts
+    if tau > hi:
+        tau = hi
+        dtau = ts / par[P_NOLOAD]
+    elif tau < lo:
+        tau = lo
+        dtau = ts / par[P_NOLOAD]
+    else:
+        st[INTEG_L + s] += e * h
+        dtau = par[P_KP]
+    q = w * 2.0
+    fric = par[P_VISC] * w + par[P_COUL] * (q if -1.0 < q < 1.0 else (1.0 if q > 0 else -1.0))
+    rad = par[P_RADEFF]
+    a = par[P_INERTIA] + h * (dtau + par[P_VISC] + rad * rad * c_side)
+    return tau - t_load - fric, a
+
+
+@nb.njit(**_JIT)
+def _substep(st: F64, par: F64, h: float, wl_sp: float, wr_sp: float) -> None:
+    """``PhysicsSim._substep``: one linearly implicit Euler step of length h (s)."""
+    m = par[P_MASS]
+    rad = par[P_RADEFF]
+    u, v, r = st[U], st[V], st[R]
+    wl, wr = st[WL], st[WR]
+    kc = par[P_KC]
+    v_eps = par[P_VEPS]
+    f_rr = par[P_FRR]
+    slow = par[P_SLOW]
+    v_slow = par[P_VSLOW]
+    lat_k = par[P_LATK]
+    kc_y = par[P_KCY]
+    inv_rr = 1.0 / par[P_VRR]
+    sr, cr = math.sin(st[ROLL]), math.cos(st[ROLL])
+    sp, cp = math.sin(st[PITCH]), math.cos(st[PITCH])
+    g = GRAVITY
+    f_x = st[DU] - r * v - g * sp
+    f_y = st[DV] + r * u + g * sr * cp
+    mg = m * g * cr * cp
+    lon = m * par[P_COGH] * f_x / par[P_WB] / 2.0
+    lat = m * par[P_COGH] * f_y / (4.0 * par[P_YC])
+    st_f, st_r = par[P_STF], par[P_STR]
+    mu_l, mu_r = st[MU_L], st[MU_R]
+    fx_sum = fy_sum = mz = 0.0
+    t_l = t_r = c_l = c_r = cy_l = cy_r = 0.0
+    c_u = c_v = cy_u = cx_v = q_r = 0.0
+    for wheel in range(4):  # FL, RL (left), FR, RR (right)
+        xi = par[P_XF] if wheel % 2 == 0 else par[P_XR]
+        yi = par[P_YC] if wheel < 2 else -par[P_YC]
+        side = 0 if wheel < 2 else 1
+        n_i = (mg * st_f - lon if xi > 0 else mg * st_r + lon) + (-lat if yi > 0 else lat)
+        if n_i < 0.0:
+            n_i = 0.0
+        ux = u - r * yi
+        vr = rad * (wl if side == 0 else wr)
+        sx = vr - ux
+        sy = -v - r * xi
+        den = abs(vr)
+        aux = abs(ux)
+        if aux > den:
+            den = aux
+        if v_eps > den:
+            den = v_eps
+        ex = sx / kc
+        ey = sy / kc_y
+        x = math.sqrt(ex * ex + ey * ey) / den
+        sec = 0.5 - x / 6.0 if x < 1e-3 else (1.0 - (1.0 - math.exp(-x)) / x) / x
+        c = (mu_l if side == 0 else mu_r) * n_i * sec / den
+        cy = lat_k * c / kc_y
+        c = c / kc
+        fx = c * sx
+        fy = cy * sy
+        frr_max = f_rr * n_i
+        q = ux * inv_rr
+        if -1.0 < q < 1.0:
+            crr = frr_max * inv_rr
+            frr = -crr * ux
+        else:
+            crr = 0.0
+            frr = -frr_max if q > 0 else frr_max
+        fxt = fx + frr
+        fx_sum += fxt
+        fy_sum += fy
+        mz += xi * fy - yi * fxt
+        if side == 0:
+            t_l += rad * fx
+            c_l += c
+            cy_l += c * yi
+        else:
+            t_r += rad * fx
+            c_r += c
+            cy_r += c * yi
+        cu = c + crr
+        c_u += cu
+        c_v += cy
+        cy_u += cu * yi
+        cx_v += cy * xi
+        q_r += cy * xi * xi + cu * yi * yi
+    au = abs(u)
+    f_st = f_rr * slow * mg / (1.0 + au / v_slow)
+    q = u * inv_rr
+    if -1.0 < q < 1.0:
+        c_st = f_st * inv_rr
+        fx_sum -= c_st * u
+        c_u += c_st
+    else:
+        fx_sum -= f_st if q > 0 else -f_st
+    f_u = fx_sum + m * (r * v + g * sp)
+    f_v = fy_sum + m * (-r * u - g * sr * cp)
+    fw_l, a_l = _motor(st, par, 0, wl, wl_sp, t_l, c_l, h)
+    fw_r, a_r = _motor(st, par, 1, wr, wr_sp, t_r, c_r, h)
+    hr = h * rad
+    hr2 = hr * hr
+    a11 = m + h * c_u - hr2 * (c_l * c_l / a_l + c_r * c_r / a_r)
+    a13 = -h * cy_u + hr2 * (c_l * cy_l / a_l + c_r * cy_r / a_r)
+    a33 = par[P_IZ] + h * q_r - hr2 * (cy_l * cy_l / a_l + cy_r * cy_r / a_r)
+    b1 = h * (f_u + hr * (c_l * fw_l / a_l + c_r * fw_r / a_r))
+    b3 = h * (mz - hr * (cy_l * fw_l / a_l + cy_r * fw_r / a_r))
+    a22 = m + h * c_v
+    a23 = h * cx_v
+    b2 = h * f_v
+    d_r = (b3 - a13 * b1 / a11 - a23 * b2 / a22) / (a33 - a13 * a13 / a11 - a23 * a23 / a22)
+    d_u = (b1 - a13 * d_r) / a11
+    d_v = (b2 - a23 * d_r) / a22
+    st[WL] = wl + (h * fw_l + hr * (c_l * d_u - cy_l * d_r)) / a_l
+    st[WR] = wr + (h * fw_r + hr * (c_r * d_u - cy_r * d_r)) / a_r
+    u = u + d_u
+    v = v + d_v
+    r = r + d_r
+    st[U], st[V], st[R] = u, v, r
+    st[DU] = d_u / h
+    st[DV] = d_v / h
+    cpsi, spsi = math.cos(st[PSI]), math.sin(st[PSI])
+    st[X] += h * (u * cpsi - v * spsi)
+    st[Y] += h * (u * spsi + v * cpsi)
+    st[PSI] += h * r
+
+
+@nb.njit(**_JIT)
+def physics_advance(
+    st: F64, par: F64, waves: F64, patches: F64, sen: F64, ticks: npt.NDArray[np.int64],
+    v_cmd: float, w_cmd: float, noise: F64, pos: int, imu: F64, n_imu: int, gps: F64,
+    n_gps: int,
+) -> tuple[int, int, int, int]:
+    """``PhysicsSim._step`` ``ticks[0]`` times from tick ``ticks[1]`` (IMU every ticks[2],
+    GPS every ticks[3]); returns (k, pos, n_imu, n_gps)."""
+    n, k, imu_every, gps_every = ticks[0], ticks[1], ticks[2], ticks[3]
+    dt = sen[S_DT]
+    substeps = int(par[P_SUBSTEPS])
+    for _ in range(n):
+        dv_max = par[P_TRANS] * dt
+        dw_max = par[P_ROT] * dt
+        st[VSP] += min(max(v_cmd - st[VSP], -dv_max), dv_max)
+        st[WSP] += min(max(w_cmd - st[WSP], -dw_max), dw_max)
+        rad, track = par[P_RAD], par[P_TRACK]
+        c = track / 2.0
+        wl_sp, wr_sp = (st[VSP] - c * st[WSP]) / rad, (st[VSP] + c * st[WSP]) / rad
+        m_sp = max(abs(wl_sp), abs(wr_sp))
+        if m_sp > par[P_WMAX]:
+            kk = par[P_WMAX] / m_sp
+            wl_sp, wr_sp = wl_sp * kk, wr_sp * kk
+        roll0, pitch0, r0 = st[ROLL], st[PITCH], st[R]
+        u0, v0 = st[U], st[V]
+        h = dt / substeps
+        for _s in range(substeps):
+            _substep(st, par, h, wl_sp, wr_sp)
+        _update_ground(st, par, waves, patches)
+        d = par[P_REF]
+        r = st[R]
+        dr = (r - r0) / dt
+        a_x = (st[U] - u0) / dt - r * st[V] - r * r * d
+        a_y = (st[V] - v0) / dt + r * st[U] + dr * d
+        roll, pitch = st[ROLL], st[PITCH]
+        cp = math.cos(pitch)
+        st[SPEC0] = a_x - GRAVITY * math.sin(pitch)
+        st[SPEC1] = a_y + GRAVITY * math.sin(roll) * cp
+        st[SPEC2] = GRAVITY * math.cos(roll) * cp
+        droll, dpitch = (roll - roll0) / dt, (pitch - pitch0) / dt
+        st[RATE0] = droll - math.sin(pitch) * r
+        st[RATE1] = dpitch + math.sin(roll) * r
+        st[RATE2] = math.cos(roll) * math.cos(pitch) * r
+        v_i = rad * (st[WL] + st[WR]) / 2.0
+        w_i = rad * (st[WR] - st[WL]) / track
+        _dead_reckon(st, ODOM0, dt, track, v_i, w_i)
+        psi = st[PSI]
+        xr, yr = st[X] + d * math.cos(psi), st[Y] + d * math.sin(psi)
+        k, pos, n_imu, n_gps = _tick_sensors(
+            sen, k, imu_every, gps_every, xr, yr, psi, roll, pitch,
+            st[RATE0], st[RATE1], st[RATE2], st[SPEC0], st[SPEC1], st[SPEC2],
+            noise, pos, imu, n_imu, gps, n_gps,
+        )  # fmt: skip
+    return k, pos, n_imu, n_gps
+
+
+@nb.njit(**_JIT)
+def vehicle_advance(
+    st: F64, par: F64, sen: F64, ticks: npt.NDArray[np.int64], v_cmd: float, w_cmd: float,
+    noise: F64, pos: int, slip_noise: F64, slip_pos: int, imu: F64, n_imu: int, gps: F64,
+    n_gps: int,
+) -> tuple[int, int, int, int, int]:
+    """``VehicleLevelSim._step`` ``ticks[0]`` times (``SlipProcess.step`` on its own noise
+    stream); returns (k, pos, slip_pos, n_imu, n_gps)."""
+    n, k, imu_every, gps_every = ticks[0], ticks[1], ticks[2], ticks[3]
+    dt = sen[S_DT]
+    c1, c2, c3, c4, c5, c6 = par[C1], par[C2], par[C3], par[C4], par[C5], par[C6]
+    no_slip = par[SL_NOISE] == 0.0 and par[SL_BASE] == 0.0 and par[SK_NOISE] == 0.0
+    for _ in range(n):
+        v, w = st[VVI], st[VWI]
+        # Eq. 30 (model.dynamics.mu_dot), explicit midpoint
+        dv = (c3 / c1) * w * w - (c4 / c1) * v + v_cmd / c1
+        dw = -(c5 / c2) * v * w - (c6 / c2) * w + w_cmd / c2
+        vm, wm = v + 0.5 * dt * dv, w + 0.5 * dt * dw
+        dv = (c3 / c1) * wm * wm - (c4 / c1) * vm + v_cmd / c1
+        dw = -(c5 / c2) * vm * wm - (c6 / c2) * wm + w_cmd / c2
+        v += dt * dv
+        w += dt * dw
+        c = par[VCM]
+        r = par[VRAD]
+        wl, wr = (v - c * w) / r, (v + c * w) / r
+        m = max(abs(wl), abs(wr))
+        if m > par[VWMAX]:
+            kk = par[VWMAX] / m
+            v, w = v * kk, w * kk
+        st[VVI], st[VWI] = v, w
+        # SlipProcess.step
+        acc = (v - st[VV_PREV]) / dt
+        st[VV_PREV] = v
+        st[VACC_F] += par[A_ACC] * (min(abs(acc), 1.0) - st[VACC_F])
+        if no_slip:
+            s_v = 0.0
+            sigma = 0.0
+        else:
+            st[VOU_S] = par[A_S] * st[VOU_S] + par[Q_S] * slip_noise[slip_pos]
+            st[VOU_K] = par[A_K] * st[VOU_K] + par[Q_K] * slip_noise[slip_pos + 1]
+            slip_pos += 2
+            speed = abs(v)
+            s = (
+                par[SL_BASE]
+                + par[SL_TURN] * abs(w)
+                + par[SL_ACC] * st[VACC_F]
+                + par[SL_SLOW] * math.exp(-speed / 0.05) * min(abs(w) / 0.1, 1.0)
+                + st[VOU_S]
+            )
+            if st[VBURST_LEFT] > 0.0:
+                st[VBURST_LEFT] -= dt
+            else:
+                st[VBURST] = 0.0
+                uni = 0.5 * (1.0 + math.erf(slip_noise[slip_pos] / math.sqrt(2.0)))
+                slip_pos += 1
+                if uni < par[BURST_RATE] * dt * min(abs(w) / 0.1 + 0.2, 1.5):
+                    sign = 1.0 if slip_noise[slip_pos] > 0 else -1.0
+                    st[VBURST] = par[BURST_MPS] * sign
+                    uni = 0.5 * (1.0 + math.erf(slip_noise[slip_pos + 1] / math.sqrt(2.0)))
+                    st[VBURST_LEFT] = 1.0 + 2.0 * uni
+                    slip_pos += 2
+            sigma = par[SK_TURN] * w * min(speed / 0.2, 1.0) + st[VOU_K] + st[VBURST]
+            s_v, sigma = min(max(s, -0.2), 0.95), min(max(sigma, -0.15), 0.15)
+        # Eq. 16
+        x0 = par[VX0]
+        v_x = v * (1.0 - s_v)
+        om = w + sigma / x0
+        v_y = -x0 * om
+        st[VAX] = (v_x - st[VVX]) / dt - om * v_y
+        st[VAY] = (v_y - st[VVY]) / dt + om * v_x
+        # Eq. 19, midpoint in heading
+        th_mid = st[VTH] + 0.5 * dt * om
+        cm, sm = math.cos(th_mid), math.sin(th_mid)
+        st[VXX] += dt * (v_x * cm - v_y * sm)
+        st[VY] += dt * (v_x * sm + v_y * cm)
+        st[VTH] += dt * om
+        st[VVX], st[VVY], st[VW] = v_x, v_y, om
+        st[VSV], st[VSIG] = s_v, sigma
+        _dead_reckon(st, VODOM0, dt, sen[S_TRACK], v, w)
+        # VehicleLevelSim._terrain_attitude
+        ds = abs(st[VVX]) * dt + 1e-4
+        a = math.exp(-ds / 0.5)
+        q = par[ROUGH] * math.sqrt(1 - a * a)
+        st[VRR] = a * st[VRR] + q * noise[pos]
+        st[VRP] = a * st[VRP] + q * noise[pos + 1]
+        pos += 2
+        rel = st[VTH] - par[SLOPE_DIR]
+        roll = par[SLOPE] * math.sin(rel) + st[VRR]
+        pitch = -par[SLOPE] * math.cos(rel) + st[VRP]
+        droll, dpitch = (roll - st[VROLL]) / dt, (pitch - st[VPITCH]) / dt
+        st[VROLL], st[VPITCH] = roll, pitch
+        st[VRATE0] = droll - math.sin(pitch) * st[VW]
+        st[VRATE1] = dpitch + math.sin(roll) * st[VW]
+        st[VRATE2] = math.cos(roll) * math.cos(pitch) * st[VW]
+        cp = math.cos(pitch)
+        k, pos, n_imu, n_gps = _tick_sensors(
+            sen, k, imu_every, gps_every, st[VXX], st[VY], st[VTH], roll, pitch,
+            st[VRATE0], st[VRATE1], st[VRATE2], st[VAX] - GRAVITY * math.sin(pitch),
+            st[VAY] + GRAVITY * math.sin(roll) * cp, GRAVITY * math.cos(roll) * cp,
+            noise, pos, imu, n_imu, gps, n_gps,
+        )  # fmt: skip
+    return k, pos, slip_pos, n_imu, n_gps
+
+
+@nb.njit(**_JIT)
+def mean_imu(imu: F64, n: int, out: F64) -> None:
+    """``sensors.average_imu`` on rows [0, n): the newest row's angles, the other columns
+    summed in row order (as Python's ``sum``) times 1 / n."""
+    k = 1.0 / n
+    out[:4] = imu[n - 1, :4]
+    for j in range(4, IMU_COLS):
+        s = 0.0
+        for i in range(n):
+            s += imu[i, j]
+        out[j] = k * s
+
+
+_WARM: dict[str, float] = {}
+
+
+def _cached(disp: Any) -> bool:
+    """Whether numba's on-disk cache holds a compiled version of ``disp`` (best effort: numba
+    has no public API for it; a False only means the caller announces a compile)."""
+    try:
+        index = disp._cache._cache_file._index_path
+    except AttributeError:
+        return False
+    return bool(os.path.exists(index))
+
+
+KERNELS = (physics_advance, vehicle_advance, mean_imu)
+
+
+def is_cached() -> bool:
+    """True when every simulator kernel is in numba's on-disk cache (a warm-up only loads)."""
+    return all(_cached(d) for d in KERNELS)
+
+
+def warm_up(notify: Callable[[str], None] | None = None) -> float:
+    """Compile (first use after install) or load (numba's cache) every kernel, once per
+    process, on scratch data; returns the seconds it took (0.0 when already done). ``notify``
+    is told first when a compile is due (not when the cache is loaded)."""
+    if "s" in _WARM:
+        return 0.0
+    if notify is not None and not is_cached():
+        notify("compiling the simulator's kernels (first use after install; cached afterwards)")
+    t0 = time.perf_counter()
+    st = np.zeros(len(STATE))
+    par = np.ones(len(PAR))
+    vst = np.zeros(len(VSTATE))
+    vpar = np.ones(len(VPAR))
+    sen = np.ones(len(SEN))
+    waves = np.zeros((1, 4))
+    ticks = np.array([1, 0, 1, 1], np.int64)
+    noise = np.zeros(NOISE_PER_TICK)
+    slip = np.zeros(SLIP_NOISE_PER_TICK)
+    imu = np.zeros((1, IMU_COLS))
+    gps = np.zeros((1, GPS_COLS))
+    physics_advance(st, par, waves, waves, sen, ticks, 0.0, 0.0, noise, 0, imu, 0, gps, 0)
+    vehicle_advance(vst, vpar, sen, ticks, 0.0, 0.0, noise, 0, slip, 0, imu, 0, gps, 0)
+    mean_imu(imu, 1, np.zeros(IMU_COLS))
+    _WARM["s"] = dt = time.perf_counter() - t0
+    return dt

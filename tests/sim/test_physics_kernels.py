@@ -1,0 +1,77 @@
+"""The compiled simulator (ssmr_cli.sim.compiled, ssmr_cli.sim.physics_kernels) against the
+reference Python models: the same seed and commands give the same observations bit for bit."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ssmr_cli.sim import MODELS, physics_kernels
+from ssmr_cli.sim.compiled import CompiledPhysicsSim, CompiledVehicleSim
+from ssmr_cli.sim.physics import PhysicsSim
+from ssmr_cli.sim.sensors import NoiseSource
+from ssmr_cli.sim.terrain import PRESETS
+from ssmr_cli.sim.vehicle import VehicleLevelSim
+
+
+def observe(s: Any) -> list[Any]:
+    """Every output of the model after one cycle, as the drive and the byte servers read it."""
+    return [
+        s.t_s, s.wheel_speeds(), s.odometry(), s.truth(), s.actual_slip(),
+        s.drain_imu(), s.drain_gps(), [float(w) for w in s.wheel_travel],
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize(("reference", "compiled"),
+                         [(PhysicsSim, CompiledPhysicsSim), (VehicleLevelSim, CompiledVehicleSim)])
+@pytest.mark.parametrize("terrain", ["grass", "asphalt", "sand"])
+def test_compiled_model_equals_the_reference_bit_for_bit(
+    reference: type, compiled: type, terrain: str
+) -> None:
+    ref, fast = reference(PRESETS[terrain], 3), compiled(PRESETS[terrain], 3)
+    n_imu = n_gps = 0
+    for k in range(200):  # 20 s: accelerations, turns on the spot, reversing, a 0.3 s cycle
+        t = 0.1 * k
+        cycle = 0.3 if 100 <= k < 110 else 0.1
+        v, w = 0.4 * math.sin(0.3 * t), 0.5 * math.cos(0.2 * t)
+        for s in (ref, fast):
+            s.command(v, w)
+            s.advance(cycle)
+        a, b = observe(ref), observe(fast)
+        assert repr(a) == repr(b), f"cycle {k}"
+        n_imu += len(a[5])
+        n_gps += len(a[6])
+    assert n_imu == round(22.0 / 0.01) and n_gps > 100  # the samples were compared, not skipped
+    assert ref.describe() == fast.describe()
+
+
+def test_imu_average_equals_average_of_the_samples() -> None:
+    ref, fast = PhysicsSim(PRESETS["grass"], 5), CompiledPhysicsSim(PRESETS["grass"], 5)
+    for s in (ref, fast):
+        s.command(0.3, 0.2)
+        s.advance(0.5)
+    assert repr(ref.drain_imu_average()) == repr(fast.drain_imu_average())
+    assert fast.drain_imu_average() is None  # drained
+
+
+def test_the_drive_runs_the_compiled_models() -> None:
+    assert MODELS["physics"] is CompiledPhysicsSim and MODELS["vehicle"] is CompiledVehicleSim
+    assert physics_kernels.warm_up() == 0.0  # compiled (or loaded) once per process: done
+    assert physics_kernels.is_cached()
+
+
+def test_noise_source_keeps_the_sequence_of_a_seed() -> None:
+    """Blocks read last value first, as the list this source used to pop from."""
+    src = NoiseSource(np.random.default_rng([4, 1]), block=64)
+    old = np.random.default_rng([4, 1])
+    expected = [*reversed(old.standard_normal(64).tolist()),
+                *reversed(old.standard_normal(64).tolist())]
+    got = [src() for _ in range(10)]
+    src.reserve(100)  # the kernels reserve ahead; the sequence goes on unchanged
+    got += [float(x) for x in src.stream[src.pos:src.pos + 100]]
+    src.pos += 100
+    got += [src() for _ in range(18)]
+    assert got == expected
