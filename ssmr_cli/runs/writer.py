@@ -4,8 +4,10 @@ and flushed, run.yaml written at the start and replaced atomically at the end.""
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
+import re
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
@@ -55,6 +57,29 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+#: what the list repr of floats, ints, bools and None can contain, once the four words are
+#: replaced: digits, sign, point, exponent, "inf", separators
+_PLAIN_ROW = re.compile(r"[-+.,0-9eEinf]*")
+
+
+def format_row(values: list[Any]) -> str:
+    """One CSV line (with its newline) of a log row: floats as ``repr`` (shortest round trip),
+    NaN and None empty, bools 1/0, other values ``str`` (csv-quoted if needed).
+
+    The common row (floats, ints, bools, None) is formatted by one C-level ``repr`` of the
+    whole list and four replacements -- no Python call per value; a ``repr`` of a float inside
+    a list is the float's own ``repr``, and the four words cannot occur inside a number. Any
+    other value (a string, a numpy scalar: its repr has quotes or parentheses) sends the row
+    the per-value way, with the same result."""
+    text = repr(values)[1:-1].replace(", ", ",")
+    text = text.replace("nan", "").replace("None", "").replace("True", "1").replace("False", "0")
+    if len(values) > 1 and _PLAIN_ROW.fullmatch(text):  # (csv writes a lone empty field "")
+        return text + "\n"
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([_fmt(v) for v in values])
+    return buf.getvalue()
+
+
 class RunWriter:
     """Writes ``log.csv`` incrementally and keeps ``run.yaml`` up to date."""
 
@@ -97,7 +122,7 @@ class RunWriter:
         if len(values) != len(self.columns):
             raise ValueError(f"{self.path / LOG_FILE}: a row of {len(values)} values for "
                              f"{len(self.columns)} columns")
-        self._csv.writerow([_fmt(v) for v in values])
+        self._fh.write(format_row(values))
         self._fh.flush()
         self.rows += 1
 

@@ -1,0 +1,104 @@
+"""Benchmark (not a test): the simulator's real-time factor in whole drives, and the compile
+time of its kernels (issue #15).
+
+    python benchmarks/bench_sim.py [--repeats 7] [--skip-compile]
+
+Prints the machine, the load (``os.getloadavg``: the numbers are only as good as the machine
+is quiet), then:
+
+- the kernels' compile time on first use (a fresh numba cache directory, in a subprocess) and
+  the time to load them from the cache (another subprocess, the normal cache);
+- the real-time factor (simulated seconds per wall-clock second) of the 110 s bow drive, in
+  this process, ``ssmr_cli.drive.loop.drive`` with its log and run.yaml written, for SMC on
+  ``sim://grass`` (the physics model), SMC on ``sim://grass?model=vehicle``, and SMC-SS with
+  the shipped learned estimators on ``sim://grass``: best and median of ``--repeats`` runs
+  (the first run of each kind is a warm-up and not counted), and the best by the process's
+  CPU time, which a busy machine inflates less than the wall-clock time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from machine import machine_line
+
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive.loop import drive
+
+REPO = Path(__file__).resolve().parents[1]
+BOW = REPO / "trajectories" / "bow.yaml"
+CASES = {
+    "SMC, sim://grass (physics)": {"robot.url": "sim://grass"},
+    "SMC, sim://grass?model=vehicle": {"robot.url": "sim://grass?model=vehicle"},
+    "SMC-SS learned, sim://grass (physics)": {
+        "robot.url": "sim://grass", "controller.kind": "smc-ss",
+        "controller.estimator.kind": "learned"},
+}
+_WARM = ("import time; t0 = time.perf_counter(); "
+         "from ssmr_cli.sim import physics_kernels as K; cached = K.is_cached(); K.warm_up(); "
+         "print(time.perf_counter() - t0, cached)")
+
+
+def compile_times() -> tuple[float, float]:
+    """(seconds to compile the kernels with an empty cache, seconds to load them cached),
+    each in a fresh interpreter, the import of the kernel module included."""
+
+    def run(env: dict[str, str]) -> tuple[float, bool]:
+        out = subprocess.run([sys.executable, "-c", _WARM], env=env, check=True,
+                             capture_output=True, text=True).stdout.split()
+        return float(out[0]), out[1] == "True"
+
+    with tempfile.TemporaryDirectory() as cache:
+        first, was_cached = run({**os.environ, "NUMBA_CACHE_DIR": cache})
+        assert not was_cached
+        run_cached, was_cached = run({**os.environ, "NUMBA_CACHE_DIR": cache})
+        assert was_cached
+    return first, run_cached
+
+
+def factors(overrides: dict[str, object], repeats: int) -> tuple[list[float], list[float]]:
+    """Real-time factors of ``repeats`` bow drives: by wall-clock time and by this process's
+    CPU time (``time.process_time``: what the drive would take on a core of its own)."""
+    out, cpu = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats + 1):
+            cfg = load_config(BOW, DriveConfig, {**overrides, "output_dir": tmp, "name": f"b{i}"})
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = drive(cfg)
+            dt, dc = time.perf_counter() - t0, time.process_time() - c0
+            if res.ended != "completed":
+                raise SystemExit(f"{overrides}: {res.ended}: {res.message}")
+            if i:
+                out.append(cfg.manoeuvre.duration_s / dt)
+                cpu.append(cfg.manoeuvre.duration_s / dc)
+    return out, cpu
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--skip-compile", action="store_true")
+    a = ap.parse_args()
+    print(machine_line())
+    print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+    if not a.skip_compile:
+        first, cached = compile_times()
+        print(f"simulator kernels: compile on first use {first:.1f} s, "
+              f"from the cache {cached:.2f} s")
+    for name, overrides in CASES.items():
+        f, c = factors(overrides, a.repeats)
+        print(f"bow 110 s, {name}: best {max(f):.0f}x, median {statistics.median(f):.0f}x "
+              f"real time ({len(f)} runs); by CPU time best {max(c):.0f}x")
+    print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,53 @@
+"""The log writer's row formatting (ssmr_cli.runs.writer.format_row): the one-repr fast path
+gives exactly the per-value CSV it replaces, and the log stays readable after each row."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ssmr_cli.runs.writer import RunWriter, _fmt, format_row
+
+
+def per_value(values: list[Any]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([_fmt(v) for v in values])
+    return buf.getvalue()
+
+
+def test_fast_path_equals_per_value_formatting_on_random_rows() -> None:
+    rng = np.random.default_rng(0)
+    pool: list[Any] = [math.nan, None, True, False, 0.0, -0.0, math.inf, -math.inf, 5e-324,
+                       1.7976931348623157e308, 1e16, 1e-5, 123456789.0, 0, -7, 10**20]
+    for _ in range(2000):
+        n = int(rng.integers(2, 45))
+        row: list[Any] = []
+        for _ in range(n):
+            if rng.random() < 0.3:
+                row.append(pool[int(rng.integers(len(pool)))])
+            else:
+                row.append(float(rng.standard_normal() * 10.0 ** rng.integers(-12, 12)))
+        assert format_row(row) == per_value(row), row
+
+
+@pytest.mark.parametrize("odd", ["text, with comma", 'quo"te', np.float64(0.25), np.int64(3),
+                                 np.bool_(True), "nan", "inf", ""])
+def test_rows_with_other_values_take_the_per_value_path(odd: Any) -> None:
+    row = [0.5, odd, math.nan, None, True]
+    assert format_row(row) == per_value(row)
+    assert format_row([odd]) == per_value([odd])
+
+
+def test_each_row_is_on_disk_when_write_row_returns(tmp_path: Path) -> None:
+    w = RunWriter(tmp_path, ("t_s", "x_m", "flag"), {"name": "r"})
+    w.write_row([0.1, math.nan, True])
+    w.write_row([0.2, -1.5e-7, None])
+    text = (tmp_path / "log.csv").read_text(encoding="utf-8")  # before close: flushed
+    assert text == "t_s,x_m,flag\n0.1,,1\n0.2,-1.5e-07,\n"
+    w.close("completed", 0)
