@@ -96,12 +96,15 @@ class DesiredTrajectory:
         n = math.ceil(self.duration_s / h) + 2
         t = np.arange(n) * h
         m = self.manoeuvre
-        th = self._theta(t)
-        v = m.v0_mps + m.va_mps * np.sin(m.freq_radps * t)
+        # sin(f t) and cos(f t) once each (the grid's transcendentals are most of its cost):
+        # the same values _theta and velocity() compute (f != 0 here: not constant)
+        s_ft, c_ft = np.sin(m.freq_radps * t), np.cos(m.freq_radps * t)
+        th = self.start[2] + m.w0_radps * t + m.wa_radps / m.freq_radps * s_ft
+        v = m.v0_mps + m.va_mps * s_ft
         # columns: x, y, theta and the node rates x', y' used by the interpolation
         out = np.empty((n, 5))
-        dv = m.va_mps * m.freq_radps * np.cos(m.freq_radps * t)
-        w = m.w0_radps + m.wa_radps * np.cos(m.freq_radps * t)
+        dv = m.va_mps * m.freq_radps * c_ft
+        w = m.w0_radps + m.wa_radps * c_ft
         c, s = np.cos(th), np.sin(th)
         out[:, 0] = self.start[0] + _cumulative(v * c, dv * c - v * w * s, h)
         out[:, 1] = self.start[1] + _cumulative(v * s, dv * s + v * w * c, h)
@@ -109,13 +112,6 @@ class DesiredTrajectory:
         out[:, 3] = v * c
         out[:, 4] = v * s
         return out
-
-    def _theta(self, t: np.ndarray | float) -> np.ndarray | float:
-        m = self.manoeuvre
-        th0 = self.start[2]
-        if m.freq_radps == 0.0:
-            return th0 + (m.w0_radps + m.wa_radps) * t
-        return th0 + m.w0_radps * t + m.wa_radps / m.freq_radps * np.sin(m.freq_radps * t)
 
     def at(self, t: float) -> ReferencePoint:
         v, w, dv, dw = self.manoeuvre.velocity(t)
