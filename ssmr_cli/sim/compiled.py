@@ -160,7 +160,7 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
     _rates = _triple(K.RATE0)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        K.warm_up()
+        K.warm_up(("physics", "imu"))
         self._st = np.zeros(len(K.STATE))
         super().__init__(*args, **kwargs)
         b, gp, prof, g = self.body, self.ground_params, self.profile, self.ground
@@ -234,7 +234,7 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
     wheel_travel = _view(K.VTRAV_L, 2)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        K.warm_up()
+        K.warm_up(("vehicle", "imu"))
         self._st = np.zeros(len(K.VSTATE))
         super().__init__(*args, **kwargs)
         d, p, sl, prof = self.true.dynamics, self.terrain, self.slip, self.profile

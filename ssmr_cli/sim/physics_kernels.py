@@ -503,7 +503,34 @@ def mean_imu(imu: F64, n: int, out: F64) -> None:
         out[j] = k * s
 
 
-_WARM: dict[str, float] = {}
+def _warm_physics() -> None:
+    st, par, sen = np.zeros(len(STATE)), np.ones(len(PAR)), np.ones(len(SEN))
+    waves = np.zeros((1, 4))
+    ticks = np.array([1, 0, 1, 1], np.int64)
+    imu, gps = np.zeros((1, IMU_COLS)), np.zeros((1, GPS_COLS))
+    physics_advance(st, par, waves, waves, sen, ticks, 0.0, 0.0, np.zeros(NOISE_PER_TICK), 0,
+                    imu, 0, gps, 0)
+
+
+def _warm_vehicle() -> None:
+    st, par, sen = np.zeros(len(VSTATE)), np.ones(len(VPAR)), np.ones(len(SEN))
+    ticks = np.array([1, 0, 1, 1], np.int64)
+    imu, gps = np.zeros((1, IMU_COLS)), np.zeros((1, GPS_COLS))
+    vehicle_advance(st, par, sen, ticks, 0.0, 0.0, np.zeros(NOISE_PER_TICK), 0,
+                    np.zeros(SLIP_NOISE_PER_TICK), 0, imu, 0, gps, 0)
+
+
+def _warm_imu() -> None:
+    mean_imu(np.zeros((1, IMU_COLS)), 1, np.zeros(IMU_COLS))
+
+
+#: the kernels by name: (dispatcher, a call on scratch data that compiles or loads it)
+KERNELS: dict[str, tuple[Any, Callable[[], None]]] = {
+    "physics": (physics_advance, _warm_physics),
+    "vehicle": (vehicle_advance, _warm_vehicle),
+    "imu": (mean_imu, _warm_imu),
+}
+_WARM: set[str] = set()
 
 
 def _cached(disp: Any) -> bool:
@@ -516,36 +543,25 @@ def _cached(disp: Any) -> bool:
     return bool(os.path.exists(index))
 
 
-KERNELS = (physics_advance, vehicle_advance, mean_imu)
+def is_cached(names: tuple[str, ...] = tuple(KERNELS)) -> bool:
+    """True when the named kernels are all in numba's on-disk cache (a warm-up only loads)."""
+    return all(_cached(KERNELS[n][0]) for n in names)
 
 
-def is_cached() -> bool:
-    """True when every simulator kernel is in numba's on-disk cache (a warm-up only loads)."""
-    return all(_cached(d) for d in KERNELS)
-
-
-def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install) or load (numba's cache) every kernel, once per
-    process, on scratch data; returns the seconds it took (0.0 when already done). ``notify``
-    is told first when a compile is due (not when the cache is loaded)."""
-    if "s" in _WARM:
+def warm_up(
+    names: tuple[str, ...] = tuple(KERNELS), notify: Callable[[str], None] | None = None
+) -> float:
+    """Compile (first use after install) or load (numba's cache) the named kernels, each once
+    per process, on scratch data; returns the seconds it took (0.0 when already done).
+    ``notify`` is told first when a compile is due (not when the cache is only loaded)."""
+    todo = [n for n in names if n not in _WARM]
+    if not todo:
         return 0.0
-    if notify is not None and not is_cached():
-        notify("compiling the simulator's kernels (first use after install; cached afterwards)")
+    if notify is not None and not is_cached(tuple(todo)):
+        notify("compiling the simulator's kernels (first use after install, ~10 s; "
+               "cached afterwards)")
     t0 = time.perf_counter()
-    st = np.zeros(len(STATE))
-    par = np.ones(len(PAR))
-    vst = np.zeros(len(VSTATE))
-    vpar = np.ones(len(VPAR))
-    sen = np.ones(len(SEN))
-    waves = np.zeros((1, 4))
-    ticks = np.array([1, 0, 1, 1], np.int64)
-    noise = np.zeros(NOISE_PER_TICK)
-    slip = np.zeros(SLIP_NOISE_PER_TICK)
-    imu = np.zeros((1, IMU_COLS))
-    gps = np.zeros((1, GPS_COLS))
-    physics_advance(st, par, waves, waves, sen, ticks, 0.0, 0.0, noise, 0, imu, 0, gps, 0)
-    vehicle_advance(vst, vpar, sen, ticks, 0.0, 0.0, noise, 0, slip, 0, imu, 0, gps, 0)
-    mean_imu(imu, 1, np.zeros(IMU_COLS))
-    _WARM["s"] = dt = time.perf_counter() - t0
-    return dt
+    for n in todo:
+        KERNELS[n][1]()
+        _WARM.add(n)
+    return time.perf_counter() - t0

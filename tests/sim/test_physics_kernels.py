@@ -57,10 +57,26 @@ def test_imu_average_equals_average_of_the_samples() -> None:
     assert fast.drain_imu_average() is None  # drained
 
 
-def test_the_drive_runs_the_compiled_models() -> None:
+def test_the_drive_runs_the_compiled_models_compiled_in_their_constructors() -> None:
     assert MODELS["physics"] is CompiledPhysicsSim and MODELS["vehicle"] is CompiledVehicleSim
+    CompiledPhysicsSim(PRESETS["grass"], 0)
+    CompiledVehicleSim(PRESETS["grass"], 0)
     assert physics_kernels.warm_up() == 0.0  # compiled (or loaded) once per process: done
-    assert physics_kernels.is_cached()
+    assert physics_kernels.is_cached()  # and numba wrote its on-disk cache
+
+
+def test_a_compile_is_announced_a_cache_load_is_not(monkeypatch: pytest.MonkeyPatch) -> None:
+    said: list[str] = []
+    monkeypatch.setattr(physics_kernels, "_WARM", set())
+    monkeypatch.setattr(physics_kernels, "_cached", lambda disp: False)
+    physics_kernels.warm_up(notify=said.append)
+    assert len(said) == 1 and said[0].startswith("compiling the simulator's kernels")
+    physics_kernels.warm_up(notify=said.append)  # once per process
+    assert len(said) == 1
+    monkeypatch.setattr(physics_kernels, "_WARM", set())
+    monkeypatch.setattr(physics_kernels, "_cached", lambda disp: True)
+    physics_kernels.warm_up(notify=said.append)
+    assert len(said) == 1
 
 
 def test_noise_source_keeps_the_sequence_of_a_seed() -> None:
