@@ -70,6 +70,13 @@ class _Compiled(SimModelBase):
 
     _st: np.ndarray
     _ODOM = 0  # offset of odom x, y, theta, travel left, right in the state array
+    _KERNELS: tuple[str, ...] = ()
+
+    @classmethod
+    def warm_up(cls) -> float:
+        """Compile or load this model's kernels now (once per process; the constructor does
+        it too): a server calls it before it accepts a connection. Returns the seconds."""
+        return K.warm_up(cls._KERNELS)
 
     def _init_compiled(self) -> None:
         nz = self.imu.noise
@@ -139,6 +146,7 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
     """:class:`PhysicsSim` (the force-level model) advanced by ``physics_advance``."""
 
     _ODOM = K.ODOM0
+    _KERNELS = ("physics", "imu")
     x = _scalar(K.X)
     y = _scalar(K.Y)
     psi = _scalar(K.PSI)
@@ -160,7 +168,7 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
     _rates = _triple(K.RATE0)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        K.warm_up(("physics", "imu"))
+        self.warm_up()
         self._st = np.zeros(len(K.STATE))
         super().__init__(*args, **kwargs)
         b, gp, prof, g = self.body, self.ground_params, self.profile, self.ground
@@ -213,6 +221,7 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
     """:class:`VehicleLevelSim` (Eq. 30 + Eq. 16) advanced by ``vehicle_advance``."""
 
     _ODOM = K.VODOM0
+    _KERNELS = ("vehicle", "imu")
     x = _scalar(K.VXX)
     y = _scalar(K.VY)
     theta = _scalar(K.VTH)
@@ -234,7 +243,7 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
     wheel_travel = _view(K.VTRAV_L, 2)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        K.warm_up(("vehicle", "imu"))
+        self.warm_up()
         self._st = np.zeros(len(K.VSTATE))
         super().__init__(*args, **kwargs)
         d, p, sl, prof = self.true.dynamics, self.terrain, self.slip, self.profile

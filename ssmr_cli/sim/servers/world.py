@@ -77,6 +77,9 @@ class SimWorld:
             raise ValueError(f"unknown model {model!r}; expected one of {sorted(MODELS)}")
         self.terrain, self.seed, self.model, self.profile = terrain, seed, model, profile
         self._dt = float(MODELS[model].dt_s)
+        # compile or load the model's kernels now, not when a client's session starts (a
+        # second's stall there would read as a lost link)
+        MODELS[model].warm_up()
         self.sip_every = sip_every
         self.watchdog_s = watchdog_s
         self.sim: VehicleModel | None = None
