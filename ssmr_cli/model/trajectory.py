@@ -129,11 +129,12 @@ class DesiredTrajectory:
             tab = self._table
             i = min(max(int(t / h), 0), len(tab) - 2)
             tau = (t - i * h) / h
-            a, b = tab[i].tolist(), tab[i + 1].tolist()
-            h00 = 2 * tau**3 - 3 * tau**2 + 1
-            h10 = (tau**3 - 2 * tau**2 + tau) * h
-            h01 = -2 * tau**3 + 3 * tau**2
-            h11 = (tau**3 - tau**2) * h
+            a, b = tab[i:i + 2].tolist()
+            tau2, tau3 = tau**2, tau**3
+            h00 = 2 * tau3 - 3 * tau2 + 1
+            h10 = (tau3 - 2 * tau2 + tau) * h
+            h01 = -2 * tau3 + 3 * tau2
+            h11 = (tau3 - tau2) * h
             x = h00 * a[0] + h10 * a[3] + h01 * b[0] + h11 * b[3]
             y = h00 * a[1] + h10 * a[4] + h01 * b[1] + h11 * b[4]
             m = self.manoeuvre  # theta_d(t) in closed form (scalar math: the hot path)
