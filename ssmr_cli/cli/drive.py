@@ -90,10 +90,9 @@ def drive_command(
             raise ConfigError(f"--seed {seed} contradicts seed={url_seed} in the robot URL "
                               f"{cfg.robot.url!r} (which would win); give the seed in one place")
         if cfg.robot.url.startswith(("sim:", "simbytes:")):
-            from ssmr_cli.sim import physics_kernels
+            from ssmr_cli.sim.physics_kernels import compile_if_uncached
 
-            if not physics_kernels.is_cached():  # first use: say so, compile before the run
-                physics_kernels.warm_up(notify=lambda msg: print(msg, file=sys.stderr))
+            compile_if_uncached(lambda msg: print(msg, file=sys.stderr, flush=True))
         from ssmr_cli.drive.loop import Progress as ProgressFn
         from ssmr_cli.drive.loop import RunResult
         from ssmr_cli.drive.loop import drive as run_drive

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -46,6 +47,9 @@ def sim_command(
         }
         cfg = load_config(config, SimConfig, overrides)
         from ssmr_cli.cli.sim_serve import serve
+        from ssmr_cli.sim.physics_kernels import compile_if_uncached
+
+        compile_if_uncached(lambda msg: print(msg, file=sys.stderr, flush=True))
 
         stats = serve(cfg, announce=lambda line: print(line, flush=True))
         print(yaml.safe_dump({"stopped": stats}, sort_keys=False).rstrip(), flush=True)

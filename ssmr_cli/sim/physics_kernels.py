@@ -565,3 +565,12 @@ def warm_up(
         KERNELS[n][1]()
         _WARM.add(n)
     return time.perf_counter() - t0
+
+
+def compile_if_uncached(notify: Callable[[str], None]) -> float:
+    """The commands' first step on a simulated robot: when numba's cache lacks a kernel (the
+    first use after install), say so through ``notify`` and compile them all now, before the
+    run; otherwise do nothing (each model loads its own kernels). Returns the seconds spent."""
+    if is_cached():
+        return 0.0
+    return warm_up(notify=notify)

@@ -77,6 +77,11 @@ def test_a_compile_is_announced_a_cache_load_is_not(monkeypatch: pytest.MonkeyPa
     monkeypatch.setattr(physics_kernels, "_cached", lambda disp: True)
     physics_kernels.warm_up(notify=said.append)
     assert len(said) == 1
+    assert physics_kernels.compile_if_uncached(said.append) == 0.0 and len(said) == 1
+    monkeypatch.setattr(physics_kernels, "_WARM", set())
+    monkeypatch.setattr(physics_kernels, "_cached", lambda disp: False)
+    physics_kernels.compile_if_uncached(said.append)
+    assert len(said) == 2 and set(physics_kernels.KERNELS) == physics_kernels._WARM
 
 
 def test_noise_source_keeps_the_sequence_of_a_seed() -> None:
@@ -91,3 +96,18 @@ def test_noise_source_keeps_the_sequence_of_a_seed() -> None:
     src.pos += 100
     got += [src() for _ in range(18)]
     assert got == expected
+
+
+@pytest.mark.parametrize("compiled", [CompiledPhysicsSim, CompiledVehicleSim])
+def test_compiled_model_is_deterministic_per_seed(compiled: type) -> None:
+    def run(seed: int) -> str:
+        s = compiled(PRESETS["grass"], seed)
+        out = []
+        for k in range(50):
+            s.command(0.3, 0.2 * math.sin(0.5 * k))
+            s.advance(0.1)
+            out.append(observe(s))
+        return repr(out)
+
+    assert run(1) == run(1)
+    assert run(1) != run(2)
