@@ -26,6 +26,7 @@ from ssmr_cli.sim.physics import PhysicsSim
 from ssmr_cli.sim.vehicle import VehicleLevelSim
 from ssmr_cli.types import GpsFix, ImuSample, TruthState
 
+
 def _scalar(i: int) -> property:
     def get(self: Any) -> float:
         return float(self._st[i])

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from ssmr_cli.runs.schema import log_columns
 from ssmr_cli.runs.writer import RunWriter, _fmt, format_row
 
 
@@ -45,9 +46,11 @@ def test_rows_with_other_values_take_the_per_value_path(odd: Any) -> None:
 
 
 def test_each_row_is_on_disk_when_write_row_returns(tmp_path: Path) -> None:
-    w = RunWriter(tmp_path, ("t_s", "x_m", "flag"), {"name": "r"})
-    w.write_row([0.1, math.nan, True])
-    w.write_row([0.2, -1.5e-7, None])
+    columns = log_columns(with_truth=False)
+    w = RunWriter(tmp_path, columns, {"name": "r"})
+    n = len(columns)
+    w.write_row([0.1, math.nan, True] + [None] * (n - 3))
+    w.write_row([0.2, -1.5e-7, False] + [2.5] * (n - 3))
     text = (tmp_path / "log.csv").read_text(encoding="utf-8")  # before close: flushed
-    assert text == "t_s,x_m,flag\n0.1,,1\n0.2,-1.5e-07,\n"
+    assert text.splitlines()[1:] == ["0.1,,1" + "," * (n - 3), "0.2,-1.5e-07,0" + ",2.5" * (n - 3)]
     w.close("completed", 0)
