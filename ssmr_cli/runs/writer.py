@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import operator
 import os
 import re
 from datetime import UTC, datetime
@@ -90,6 +91,8 @@ class RunWriter:
         if unknown:
             raise ValueError(f"{path / LOG_FILE}: columns {unknown} are not LogRecord fields")
         self._with_truth = any(c in TRUTH_COLUMNS for c in columns)
+        #: a record's values in column order, in one C-level call (not one getattr per column)
+        self._values = operator.attrgetter(*columns)
         self.meta = dict(meta)
         self.meta.setdefault("start_time", now_iso())
         self.meta["ended"] = "running"
@@ -113,7 +116,8 @@ class RunWriter:
                 f"({'with' if self._with_truth else 'without'} the truth columns) but the "
                 f"record {'lacks' if self._with_truth else 'has'} the truth values"
             )
-        self.write_row([getattr(record, c) for c in self.columns])
+        values = self._values(record)
+        self.write_row(list(values) if len(self.columns) > 1 else [values])
 
     def write_row(self, values: list[Any]) -> None:
         """Append one row of values in column order (:meth:`write` builds them from a
