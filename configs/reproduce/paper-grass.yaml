@@ -20,3 +20,6 @@ stats:                       # Table 8's framing (examples/paper-tables/stats.ya
 figures_trial: 1
 formats: [png, pdf]
 paper_table8: {far_p: 0.034, finner_p: 0.004}   # Table 8 as printed
+paper_tables9_10:                                # Tables 9-10 as printed
+  {slip_mae_pct: 7.06, slip_smape_pct: 15.74, slip_f1_pct: 87.01,
+   skid_mae_mmps: 12.35, skid_smape_pct: 26.43, skid_acc_pct: 97.73}

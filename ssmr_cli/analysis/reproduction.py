@@ -185,9 +185,37 @@ def to_html(report: Report) -> str:
 
 
 def figure_caption(path: Path) -> str:
-    """``straight-trial1_trajectory.png`` -> ``straight-trial1: trajectory``."""
-    name, _, kind = path.stem.rpartition("_")
-    return f"{name}: {kind.replace('_', ' ')}" if name else path.stem
+    """``straight-trial1_slip_skid.png`` -> ``straight-trial1: slip skid`` (the run part of a
+    figure name has no underscore; the kind may have several)."""
+    name, _, kind = path.stem.partition("_")
+    return f"{name}: {kind.replace('_', ' ')}" if kind else path.stem
+
+
+def estimator_rows(estimators: pd.DataFrame, paper: dict[str, float] | None) -> pd.DataFrame:
+    """Tables 9-10: our estimator metrics over all runs (the ``all`` row of estimators.csv)
+    beside the paper's printed ones, and which is better (lower MAE/SMAPE, higher F1/Acc)."""
+    every = estimators[estimators["manoeuvre"] == "all"]
+    rows = []
+    for _, row in every.iterrows():
+        for column, label, higher_better in ESTIMATOR_METRICS:
+            ours = float(row[column])
+            printed = (paper or {}).get(column, math.nan)
+            better = "" if math.isnan(printed) else (
+                "ours" if (ours > printed) == higher_better and ours != printed else "paper")
+            rows.append({"estimator": row["estimator"], "metric": label, "paper": printed,
+                         "ours": round(ours, 2), "better": better})
+    return pd.DataFrame(rows)
+
+
+#: (estimators.csv column, Tables 9-10 label, whether higher is better)
+ESTIMATOR_METRICS = (
+    ("slip_mae_pct", "slip MAE (pp)", False),
+    ("slip_smape_pct", "slip SMAPE (%)", False),
+    ("slip_f1_pct", "slip F1 (%)", True),
+    ("skid_mae_mmps", "skid MAE (mm/s)", False),
+    ("skid_smape_pct", "skid SMAPE (%)", False),
+    ("skid_acc_pct", "skid direction Acc (%)", True),
+)
 
 
 def pngs(paths: Sequence[Path]) -> list[Path]:

@@ -40,6 +40,8 @@ Example config (paths relative to it; the default output is runs/reproduce-<conf
   stats: {metrics: [mean_dis_cm, rms_dis_cm], blocks: manoeuvre, controllers: [smc, smc-ss]}
   figures_trial: 1                            # the trial drawn in the figures
   paper_table8: {far_p: 0.034, finner_p: 0.004}
+  paper_tables9_10: {slip_mae_pct: 7.06, slip_smape_pct: 15.74, slip_f1_pct: 87.01,
+                     skid_mae_mmps: 12.35, skid_smape_pct: 26.43, skid_acc_pct: 97.73}
 
 Example:
 
@@ -128,6 +130,7 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
     from ssmr_cli.analysis.reproduction import (
         Report,
         direction_summary,
+        estimator_rows,
         figure_caption,
         machine_line,
         pngs,
@@ -168,9 +171,14 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
     report.pre(framing)
     estimators = evaluation / "estimators.csv"
     if estimators.is_file():
-        report.h(2, "Tables 9-10: the learned estimators (ours; the paper prints no per-run "
-                    "values to compare cell by cell)")
-        report.table(pd.read_csv(estimators).round(3))
+        report.h(2, "Tables 9-10: the learned estimators")
+        t910 = cfg.paper_tables9_10
+        per_manoeuvre = pd.read_csv(estimators)
+        report.p("Over all runs, beside the paper's printed values (its real Pioneer on grass; "
+                 "ours on the simulator):")
+        report.table(estimator_rows(per_manoeuvre, t910.model_dump() if t910 else None))
+        report.p("Per manoeuvre:")
+        report.table(per_manoeuvre.round(3))
     report.h(2, "Figures (Figs. 4-17)")
     for png in pngs(written):
         report.img(png, figure_caption(png))

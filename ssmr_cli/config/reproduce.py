@@ -24,6 +24,18 @@ class PaperTable8(StrictModel):
     finner_p: float = Field(0.004, gt=0.0, lt=1.0)
 
 
+class PaperTables910(StrictModel):
+    """Tables 9-10 as printed (Sec. VI-E, the real Pioneer on grass): the slip estimator's MAE,
+    SMAPE and F1 and the undesired-skid estimator's MAE, SMAPE and direction accuracy."""
+
+    slip_mae_pct: float = Field(7.06, ge=0.0)
+    slip_smape_pct: float = Field(15.74, ge=0.0)
+    slip_f1_pct: float = Field(87.01, ge=0.0, le=100.0)
+    skid_mae_mmps: float = Field(12.35, ge=0.0)
+    skid_smape_pct: float = Field(26.43, ge=0.0)
+    skid_acc_pct: float = Field(97.73, ge=0.0, le=100.0)
+
+
 def _without(keys: tuple[str, ...], what: str) -> Any:
     def check(v: dict[str, Any]) -> dict[str, Any]:
         given = [k for k in keys if k in v]
@@ -51,6 +63,7 @@ class ReproduceConfig(StrictModel):
     figures_trial: int = Field(1, ge=1)
     formats: list[Format] = Field(default_factory=_png_pdf, min_length=1)
     paper_table8: PaperTable8 | None = Field(default_factory=PaperTable8)
+    paper_tables9_10: PaperTables910 | None = Field(default_factory=PaperTables910)
 
     _evaluate = field_validator("evaluate")(
         _without(("runs", "metrics_csv", "printed", "output"), "the campaign's runs"))

@@ -61,6 +61,11 @@ def test_reproduce_writes_one_folder_with_the_report(tmp_path: Path,
     assert "printed cells differ from ours by more than rounding" in report
     assert "| FAR test p | 0.034 |" in report and "| Finner post hoc p | 0.004 |" in report
     assert "![bow-trial1: trajectory](plot/bow-trial1_trajectory.png)" in report
+    assert "![bow-trial1: slip skid](plot/bow-trial1_slip_skid.png)" in report
+    # Tables 9-10 beside the printed values
+    assert "| estimator | metric | paper | ours | better |" in report
+    assert "| learned | slip MAE (pp) | 7.06 |" in report
+    assert "| learned | skid direction Acc (%) | 97.73 |" in report
     page = (out / "report.html").read_text()
     assert page.count("data:image/png;base64,") == len(list((out / "plot").glob("*.png")))
 
@@ -78,3 +83,19 @@ def test_keys_reproduce_sets_are_refused(tmp_path: Path) -> None:
     r = CliRunner().invoke(app, ["reproduce", str(cfg)])
     assert r.exit_code == 2
     assert f"{cfg}: evaluate.runs: set by reproduce (the campaign's runs)" in r.stderr
+
+
+def test_estimator_rows_set_ours_beside_the_printed_values() -> None:
+    from ssmr_cli.analysis.reproduction import estimator_rows
+
+    ours = pd.DataFrame([{"estimator": "learned", "manoeuvre": "bow", "slip_mae_pct": 1.0},
+                         {"estimator": "learned", "manoeuvre": "all", "slip_mae_pct": 4.0,
+                          "slip_smape_pct": 20.0, "slip_f1_pct": 90.0, "skid_mae_mmps": 5.0,
+                          "skid_smape_pct": 70.0, "skid_acc_pct": 86.0}])
+    paper = {"slip_mae_pct": 7.06, "slip_smape_pct": 15.74, "slip_f1_pct": 87.01,
+             "skid_mae_mmps": 12.35, "skid_smape_pct": 26.43, "skid_acc_pct": 97.73}
+    rows = estimator_rows(ours, paper).set_index("metric")
+    assert list(rows["ours"]) == [4.0, 20.0, 90.0, 5.0, 70.0, 86.0]  # the 'all' row only
+    # lower is better for MAE and SMAPE, higher for F1 and accuracy
+    assert list(rows["better"]) == ["ours", "paper", "ours", "ours", "paper", "paper"]
+    assert set(estimator_rows(ours, None)["better"]) == {""}
