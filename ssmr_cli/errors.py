@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 
 class SsmrError(Exception):
     """Base of every error ssmr raises on purpose."""
@@ -45,6 +47,37 @@ class ModelError(SsmrError, ValueError):
     """A checkpoint or estimator does not fit the data or robot it is asked to work with."""
 
     exit_code = 6
+
+
+class OutputError(SsmrError, OSError):
+    """A result could not be written (full disk, no permission, folder removed); nothing
+    half-written is left behind (ssmr_cli.runs.atomic)."""
+
+    exit_code = 7
+
+
+class RobotDataError(LinkError):
+    """The robot's packets are valid but impossible: SIPs too fast, too slow or out of step
+    with the host clock, wheel speeds no Pioneer can reach, odometry jumps."""
+
+
+class RobotHaltedError(LinkError):
+    """The robot reports it cannot move; ``ended`` is the run.yaml end state it gives."""
+
+    exit_code = 8
+    ended: ClassVar[str]
+
+
+class EstopError(RobotHaltedError):
+    """The robot's SIPs say its emergency stop is pressed."""
+
+    ended = "estop"
+
+
+class MotorsDisabledError(RobotHaltedError):
+    """The robot's SIPs say its motors are disabled (the MOTORS button, a fault)."""
+
+    ended = "motors_disabled"
 
 
 class RunInterrupted(SsmrError):

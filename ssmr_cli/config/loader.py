@@ -14,9 +14,13 @@ from ssmr_cli.errors import ConfigError
 
 
 class StrictModel(BaseModel):
-    """Base of every config model: unknown keys are errors, values are validated on assignment."""
+    """Base of every config model: unknown keys are errors, values are validated on assignment,
+    and no number field (a float, or floats inside lists, tuples and mappings) accepts NaN or
+    ±inf (``.nan``/``.inf`` in YAML): the error names the field."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    model_config = ConfigDict(
+        extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False
+    )
 
 
 M = TypeVar("M", bound=BaseModel)
@@ -69,6 +73,8 @@ def read_yaml(path: Path | str) -> dict[str, Any]:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise ConfigError(f"{p}: not valid YAML: {exc}") from exc
+    except RecursionError:  # PyYAML's pure-Python composer recurses once per nesting level
+        raise ConfigError(f"{p}: not valid YAML: nested too deeply") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{p}: cannot read: {exc}") from exc
     if data is None:
@@ -90,6 +96,8 @@ def validate(model: type[M], data: dict[str, Any], source: str,
         return model.model_validate(data, context=context)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(source, exc)) from None
+    except RecursionError:
+        raise ConfigError(f"{source}: a value is nested too deeply") from None
 
 
 def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | None = None) -> M:

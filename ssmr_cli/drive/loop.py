@@ -9,6 +9,7 @@ closes it, and leaves a complete, parseable log plus a run.yaml saying how the r
 from __future__ import annotations
 
 import math
+import shutil
 import signal
 import threading
 from collections.abc import Callable
@@ -23,7 +24,13 @@ from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
 from ssmr_cli.drive.pose import PoseSource, make_pose_source
 from ssmr_cli.drive.robots import open_robot
-from ssmr_cli.errors import LinkLostError, ModelError, SsmrError
+from ssmr_cli.errors import (
+    LinkLostError,
+    ModelError,
+    RobotDataError,
+    RobotHaltedError,
+    SsmrError,
+)
 from ssmr_cli.estimation.base import SlipSkidEstimator
 from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
@@ -233,7 +240,12 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     }
     if estimator is not None and estimator.kind == "learned":  # the checkpoint actually used
         meta["config"]["controller"]["estimator"]["checkpoint"] = meta["estimator"]["checkpoint"]
-    writer = RunWriter(path, columns, meta)
+    try:
+        writer = RunWriter(path, columns, meta)
+    except BaseException:  # a full disk before the run: no robot motion, no half-made folder
+        robot.close()
+        shutil.rmtree(path, ignore_errors=True)
+        raise
     ended, code, message = "completed", 0, ""
     n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1
     v_cmd = w_cmd = 0.0
@@ -268,6 +280,10 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
         message = f"terminated by {exc} (the robot was stopped)"
     except LinkLostError as exc:
         ended, code, message = "link_lost", exc.exit_code, str(exc)
+    except RobotHaltedError as exc:
+        ended, code, message = exc.ended, exc.exit_code, str(exc)
+    except RobotDataError as exc:
+        ended, code, message = "bad_robot_data", exc.exit_code, str(exc)
     except SsmrError as exc:
         ended, code, message = "error", exc.exit_code, str(exc)
     except Exception as exc:
@@ -291,6 +307,8 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
             link_stats = {}
         try:
             writer.close(ended, code, message, link_stats=link_stats)
+            ended, code, message = (writer.meta["ended"], writer.meta["exit_code"],
+                                    writer.meta["message"])
         except OSError as exc:  # a full disk, a removed folder: say so, no traceback
             ended, code = "error", code or 1
             message = (message + "; " if message else "") + f"writing {path} failed: {exc}"

@@ -16,9 +16,16 @@ handshake) carries no IMU or GPS data: what arrived during the handshake is disc
 in-process simulator's first observation has none either.
 
 Errors: a failed handshake is a :class:`HandshakeError` naming the port, the baud rate and
-the bytes received; no SIP for ``link_timeout_s`` (1 s) or a failing port is a
-:class:`LinkLostError`; an IMU or GPS silent for its ``timeout_s`` is a
+the bytes received; no SIP for ``link_timeout_s`` (1 s, the ARCOS client's
+``LINK_TIMEOUT_S``; after 0.3 s without one its keep-alive is already VEL 0 / RVEL 0) or a
+failing port is a :class:`LinkLostError`; an IMU or GPS silent for its ``timeout_s`` is a
 :class:`SensorTimeoutError` (a LinkLostError, so the run ends ``link_lost``).
+
+Each SIP is judged by a
+:class:`~ssmr_cli.links.arcos.sanity.SipChecker`: e-stop or motors disabled end the run
+(``estop``, ``motors_disabled``), impossible SIPs are skipped (three in a row end it), and the
+run's clock must keep step with the host's (``bad_robot_data``); a CONFIG SIP cycle other
+than ``cycle_s`` is a HandshakeError.
 """
 
 from __future__ import annotations
@@ -31,8 +38,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from ssmr_cli.errors import ConfigError, LinkError
-from ssmr_cli.links.arcos.client import ArcosClient
+from ssmr_cli.errors import ConfigError, HandshakeError, LinkError
+from ssmr_cli.links.arcos.client import LINK_TIMEOUT_S, ArcosClient
+from ssmr_cli.links.arcos.sanity import SipChecker
 from ssmr_cli.links.arcos.units import SipState
 from ssmr_cli.links.transport import SerialLike, open_link, port_fileno, register_url_handlers
 from ssmr_cli.links.ubx.client import UbloxClient
@@ -45,8 +53,6 @@ from ssmr_cli.types import GpsFix, ImuSample, Observation, average_imu
 
 #: the Pioneer's SIP cycle (ARCOS default; CONFIG ``sip_cycle``), s
 SIP_CYCLE_S = 0.1
-#: no valid SIP for this long is a lost link, s (ARIA itself waits 8 s)
-LINK_TIMEOUT_S = 1.0
 #: longest single wait in step() before the loop looks at its deadlines again, s
 _WAIT_S = 0.02
 
@@ -122,6 +128,8 @@ class LinksRobot:
         self._n = 0
         self._dropped = 0
         self._theta: float | None = None
+        self._checker = SipChecker(cycle_s=cycle_s, name=cfg.url)
+        self._rejected = 0
         self._sips = 0
         self._commands = 0
         #: host receive time (``clock()``) of the latest SIP, for latency measurements
@@ -155,14 +163,13 @@ class LinksRobot:
             port = self._port(cfg.url, cfg.baudrate)
             self._arcos = ArcosClient(port, owns_port=True, link_timeout_s=self.link_timeout_s)
             self._arcos.connect()
+            self._check_sip_cycle(self._arcos)
             # from here on every read is non-blocking; step() waits in select()
             for p in self._ports:
                 p.timeout = 0
             fds = [port_fileno(p) for p in self._ports]
             self._fds = [fd for fd in fds if fd is not None] if None not in fds else []
-            sip = self._arcos.read_sip(timeout=self.link_timeout_s)
-            if sip is None:  # connect() saw one, so this cannot time out; be explicit anyway
-                raise LinkError(f"{self._arcos.name}: no SIP after the handshake")
+            sip = self._next_believed_sip(self._arcos)
             self._drain_sensors()
             self._imu_buf.clear()
             self._fix, self._fix_new = None, False
@@ -171,8 +178,29 @@ class LinksRobot:
             raise
         self._open = True
         self._t_first = self._t_last = sip.t_s
-        self._dropped = self._arcos.stats().packets_dropped
+        self._dropped = self._arcos.stats().packets_dropped + self._rejected
         return self._observe(sip)
+
+    def _check_sip_cycle(self, arcos: ArcosClient) -> None:
+        """The run counts ``cycle_s`` per SIP: a robot whose CONFIG reports another SIP cycle
+        would make every time in the run wrong (0: the robot did not say)."""
+        reported = arcos.config.sip_cycle if arcos.config is not None else 0
+        if reported and abs(reported / 1000.0 - self.cycle_s) > 1e-6:
+            raise HandshakeError(
+                f"{arcos.name}: the robot's CONFIG reports a SIP cycle of {reported} ms; ssmr "
+                f"drives at {1000 * self.cycle_s:.0f} ms cycles (set the robot's SIP cycle "
+                "to 100 ms, e.g. with ARCOScf)")
+
+    def _next_believed_sip(self, arcos: ArcosClient) -> SipState:
+        """The next SIP the checker believes (an impossible one is skipped and counted; a
+        halted robot or a run of impossible SIPs raises)."""
+        while True:
+            sip = arcos.read_sip(timeout=self.link_timeout_s)
+            if sip is None:  # read_sip raises LinkLostError first; be explicit anyway
+                raise LinkError(f"{arcos.name}: no SIP for {self.link_timeout_s:.2f} s")
+            if self._checker.believe(sip):
+                return sip
+            self._rejected += 1
 
     def _port(self, url: str, baudrate: int) -> SerialLike:
         port = open_link(url, baudrate)
@@ -191,7 +219,10 @@ class LinksRobot:
         while True:
             sip = arcos.read_sip(timeout=0)
             if sip is not None:
-                break
+                if self._checker.believe(sip):
+                    break
+                self._rejected += 1
+                continue
             self._pump_sensors()
             self._wait()
         self._drain_sensors()
@@ -230,10 +261,11 @@ class LinksRobot:
 
     def _observe(self, sip: SipState) -> Observation:
         assert self._arcos is not None
-        dropped = self._arcos.stats().packets_dropped
+        # a SIP dropped as corrupted or rejected as impossible: trust the receive clock
+        dropped = self._arcos.stats().packets_dropped + self._rejected
         if self._sips == 0:
             self._n = 0
-        elif dropped != self._dropped:  # a SIP may have been lost: trust the receive clock
+        elif dropped != self._dropped:
             self._n += max(1, round((sip.t_s - self._t_last) / self.cycle_s))
         else:
             self._n += 1
@@ -241,6 +273,7 @@ class LinksRobot:
         self._t_last = self.last_sip_rx_s = sip.t_s
         self._sips += 1
         t = self._n * self.cycle_s
+        self._checker.check_clock(t, sip.t_s)
         # the SIP heading is wrapped to [-pi, pi); report it continuous like the firmware's
         if self._theta is None:
             self._theta = sip.theta_rad
@@ -318,6 +351,7 @@ class LinksRobot:
             "commands": self._commands,
             "command_mode": self.cfg.command_mode,
             "stop": self.stop_result,
+            **self._checker.stats(),
         }
         links: list[tuple[str, Any, str]] = [("robot", self._arcos, self.cfg.url)]
         if self.cfg.imu is not None:

@@ -94,7 +94,10 @@ META_KEYS: tuple[str, ...] = (
 )
 
 #: How a run can end (run.yaml ``ended``).
-END_STATES: tuple[str, ...] = ("running", "completed", "interrupted", "link_lost", "error")
+END_STATES: tuple[str, ...] = (
+    "running", "completed", "interrupted", "link_lost", "bad_robot_data", "estop",
+    "motors_disabled", "error",
+)
 
 
 def log_columns(with_truth: bool) -> tuple[str, ...]:

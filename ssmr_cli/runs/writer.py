@@ -1,8 +1,14 @@
 """Run folders: created exclusively (a run never overwrites another), log written row by row
-and flushed, run.yaml written at the start and replaced atomically at the end."""
+and flushed, run.yaml written at the start and replaced atomically at the end.
+
+A full disk: a row that cannot be written whole is cut off again (the log ends with its last
+complete row) and the write fails with an :class:`~ssmr_cli.errors.OutputError`; a reserve
+file (``.reserve``, 64 KiB, made at the start) is deleted before the final run.yaml is
+written, so the run's end state can still be recorded rather than left at ``running``."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -15,8 +21,13 @@ from typing import Any, TextIO
 
 import yaml
 
-from ssmr_cli.errors import ConfigError, DataError
+from ssmr_cli.errors import ConfigError, DataError, OutputError
+from ssmr_cli.runs.atomic import write_text
 from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE, TRUTH_COLUMNS, LogRecord
+
+#: space kept back at the start of a run for its final run.yaml, bytes
+RESERVE_BYTES = 64 * 1024
+RESERVE_FILE = ".reserve"
 
 
 def now_iso() -> str:
@@ -97,11 +108,22 @@ class RunWriter:
         self.meta.setdefault("start_time", now_iso())
         self.meta["ended"] = "running"
         self.rows = 0
-        self._write_meta()
-        self._fh: TextIO | None = open(path / LOG_FILE, "w", newline="", encoding="utf-8")  # noqa: SIM115
-        self._csv = csv.writer(self._fh, lineterminator="\n")
-        self._csv.writerow(columns)
-        self._fh.flush()
+        self._fh: TextIO | None = None
+        self._reserve = path / RESERVE_FILE
+        try:
+            self._write_meta()
+            with open(self._reserve, "wb") as fh:
+                fh.write(bytes(RESERVE_BYTES))
+            self._fh = open(path / LOG_FILE, "w", newline="", encoding="utf-8")  # noqa: SIM115
+            self._csv = csv.writer(self._fh, lineterminator="\n")
+            self._csv.writerow(columns)
+            self._fh.flush()
+        except OSError as exc:
+            if self._fh is not None:
+                with contextlib.suppress(OSError):
+                    self._fh.close()
+            raise OutputError(f"{path}: cannot start the run: {exc.strerror or exc}") from None
+        self._good_bytes = self._fh.tell()
 
     def write(self, record: LogRecord) -> None:
         """Append one cycle's record; a record of another shape than this log's columns (a
@@ -121,33 +143,63 @@ class RunWriter:
 
     def write_row(self, values: list[Any]) -> None:
         """Append one row of values in column order (:meth:`write` builds them from a
-        record); a row of another length than the header is a ValueError."""
+        record) and flush it; a row of another length than the header is a ValueError, a
+        row that cannot be written whole is cut off again and raises OutputError."""
         assert self._fh is not None, "writer is closed"
         if len(values) != len(self.columns):
             raise ValueError(f"{self.path / LOG_FILE}: a row of {len(values)} values for "
                              f"{len(self.columns)} columns")
-        self._fh.write(format_row(values))
-        self._fh.flush()
+        try:
+            self._fh.write(format_row(values))
+            self._fh.flush()
+        except OSError as exc:
+            self._cut_back()
+            raise OutputError(
+                f"{self.path / LOG_FILE}: cannot write row {self.rows + 1}: "
+                f"{exc.strerror or exc}") from None
+        self._good_bytes = self._fh.tell()
         self.rows += 1
 
+    def _cut_back(self) -> None:
+        """After a failed write: drop the buffered rest, cut the file after the last whole row."""
+        fh, self._fh = self._fh, None
+        if fh is not None:
+            with contextlib.suppress(OSError, ValueError):
+                fh.close()
+        with contextlib.suppress(OSError):
+            os.truncate(self.path / LOG_FILE, self._good_bytes)
+
     def _write_meta(self) -> None:
-        tmp = self.path / (META_FILE + ".tmp")
-        with open(tmp, "w", encoding="utf-8") as fh:
-            yaml.safe_dump(self.meta, fh, sort_keys=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path / META_FILE)
+        write_text(self.path / META_FILE, yaml.safe_dump(self.meta, sort_keys=False))
 
     def close(self, ended: str, exit_code: int, message: str = "", **extra: Any) -> None:
+        """Flush the log and write the final run.yaml (``ended``, ``exit_code``, ...; a
+        failed final flush of the log turns ``completed`` into ``error``). Raises
+        OutputError when even a run.yaml without ``extra`` cannot be written."""
         if ended not in END_STATES:
             raise ValueError(f"unknown end state {ended!r}; expected one of {END_STATES}")
+        with contextlib.suppress(OSError):  # the reserve's space is for this run.yaml
+            self._reserve.unlink()
+        log_error = ""
         if self._fh is not None:
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
-            self._fh.close()
-            self._fh = None
+            try:
+                self._fh.flush()
+                os.fsync(self._fh.fileno())
+                self._fh.close()
+                self._fh = None
+            except OSError as exc:
+                self._cut_back()
+                log_error = f"; {self.path / LOG_FILE}: cannot flush: {exc.strerror or exc}"
+        if log_error and ended == "completed":
+            ended, exit_code = "error", OutputError.exit_code
         self.meta.update(
-            ended=ended, exit_code=exit_code, message=message, rows=self.rows, end_time=now_iso()
+            ended=ended, exit_code=exit_code, message=message + log_error, rows=self.rows,
+            end_time=now_iso(),
         )
         self.meta.update(extra)
-        self._write_meta()
+        try:
+            self._write_meta()
+        except OutputError:  # the extras (link counters) are what may be left out
+            for key in extra:
+                self.meta.pop(key, None)
+            self._write_meta()

@@ -10,7 +10,7 @@ import pytest
 import serial
 
 from ssmr_cli.errors import HandshakeError, LinkError, LinkLostError
-from ssmr_cli.links.arcos.client import ArcosClient
+from ssmr_cli.links.arcos.client import BLIND_S, LINK_TIMEOUT_S, ArcosClient
 from ssmr_cli.links.arcos.codec import Cmd, Command
 from ssmr_cli.links.arcos.units import P3AT, P3AT_SH
 from ssmr_cli.links.transport import open_link, register_url_handlers
@@ -151,17 +151,39 @@ def test_no_sip_after_open_is_a_handshake_error() -> None:
 
 
 @pytest.mark.parametrize("transport", TRANSPORTS)
-def test_no_valid_sip_for_500_ms_is_link_lost(transport: str) -> None:
+def test_no_valid_sip_for_1_s_is_link_lost(transport: str) -> None:
     robot = FakePioneer()
     with serve(robot, transport) as server, ArcosClient.open(server.url) as client:
         client.connect()
         assert client.read_sip(timeout=1.0) is not None
         robot.silent = True
         start = time.monotonic()
-        with pytest.raises(LinkLostError, match=r"no valid SIP .* \(limit 0.50 s\)"):
+        with pytest.raises(LinkLostError, match=r"no valid SIP .* \(limit 1.00 s\)"):
             while True:
                 client.read_sip()
-        assert 0.4 <= time.monotonic() - start < 1.5
+        assert 0.9 <= time.monotonic() - start < 2.0
+    assert LINK_TIMEOUT_S == 1.0  # the README's "Reliability" section says 1 s
+
+
+def test_blind_keep_alive_stops_the_robot_instead_of_resending_the_last_command() -> None:
+    robot = FakePioneer()
+    with serve(robot, "pty") as server, ArcosClient.open(server.url) as client:
+        client.connect()
+        client.set_velocity(0.5, 0.0)
+        assert eventually(lambda: robot.v_mmps == 500)
+        robot.send_sips = False  # the robot still hears us, we hear nothing
+        n = len(robot.commands)
+        start = time.monotonic()
+        with pytest.raises(LinkLostError):
+            while True:
+                client.read_sip()
+        blind = [(c.number, c.arg) for c in robot.commands[n:]]
+        # the first thing sent while blind is the stop, within ~BLIND_S; VEL 500 never again
+        assert blind[:2] == [(Cmd.VEL, 0), (Cmd.RVEL, 0)], blind
+        assert (Cmd.VEL, 500) not in blind
+        assert robot.v_mmps == 0
+        assert client.stats().extra["blind_stops"] == 1
+    assert time.monotonic() - start >= BLIND_S
 
 
 def test_closed_socket_is_link_lost() -> None:

@@ -43,6 +43,14 @@ from ssmr_cli.links.transport import DEFAULT_POLL_S, PacketLink, SerialLike, ope
 _SYNCS = (SYNC0, SYNC1, SYNC2)
 _CLOSE = Command(Cmd.CLOSE)
 _PULSE = Command(Cmd.PULSE)
+_STOP = (Command(Cmd.VEL, 0), Command(Cmd.RVEL, 0))
+
+#: no valid SIP for this long is a lost link, s (10 SIP cycles; ARIA itself waits 8 s, the
+#: firmware's watchdog stops the motors after 2 s without a command)
+LINK_TIMEOUT_S = 1.0
+#: no valid SIP for this long and the client is blind: its keep-alive is VEL 0 / RVEL 0,
+#: never the last motion command again (3 SIP cycles), s
+BLIND_S = 0.3
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +71,9 @@ class ArcosClient(LinkClient):
     and closes the connection (idempotent). Timing parameters are in seconds:
     ``sync_timeout_s`` per sync step, ``sync_tries`` full SYNC0-1-2 attempts,
     ``config_wait_s`` for the CONFIG reply, ``link_timeout_s`` without a valid SIP before
-    :class:`LinkLostError`, ``keepalive_s`` at most between two commands.
+    :class:`LinkLostError`, ``keepalive_s`` at most between two commands, ``blind_s``
+    without a valid SIP before the keep-alive stops the robot instead of repeating the last
+    motion command.
     """
 
     def __init__(
@@ -75,8 +85,9 @@ class ArcosClient(LinkClient):
         sync_tries: int = 5,
         sync_timeout_s: float = 0.5,
         config_wait_s: float = 1.0,
-        link_timeout_s: float = 0.5,
+        link_timeout_s: float = LINK_TIMEOUT_S,
         keepalive_s: float = 0.4,
+        blind_s: float = BLIND_S,
         poll_s: float = DEFAULT_POLL_S,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
@@ -86,6 +97,7 @@ class ArcosClient(LinkClient):
         self.sync_timeout_s = sync_timeout_s
         self.config_wait_s = config_wait_s
         self.keepalive_s = keepalive_s
+        self.blind_s = blind_s
         self.identity: RobotIdentity | None = None
         self.units: ArcosUnits | None = units
         self.config: ConfigPacket | None = None
@@ -97,7 +109,7 @@ class ArcosClient(LinkClient):
         self._opened = False
         self._connected = False
         self._closed = False
-        self._link.stats.extra.update(malformed=0, sync_attempts=0)
+        self._link.stats.extra.update(malformed=0, sync_attempts=0, blind_stops=0)
 
     @classmethod
     def open(cls, url: str, baudrate: int = 9600, **kwargs: Any) -> ArcosClient:
@@ -220,12 +232,22 @@ class ArcosClient(LinkClient):
 
     def keep_alive(self) -> float:
         """Repeat the last motion command (or PULSE) when nothing was sent for
-        ``keepalive_s``; :meth:`read_sip` calls this while it waits. Returns when the next
-        keep-alive is due (a ``clock()`` value)."""
-        if self._clock() - self._link.last_tx_s >= self.keepalive_s:
+        ``keepalive_s``; :meth:`read_sip` calls this while it waits. Blind (no valid SIP for
+        ``blind_s``), it sends VEL 0 / RVEL 0 at once instead, and repeats that: a command
+        decided on a SIP that old is stale. Returns when it wants to be called again (a
+        ``clock()`` value)."""
+        now = self._clock()
+        blind_at = self._sips.last_item_s + self.blind_s
+        if now >= blind_at and self._motion != _STOP:
+            self._send_motion(*_STOP)
+            self._link.stats.extra["blind_stops"] += 1
+        elif now - self._link.last_tx_s >= self.keepalive_s:
             for command in self._motion or (_PULSE,):
                 self.send(command)
-        return self._link.last_tx_s + self.keepalive_s
+        due = self._link.last_tx_s + self.keepalive_s
+        if self._motion != _STOP and blind_at > now:
+            due = min(due, blind_at)
+        return due
 
     def _send_motion(self, *commands: Command) -> None:
         for command in commands:
