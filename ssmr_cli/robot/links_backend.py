@@ -266,9 +266,12 @@ class LinksRobot:
         if self._sips == 0:
             self._n = 0
         elif dropped != self._dropped:
-            self._n += max(1, round((sip.t_s - self._t_last) / self.cycle_s))
+            advanced = max(1, round((sip.t_s - self._t_last) / self.cycle_s))
+            self._n += advanced
+            self._checker.check_cycles(advanced)
         else:
             self._n += 1
+            self._checker.check_cycles(1)
         self._dropped = dropped
         self._t_last = self.last_sip_rx_s = sip.t_s
         self._sips += 1

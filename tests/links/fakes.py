@@ -24,6 +24,7 @@ from ssmr_cli.links.arcos.codec import (
     Cmd,
     Command,
     ConfigPacket,
+    Sip,
     SyncReply,
 )
 from ssmr_cli.links.arcos.units import P3AT_SH, UNITS_BY_SUBCLASS, make_sip
@@ -61,6 +62,11 @@ class FakePioneer:
     v_mmps: int = 0
     w_degps: int = 0
     x_m: float = 0.0
+    #: the CONFIG reply's SIP cycle, ms (0: not reported, as the fake's own cycle is not 100)
+    sip_cycle_ms: int = 0
+    #: a misbehaving robot: (index of the SIP, the SIP) -> the bytes sent instead
+    tamper: Callable[[int, Sip], bytes] | None = None
+    sips_sent: int = 0
 
     def __post_init__(self) -> None:
         self._framer = StreamFramer(ARCOS_FRAME)
@@ -85,7 +91,8 @@ class FakePioneer:
             elif n == Cmd.ENABLE:
                 self.motors = bool(command.arg)
             elif n == Cmd.CONFIG and self.answer_config:
-                return ConfigPacket("Pioneer", self.subclass, "SN1", name=self.name).encode()
+                return ConfigPacket("Pioneer", self.subclass, "SN1", name=self.name,
+                                    sip_cycle=self.sip_cycle_ms).encode()
             elif n == Cmd.VEL:
                 self.v_mmps = int(command.arg or 0)
             elif n == Cmd.RVEL:
@@ -116,6 +123,9 @@ class FakePioneer:
         w = math.radians(self.w_degps)
         sip = make_sip(units, x_m=self.x_m, y_m=0.0, theta_rad=0.0, left_mps=v, right_mps=v,
                        motors_enabled=self.motors, rot_vel_radps=w)  # fmt: skip
+        self.sips_sent += 1
+        if self.tamper is not None:
+            return self.tamper(self.sips_sent - 1, sip)
         return sip.encode()
 
 

@@ -11,7 +11,10 @@ SIP of a run:
   come slower or are lost unseen (a wrong cycle, SIPs of a wrong length eaten by the
   framing). Either is a :class:`~ssmr_cli.errors.RobotDataError`: the controller and the
   estimators assume the cycle, so the run would be wrong all along. The margins absorb a
-  host that stalls for a moment and then reads a burst of queued SIPs.
+  host that stalls for a moment and then reads a burst of queued SIPs. A cycle whose SIP was
+  dropped (corrupted, or rejected below) is counted from the receive clock; more than
+  ``max_loss`` of the cycles in the last ``loss_window`` without a valid SIP is also a
+  RobotDataError (the controller would run at a fraction of its rate).
 - **e-stop / motors**: the e-stop flag (FLAGS bit 5) ends the run at once
   (:class:`~ssmr_cli.errors.EstopError`); the motors-enabled flag (bit 0) must be set within
   ``enable_grace_s`` of the first SIP and stay set
@@ -26,6 +29,7 @@ SIP of a run:
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,12 +49,16 @@ class SipChecker:
     jump_slack_m: float = 0.05
     enable_grace_s: float = 1.0
     max_rejected: int = 3
+    max_loss: float = 0.25
+    loss_window: int = 20
     name: str = "robot"
     rejected: int = 0
     _run_rejected: int = field(default=0, repr=False)
     _first_rx_s: float | None = field(default=None, repr=False)
     _last: SipState | None = field(default=None, repr=False)
     _motors_seen: bool = field(default=False, repr=False)
+    _advances: deque[int] = field(default_factory=deque, repr=False)
+    cycles_missed: int = 0
     max_ahead_s: float = 0.0
     max_behind_s: float = 0.0
 
@@ -98,6 +106,20 @@ class SipChecker:
                         f"(at most {reach:.2f} m possible)")
         return None
 
+    def check_cycles(self, advanced: int) -> None:
+        """A SIP moved the run's clock by ``advanced`` cycles (1: none missed); raises
+        RobotDataError when too many of the recent cycles brought no valid SIP."""
+        self.cycles_missed += advanced - 1
+        self._advances.append(advanced)
+        while len(self._advances) > self.loss_window:
+            self._advances.popleft()
+        cycles = sum(self._advances)
+        missed = cycles - len(self._advances)
+        if cycles >= self.loss_window // 2 and missed > self.max_loss * cycles:
+            raise RobotDataError(
+                f"{self.name}: only {cycles - missed} of the last {cycles} SIP cycles brought "
+                "a valid SIP (corrupted or impossible SIPs)")
+
     def check_clock(self, t_run_s: float, rx_s: float) -> None:
         """The run's clock ``t_run_s`` (SIP cycles counted) against the host receive time
         ``rx_s`` of the same SIP; raises RobotDataError when they part (module docstring)."""
@@ -121,5 +143,6 @@ class SipChecker:
     def stats(self) -> dict[str, Any]:
         """For run.yaml: rejected SIPs, and how far the run's clock ran ahead of / behind
         the host's (s)."""
-        return {"sips_rejected": self.rejected, "clock_ahead_max_s": round(self.max_ahead_s, 3),
+        return {"sips_rejected": self.rejected, "cycles_missed": self.cycles_missed,
+                "clock_ahead_max_s": round(self.max_ahead_s, 3),
                 "clock_behind_max_s": round(self.max_behind_s, 3)}
