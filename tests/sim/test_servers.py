@@ -482,6 +482,40 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
     assert firsts[0] == firsts[1] == (0.0, 0.0, 0.0)  # each session starts the world at t = 0
 
 
+def test_an_idle_tcp_client_times_out_and_does_not_lock_others_out(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """After a session that ended by a dropped connection (not CLOSE), a client that
+    connects and sends nothing is disconnected after IDLE_TIMEOUT_S; the next one drives."""
+    from ssmr_cli.sim.servers import host as host_module
+
+    monkeypatch.setattr(host_module, "IDLE_TIMEOUT_S", 0.5)
+    host = SimHost(SimWorld("grass", 5), origin=ORIGIN)
+    url = host.add_tcp("robot", "127.0.0.1", 0)
+    port = int(url.rsplit(":", 1)[1])
+    host.start()
+    try:
+        client = ArcosClient(open_link(url), owns_port=True)
+        client.connect()
+        assert client.read_sip(timeout=1.0) is not None
+        client._link.close()  # dropped, no CLOSE sent
+        end = time.monotonic() + 2.0
+        while host.arcos.state == "open" and time.monotonic() < end:
+            time.sleep(0.01)
+        with socket.create_connection(("127.0.0.1", port)) as idle:
+            time.sleep(0.1)  # accepted, now holding the listener
+            idle.settimeout(3.0)
+            start = time.monotonic()
+            assert idle.recv(16) == b""  # the server hung up on it
+            assert 0.3 <= time.monotonic() - start < 2.5
+            with ArcosClient(open_link(url), owns_port=True) as other:
+                other.connect()
+                assert other.read_sip(timeout=1.0) is not None
+    finally:
+        host.stop()
+    assert host.arcos.stats.sessions == 2
+
+
 def test_a_taken_port_is_a_link_error_naming_the_address() -> None:
     from ssmr_cli.cli.sim_serve import build_host
     from ssmr_cli.errors import LinkError

@@ -11,6 +11,9 @@ robot, so SIP k leaves at k x 100 ms after OPEN carrying the state at t = k x 10
 command that answers it within 10 ms acts on the whole next cycle, exactly as with the
 in-process simulator.
 
+A TCP client of the robot that does not own a session and has sent nothing for
+``IDLE_TIMEOUT_S`` is disconnected, so one idle connection cannot lock every other client out.
+
 Writes never block: each channel keeps what the peer has not read yet, up to ``OUT_LIMIT_BYTES``
 (beyond that the oldest output is dropped and counted, as a serial line would lose it).
 """
@@ -23,6 +26,7 @@ import os
 import select
 import socket
 import threading
+import time
 import tty
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -37,6 +41,9 @@ from ssmr_cli.sim.servers.world import SimWorld
 from ssmr_cli.sim.servers.xsens_server import XsensServer
 
 OUT_LIMIT_BYTES = 65536
+#: a robot TCP client without a session, silent this long, is dropped, s (a client's
+#: handshake sends a SYNC at least every 0.5 s)
+IDLE_TIMEOUT_S = 2.0
 DEVICES = ("robot", "imu", "gps")
 #: the field origin of a simulated world unless configured (ssmr sim, simbytes://): Zurich
 FIELD_ORIGIN = LocalEnu(47.3769, 8.5417, 410.0)
@@ -53,6 +60,8 @@ class _Channel(ABC):
         self.out = bytearray()
         self.dropped_bytes = 0
         self.closed = False
+        #: time.monotonic() of the last bytes from the client (or of the connection)
+        self.last_rx_s = time.monotonic()
 
     @abstractmethod
     def fileno(self) -> int:
@@ -282,6 +291,12 @@ class SimHost:
             if self._pending:
                 self._channels += self._pending
                 self._pending.clear()
+        for lst in self._listeners:
+            if self._idle(lst.current):
+                assert lst.current is not None
+                self.log(f"{lst.device}: {lst.current.label} sent nothing for "
+                         f"{IDLE_TIMEOUT_S:.1f} s without a session; disconnected")
+                self._drop(lst.current)
         readers: dict[int, Any] = {}
         for ch in self._channels:
             if not ch.closed:
@@ -305,6 +320,12 @@ class SimHost:
                 self._receive(obj)
         self._channels = [ch for ch in self._channels if not ch.closed]
 
+    def _idle(self, ch: _Channel | None) -> bool:
+        """A robot client that holds the listener without a session and sends nothing."""
+        return (ch is not None and not ch.closed and ch.device == "robot"
+                and ch is not self._owner
+                and time.monotonic() - ch.last_rx_s > IDLE_TIMEOUT_S)
+
     def _session_ended(self, ch: _Channel) -> bool:
         return ch.device == "robot" and ch is not self._owner and self.arcos.closed_by_client
 
@@ -327,6 +348,7 @@ class SimHost:
         if not data:
             self._drop(ch)
             return
+        ch.last_rx_s = time.monotonic()
         if ch.device == "robot":
             sessions = self.arcos.stats.sessions
             was_open = self.arcos.state == "open"
