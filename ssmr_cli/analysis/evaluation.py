@@ -144,6 +144,11 @@ def evaluate_folders(folders: Iterable[Path], settings: EvaluationSettings) -> E
                     f"{folder}: run ended {ended!r}, not 'completed'; left out "
                     "(set include_incomplete: true to evaluate it)"
                 )
+            if run.issues and not settings.include_incomplete:
+                raise DataError(f"{folder}: {'; '.join(run.issues)}; left out (set "
+                                "include_incomplete: true to evaluate what there is)")
+            for issue in run.issues:  # evaluated as asked, and said so
+                result.problems.append(Problem(str(folder), f"{issue}; evaluated anyway"))
             row, slip, skid = evaluate_run(run, settings)
         except DataError as exc:
             result.problems.append(Problem.from_error(folder, exc))

@@ -1,5 +1,5 @@
-"""Shared CLI plumbing: turning SsmrError into a message and an exit code; saying when the
-estimator engine is about to compile."""
+"""Shared CLI plumbing: turning SsmrError (and Ctrl-C) into a message and an exit code;
+saying when the estimator engine is about to compile."""
 
 from __future__ import annotations
 
@@ -67,11 +67,31 @@ def announce_compile(needed: bool) -> bool:
     return True
 
 
+#: longest line of an error message printed, characters (a value quoted in a message may be
+#: anything a user typed: a 100 MB --name must not make a 100 MB line)
+MAX_LINE_CHARS = 500
+
+
+def bounded(message: str, limit: int = MAX_LINE_CHARS) -> str:
+    """``message`` with each line cut to ``limit`` characters (saying how much was cut)."""
+    lines = []
+    for line in message.splitlines() or [""]:
+        if len(line) > limit:
+            line = f"{line[:limit]}... ({len(line) - limit} more characters)"
+        lines.append(line)
+    return "\n".join(lines)
+
+
 @contextmanager
 def cli_errors() -> Iterator[None]:
-    """Print an SsmrError as ``error: message`` on stderr and exit with its code."""
+    """Print an SsmrError as ``error: message`` on stderr and exit with its code; Ctrl-C
+    says so and exits 130 (result files are written whole or not at all, so whatever it
+    interrupted left nothing half-written)."""
     try:
         yield
     except SsmrError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {bounded(str(exc))}", file=sys.stderr)
         raise typer.Exit(code=exc.exit_code) from None
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C); no result file was left half-written", file=sys.stderr)
+        raise typer.Exit(code=130) from None

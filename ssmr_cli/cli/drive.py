@@ -11,6 +11,7 @@ import typer
 from ssmr_cli.cli.common import (
     INTERRUPTED_BEFORE_START,
     announce_compile,
+    bounded,
     cli_errors,
     uses_engine,
 )
@@ -136,7 +137,7 @@ def drive_command(
                 bar.update(task, completed=min(cfg.manoeuvre.duration_s, bar.tasks[0].completed))
         print(f"run: {result.path} ({result.rows} rows, {result.ended})")
         if result.exit_code != 0:
-            print(f"error: {result.message}", file=sys.stderr)
+            print(f"error: {bounded(result.message)}", file=sys.stderr)
             raise typer.Exit(code=result.exit_code)
 
 

@@ -54,13 +54,13 @@ Examples:
 def _load(patterns: list[str], where: str) -> list[RunData]:
     """The runs of one figure set (paths already from the config's folder); a pattern that
     finds nothing names the set's field."""
-    from ssmr_cli.runs.reader import find_runs, load_run
+    from ssmr_cli.runs.reader import find_runs, load_run, require_whole
 
     try:
         folders = find_runs(patterns)
     except DataError as exc:
         raise DataError(f"{where}.runs: {exc}") from None
-    return [load_run(folder) for folder in folders]
+    return [require_whole(load_run(folder)) for folder in folders]
 
 
 def plot_command(

@@ -56,6 +56,9 @@ def register(app: typer.Typer) -> None:
             help="Override out.checkpoint (where the .pt file goes).")] = None,
         metrics_csv: Annotated[Path | None, typer.Option(
             help="Override out.metrics_csv.")] = None,
+        overwrite: Annotated[bool, typer.Option(
+            "--overwrite", help="Replace an existing checkpoint and metrics CSV "
+            "(out.overwrite).")] = False,
         quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     ) -> None:
         with cli_errors():
@@ -70,6 +73,7 @@ def register(app: typer.Typer) -> None:
                 "epochs": epochs,
                 "out.checkpoint": cli_path(checkpoint),
                 "out.metrics_csv": cli_path(metrics_csv),
+                "out.overwrite": True if overwrite else None,
             })
             run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
             if cfg.cross_validation != "none":

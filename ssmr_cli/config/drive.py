@@ -238,7 +238,9 @@ class RobotConfig(StrictModel):
 
 
 class DriveConfig(StrictModel):
-    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$")
+    #: the run folder's name (at most 200 characters: a file name may have 255, and "-N"
+    #: may be appended when the folder exists)
+    name: str | None = Field(None, max_length=200, pattern=r"^[A-Za-z0-9_.-]+$")
     manoeuvre: ManoeuvreConfig
     initial_error: InitialError = InitialError()
     controller: ControllerConfig = ControllerConfig()

@@ -30,6 +30,7 @@ from ssmr_cli.estimation.networks import (
     slip_arch_from_dict,
 )
 from ssmr_cli.model.geometry import RobotProfile
+from ssmr_cli.runs.atomic import write_bytes
 
 FORMAT = "ssmr-slip-skid-estimators/1"
 
@@ -85,7 +86,7 @@ class Checkpoint:
         buf = io.BytesIO()
         torch.save(self.to_payload(), buf)
         data = buf.getvalue()
-        p.write_bytes(data)
+        write_bytes(p, data)  # whole or not at all
         self.path = p
         self.file_sha256 = hashlib.sha256(data).hexdigest()
         return self.file_sha256

@@ -15,12 +15,13 @@ From Python, with a list of run folders::
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
-import os
 import random
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -62,6 +63,7 @@ from ssmr_cli.estimation.networks import (
     trainable_parameters,
 )
 from ssmr_cli.model.geometry import PROFILES, RobotProfile
+from ssmr_cli.runs.atomic import atomic_path
 from ssmr_cli.runs.reader import find_runs
 from ssmr_cli.runs.schema import LOG_FILE
 
@@ -118,6 +120,8 @@ class OutputConfig(StrictModel):
     checkpoint: ConfigPath | None = None
     metrics_csv: ConfigPath
     summary_csv: ConfigPath | None = None
+    #: replace existing output files (otherwise one is an error before training)
+    overwrite: bool = False
 
     @property
     def summary_path(self) -> Path:
@@ -142,8 +146,8 @@ class TrainConfig(StrictModel):
     data: DataConfig
     out: OutputConfig
     window: int = Field(50, ge=2)
-    rate_hz: float = Field(10.0, gt=0.0)
-    period_s: float = Field(0.2, gt=0.0)
+    rate_hz: float = Field(10.0, gt=0.0, le=1000.0)
+    period_s: float = Field(0.2, gt=0.0, le=60.0)
     min_wheel_speed_mps: float = Field(0.05, ge=0.0)
     slip_min_speed_mps: float = Field(0.05, ge=0.0)
     max_abs_slip: float = Field(1.0, gt=0.0)
@@ -166,7 +170,7 @@ class TrainConfig(StrictModel):
     #: models see, and the online estimator can answer, the first windows of a run
     pad_start: bool = False
     seed: int = 0
-    threads: int = Field(1, ge=1)
+    threads: int = Field(1, ge=1, le=256)
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:
@@ -202,21 +206,40 @@ def load_train_config(path: Path | str, overrides: dict[str, Any] | None = None)
     return load_config(path, TrainConfig, overrides)
 
 
-def _check_output(path: Path, field_name: str) -> None:
-    """Before training: ``path`` can be written (its folder exists or can be made, and it is
-    not itself a folder), so an hour of training is not lost to a typo."""
+def _check_output(path: Path, field_name: str, overwrite: bool) -> list[Path]:
+    """Before training: ``path`` can be written (its folder exists or can be made, a file
+    can be created in it, it is not itself a folder) and is not an earlier result (unless
+    ``overwrite``), so an hour of training is not lost to a typo. Returns the folders it
+    made, outermost first (removed again if training does not finish)."""
     if path.is_dir():
         raise ConfigError(f"{field_name}: {path} is a folder; give a file name")
+    if path.exists() and not overwrite:
+        raise ConfigError(f"{field_name}: {path} exists; give another path, or set "
+                          "out.overwrite: true (--overwrite) to replace it")
     parent = path.parent
+    missing: list[Path] = []
     for p in (parent, *parent.parents):
         if p.exists():
             if not p.is_dir():
                 raise ConfigError(f"{field_name}: {path}: {p} is a file, not a folder")
             break
+        missing.insert(0, p)
     try:
         parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=parent):
+            pass
     except OSError as exc:
-        raise ConfigError(f"{field_name}: {path}: cannot create its folder: {exc}") from None
+        _remove_empty(missing)
+        raise ConfigError(f"{field_name}: {path}: cannot write there: "
+                          f"{exc.strerror or exc}") from None
+    return missing
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove the folders (innermost first) that are still empty."""
+    for folder in reversed(folders):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 # ----------------------------------------------------------------------------- progress
@@ -579,35 +602,47 @@ def summarise(metrics: pd.DataFrame, over: str = "run") -> pd.DataFrame:
 
 def _write_together(frames: list[tuple[pd.DataFrame, Path]],
                     checkpoint: tuple[Checkpoint, Path] | None = None) -> None:
-    """All the files or none: each written beside its target, then all renamed."""
-    tmps = [(p.with_name(p.name + ".partial"), p) for _, p in frames]
-    if checkpoint is not None:
-        tmps.append((checkpoint[1].with_name(checkpoint[1].name + ".partial"), checkpoint[1]))
-    try:
-        for (frame, _), (tmp, _) in zip(frames, tmps, strict=False):
-            frame.to_csv(tmp, index=False, float_format="%.4f")
+    """All the files or none: each written beside its target (:mod:`ssmr_cli.runs.atomic`),
+    then all renamed, the checkpoint first."""
+    with contextlib.ExitStack() as stack:
+        for frame, path in frames:
+            frame.to_csv(stack.enter_context(atomic_path(path)), index=False,
+                         float_format="%.4f")
         if checkpoint is not None:
-            checkpoint[0].save(tmps[-1][0])
-        for tmp, final in tmps:
-            os.replace(tmp, final)
-    finally:
-        for tmp, _ in tmps:
-            tmp.unlink(missing_ok=True)
+            checkpoint[0].save(stack.enter_context(atomic_path(checkpoint[1])))
 
 
-def _check_outputs(cfg: TrainConfig) -> dict[str, Path]:
+def _check_outputs(cfg: TrainConfig) -> tuple[dict[str, Path], list[Path]]:
+    """The output paths by field, checked (:func:`_check_output`), and the folders made."""
     paths = {"out.metrics_csv": Path(cfg.out.metrics_csv),
              "out.summary_csv": cfg.out.summary_path}
     if cfg.cross_validation == "none" and cfg.out.checkpoint is not None:
         paths["out.checkpoint"] = Path(cfg.out.checkpoint)
-    for name, path in paths.items():
-        _check_output(path, name)
     seen: dict[Path, str] = {}
     for name, path in paths.items():
         if path.resolve() in seen:
             raise ConfigError(f"out: {seen[path.resolve()]} and {name} are the same file")
         seen[path.resolve()] = name
-    return paths
+    made: list[Path] = []
+    try:
+        for name, path in paths.items():
+            made += _check_output(path, name, cfg.out.overwrite)
+    except BaseException:
+        _remove_empty(made)
+        raise
+    return paths, made
+
+
+@contextlib.contextmanager
+def _outputs(cfg: TrainConfig) -> Iterator[dict[str, Path]]:
+    """The checked output paths; if the block fails (an error, Ctrl-C), the folders made for
+    them are removed again while empty."""
+    paths, made = _check_outputs(cfg)
+    try:
+        yield paths
+    except BaseException:
+        _remove_empty(made)
+        raise
 
 
 def run_cross_validation(cfg: TrainConfig,
@@ -616,7 +651,12 @@ def run_cross_validation(cfg: TrainConfig,
     ``val_tail_fraction`` of each validates) and test on it. Writes the per-fold metrics CSV
     (column ``fold``: the run left out) and the summary CSV (:func:`summarise`); keeps no
     model."""
-    paths = _check_outputs(cfg)
+    with _outputs(cfg) as paths:
+        return _cross_validate(cfg, paths, progress)
+
+
+def _cross_validate(cfg: TrainConfig, paths: dict[str, Path],
+                    progress: ProgressFn | None) -> CrossValidationResult:
     runs, _, _ = assign_runs(cfg.data)
     if len(runs) < 2:
         raise ConfigError(f"cross_validation: leave-one-run-out needs at least 2 runs in "
@@ -646,7 +686,11 @@ def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainR
     if cfg.cross_validation != "none":
         raise ConfigError("cross_validation: this config cross-validates; use "
                           "run_cross_validation (ssmr train does)")
-    paths = _check_outputs(cfg)
+    with _outputs(cfg) as paths:
+        return _train(cfg, paths, progress)
+
+
+def _train(cfg: TrainConfig, paths: dict[str, Path], progress: ProgressFn | None) -> TrainResult:
     ckpt_path, metrics_path = paths["out.checkpoint"], paths["out.metrics_csv"]
     train_f, val_f, test_f = assign_runs(cfg.data)
     train_rows = _load(train_f, cfg)

@@ -4,6 +4,12 @@ Used by evaluation, plotting and training alike, so it checks only what makes a 
 (both files, a mapping in ``run.yaml``, a non-empty log with numeric values in the columns the
 caller requires) and leaves the meaning of the columns to the caller. Every failure is a
 :class:`~ssmr_cli.errors.DataError` whose message starts with the run folder.
+
+Refused (DataError): a repeated column name, a non-finite number (inf), ``t_s`` that does not
+increase. Flagged (:attr:`RunData.issues`, which evaluate writes to problems.csv and plot
+refuses): a last row cut mid-way (dropped: the file does not end with a newline), a log with
+another number of rows than ``run.yaml``'s ``rows``, a run whose run.yaml still says
+``ended: running`` (the drive never finished: killed, or its disk filled).
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import yaml
 
@@ -42,6 +49,8 @@ class RunData:
     folder: Path
     meta: dict[str, Any]
     log: pd.DataFrame
+    #: why the log may not be the whole run (see the module docstring); empty if none
+    issues: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -120,17 +129,29 @@ def read_meta(folder: Path | str) -> dict[str, Any]:
     return meta
 
 
+def _ends_mid_row(path: Path) -> bool:
+    """True if the file's last line has no newline (a write cut off mid-row)."""
+    with path.open("rb") as fh:
+        fh.seek(0, 2)
+        if fh.tell() == 0:
+            return False
+        fh.seek(-1, 2)
+        return fh.read(1) not in (b"\n", b"\r")
+
+
 def read_log(
     folder: Path | str,
     required: Collection[str] = (),
     columns: Collection[str] | None = None,
+    issues: list[str] | None = None,
 ) -> pd.DataFrame:
     """The ``log.csv`` of a run folder.
 
     ``required`` columns must be present and numeric with no empty field; the other schema
-    columns read may be empty but not text (a DataError naming the line, never a silent NaN);
-    ``columns`` (if given) limits what is read to those columns plus the required ones,
-    skipping absent optional ones.
+    columns read may be empty but not text (a DataError naming the line, never a silent NaN)
+    nor infinite; ``t_s`` must increase; ``columns`` (if given) limits what is read to those
+    columns plus the required ones, skipping absent optional ones. A last row cut mid-way is
+    dropped and said in ``issues`` (if given; else it is a DataError).
     """
     folder = Path(folder)
     path = folder / LOG_FILE
@@ -143,6 +164,12 @@ def read_log(
         raise DataError(f"{folder}: {LOG_FILE}: not a CSV log: {exc}") from None
     if not header:
         raise DataError(f"{folder}: {LOG_FILE}: not a CSV log: the file is empty")
+    repeated = sorted({c for c in header if header.count(c) > 1})
+    if repeated:
+        raise DataError(f"{folder}: {LOG_FILE}: repeated column(s): {', '.join(repeated)}")
+    cut = _ends_mid_row(path)
+    if cut and issues is None:
+        raise DataError(f"{folder}: {LOG_FILE}: the last row is cut off (no newline at the end)")
     missing = [c for c in required if c not in header]
     if missing:
         raise DataError(f"{folder}: {LOG_FILE}: missing columns: {', '.join(missing)}")
@@ -155,6 +182,10 @@ def read_log(
     except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError,
             UnicodeDecodeError) as exc:
         raise DataError(f"{folder}: {LOG_FILE}: cannot parse: {exc}") from None
+    if cut and issues is not None and len(log):
+        issues.append(f"the last row of {LOG_FILE} (line {len(log) + 1}) is cut off mid-way; "
+                      "left out")
+        log = log.iloc[:-1].copy()
     if log.empty:
         raise DataError(f"{folder}: {LOG_FILE}: has a header but no rows")
     for col in required:
@@ -187,6 +218,20 @@ def read_log(
                     f"{bad.iloc[0]!r} on line {int(bad.index[0]) + 2}"
                 )
             log[col] = numeric
+    for col in log.columns:
+        if col in _NUMERIC_COLUMNS and pd.api.types.is_float_dtype(log[col]):
+            bad = np.isinf(log[col].to_numpy(dtype=float))
+            if bad.any():
+                line = int(np.flatnonzero(bad)[0]) + 2
+                raise DataError(f"{folder}: {LOG_FILE}: column {col}: non-finite value on "
+                                f"line {line}")
+    if "t_s" in log.columns and len(log) > 1:
+        steps = log["t_s"].diff().to_numpy()[1:]
+        back = steps <= 0
+        if back.any():
+            line = int(back.argmax()) + 3  # the later row of the pair; header line, 1-based
+            raise DataError(f"{folder}: {LOG_FILE}: t_s does not increase on line {line} "
+                            "(time running backwards or repeated)")
     return log
 
 
@@ -198,7 +243,24 @@ def load_run(
     """Load a run folder (``run.yaml`` + ``log.csv``); see :func:`read_log` for the columns."""
     folder = Path(folder)
     meta = read_meta(folder)
-    return RunData(folder=folder, meta=meta, log=read_log(folder, required, columns))
+    issues: list[str] = []
+    log = read_log(folder, required, columns, issues)
+    if meta.get("ended") == "running":
+        issues.append("run.yaml says ended: running: the drive never finished (killed, or "
+                      "its disk filled)")
+    rows = meta.get("rows")
+    if isinstance(rows, int) and not isinstance(rows, bool) and rows != len(log):
+        issues.append(f"{LOG_FILE} has {len(log)} rows, run.yaml says rows: {rows} "
+                      "(a truncated or edited log)")
+    return RunData(folder=folder, meta=meta, log=log, issues=tuple(issues))
+
+
+def require_whole(run: RunData) -> RunData:
+    """``run`` if its log is the whole run (no :attr:`RunData.issues`), else a DataError."""
+    if run.issues:
+        raise DataError(f"{run.folder}: {'; '.join(run.issues)}; refusing to use a log that "
+                        "may not be the whole run")
+    return run
 
 
 def _has_glob(text: str) -> bool:
