@@ -17,6 +17,7 @@ from typing import Any
 import pandas as pd
 
 from ssmr_cli.errors import DataError
+from ssmr_cli.runs.atomic import atomic_path, write_text
 
 MANOEUVRE_ORDER: tuple[str, ...] = ("straight", "circular", "bow")
 MANOEUVRE_TITLES: dict[str, str] = {
@@ -405,10 +406,10 @@ def write_table(table: Table, folder: Path,
     for fmt in formats:
         path = folder / f"{table.name}.{fmt}"
         if fmt == "csv":
-            table_frame(table).to_csv(path)
+            with atomic_path(path) as tmp:
+                table_frame(table).to_csv(tmp)
         elif fmt in ("md", "tex"):
-            path.write_text(to_markdown(table) if fmt == "md" else to_latex(table),
-                            encoding="utf-8")
+            write_text(path, to_markdown(table) if fmt == "md" else to_latex(table))
         else:
             raise ValueError(f"unknown table format {fmt!r}: use csv, md or tex")
         paths.append(path)

@@ -101,7 +101,7 @@ def run_evaluate(cfg: EvaluateConfig, config: Path, output: Path | None) -> Path
     """What ``ssmr evaluate`` does with a loaded config (``config`` names it in messages and
     settings.yaml; ``output``: the command line's folder); returns the result folder."""
     from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
-    from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+    from ssmr_cli.analysis.output import removed_on_failure, result_folder, write_csvs, write_yaml
     from ssmr_cli.analysis.tables import paper_tables, read_printed, write_table
     from ssmr_cli.runs.reader import find_runs
 
@@ -133,14 +133,15 @@ def run_evaluate(cfg: EvaluateConfig, config: Path, output: Path | None) -> Path
     for text in (note, baseline_note, terrain_note):
         if text:
             print(f"note: {text}")
-    write_csvs(folder, report.frames())
-    (folder / "tables").mkdir()
-    estimators = report.estimators if len(report.estimators) else None
-    for table in paper_tables(report.per_run, estimators, cfg.baseline):
-        write_table(table, folder / "tables", ("csv",))
-    meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
-                            "definitions": definitions(settings)}
-    write_yaml(folder / "settings.yaml", meta)
+    with removed_on_failure(folder):
+        write_csvs(folder, report.frames())
+        (folder / "tables").mkdir()
+        estimators = report.estimators if len(report.estimators) else None
+        for table in paper_tables(report.per_run, estimators, cfg.baseline):
+            write_table(table, folder / "tables", ("csv",))
+        meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
+                                "definitions": definitions(settings)}
+        write_yaml(folder / "settings.yaml", meta)
     _print_summary(report, folder)
     return folder
 

@@ -79,7 +79,7 @@ def plot_command(
 def run_plot(cfg: PlotConfig, config: Path, output: Path | None) -> list[Path]:
     """What ``ssmr plot`` does with a loaded config (``config`` names it in messages;
     ``output``: the command line's folder); returns the files written."""
-    from ssmr_cli.analysis.output import result_folder
+    from ssmr_cli.analysis.output import removed_on_failure, result_folder
     from ssmr_cli.analysis.tables import paper_tables, write_table
     from ssmr_cli.plotting.report import (
         default_figure_name,
@@ -122,11 +122,12 @@ def run_plot(cfg: PlotConfig, config: Path, output: Path | None) -> list[Path]:
     for text in (note, baseline_note):
         if text:
             print(f"note: {text}")
-    written = save_figures(figures, folder, cfg.formats)
-    if tables:
-        (folder / "tables").mkdir()
-        for table in tables:
-            written += write_table(table, folder / "tables")
+    with removed_on_failure(folder):
+        written = save_figures(figures, folder, cfg.formats)
+        if tables:
+            (folder / "tables").mkdir()
+            for table in tables:
+                written += write_table(table, folder / "tables")
     for path in written:
         print(path)
     print(f"{len(written)} file(s) in {folder}")

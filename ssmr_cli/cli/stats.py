@@ -59,8 +59,9 @@ def run_stats(cfg: StatsConfig, config: Path, output: Path | None) -> Path:
     import pandas as pd
 
     from ssmr_cli.analysis.evaluation import per_run_frame, read_metrics_csv
-    from ssmr_cli.analysis.output import result_folder, write_csvs, write_yaml
+    from ssmr_cli.analysis.output import removed_on_failure, result_folder, write_csvs, write_yaml
     from ssmr_cli.analysis.stats import SelectionError, significance
+    from ssmr_cli.runs.atomic import write_text
 
     frames = []
     for path in metrics_csv_paths(config, cfg.metrics_csv):
@@ -80,11 +81,12 @@ def run_stats(cfg: StatsConfig, config: Path, output: Path | None) -> Path:
     folder, note = result_folder(output or cfg.output, "stats", config)
     if note:
         print(f"note: {note}")
-    write_csvs(folder, result.frames())
-    summary = result.summary()
-    (folder / "framing.txt").write_text(summary, encoding="utf-8")
-    write_yaml(folder / "settings.yaml", {"config": str(config),
-                                          **cfg.model_dump(mode="json")})
+    with removed_on_failure(folder):
+        write_csvs(folder, result.frames())
+        summary = result.summary()
+        write_text(folder / "framing.txt", summary)
+        write_yaml(folder / "settings.yaml", {"config": str(config),
+                                              **cfg.model_dump(mode="json")})
     print(summary, end="")
     print(f"results in {folder}")
     return folder

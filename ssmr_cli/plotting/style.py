@@ -16,6 +16,8 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ssmr_cli.runs.atomic import atomic_path
+
 #: One column of a two-column paper (IEEE: 3.5 in).
 COLUMN_WIDTH_IN = 3.5
 
@@ -121,6 +123,7 @@ def save_figure(fig: Figure, stem: Path, formats: Iterable[str] = ("png", "pdf")
     paths = []
     for fmt in formats:
         path = stem.with_name(f"{stem.name}.{fmt}")
-        fig.savefig(path, dpi=dpi, format=fmt)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=fmt)
         paths.append(path)
     return paths
