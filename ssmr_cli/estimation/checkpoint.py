@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from ssmr_cli.estimation.networks import (
     SkidNet,
     SlipArch,
     SlipNet,
+    min_window,
     skid_arch_from_dict,
     slip_arch_from_dict,
 )
@@ -98,6 +100,66 @@ def _section(payload: dict[str, Any], key: str, where: str) -> Any:
     return payload[key]
 
 
+#: bounds on a checkpoint's numbers, so a corrupt or hostile file cannot ask for a 3.6 GiB
+#: window buffer or a network with negative layer sizes
+MAX_WINDOW = 10_000
+MAX_UNITS = 4096
+MAX_RATE_HZ = 1000.0
+
+
+def _int(value: Any, where: str, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ModelError(f"{where}: expected a whole number, got {value!r:.60}")
+    if not lo <= value <= hi:
+        raise ModelError(f"{where}: {value} is outside {lo}..{hi}")
+    return value
+
+
+def _check_arch(d: Any, default: SlipArch | SkidArch, where: str) -> dict[str, Any]:
+    """An architecture mapping whose every field has the default's shape and a sane value."""
+    if not isinstance(d, dict):
+        raise ModelError(f"{where}: expected a mapping, got {type(d).__name__}")
+    out: dict[str, Any] = {}
+    for key, ref in default.as_dict().items():
+        if key not in d:
+            raise ModelError(f"{where}.{key}: missing")
+        value = d[key]
+        if isinstance(ref, float):  # a dropout rate
+            if isinstance(value, bool) or not isinstance(value, int | float) or not (
+                    0.0 <= float(value) < 1.0):
+                raise ModelError(f"{where}.{key}: expected a rate in [0, 1), got {value!r:.60}")
+            out[key] = float(value)
+        elif isinstance(ref, tuple | list):
+            if not isinstance(value, list | tuple) or len(value) != len(ref):
+                raise ModelError(f"{where}.{key}: expected {len(ref)} whole numbers, got "
+                                 f"{value!r:.60}")
+            out[key] = [_int(v, f"{where}.{key}", 1, MAX_UNITS) for v in value]
+        else:
+            hi = 1_000_000 if key == "batch_size" else MAX_UNITS
+            out[key] = _int(value, f"{where}.{key}", 1, hi)
+    unknown = sorted(set(d) - set(out))
+    if unknown:
+        raise ModelError(f"{where}: unknown keys {unknown}")
+    return out
+
+
+def _check_scaler(d: Any, n_features: int, where: str) -> Scaler:
+    """The scaler, with one finite mean and one positive std per feature."""
+    if not isinstance(d, dict):
+        raise ModelError(f"{where}: expected a mapping, got {type(d).__name__}")
+    scaler = Scaler.from_dict(d)
+    for key in ("x_mean", "x_std"):
+        values = getattr(scaler, key)
+        if len(values) != n_features:
+            raise ModelError(f"{where}.{key}: {len(values)} values for {n_features} features")
+    numbers = (*scaler.x_mean, *scaler.x_std, scaler.y_mean, scaler.y_std)
+    if not all(math.isfinite(v) for v in numbers):
+        raise ModelError(f"{where}: non-finite values")
+    if min(*scaler.x_std, scaler.y_std) <= 0:
+        raise ModelError(f"{where}: standard deviations must be positive")
+    return scaler
+
+
 def load_checkpoint(path: Path | str) -> Checkpoint:
     """Read a checkpoint written by :meth:`Checkpoint.save`; a file that is not one, or whose
     weights do not fit its architecture, is a ModelError naming the file."""
@@ -115,9 +177,34 @@ def load_checkpoint(path: Path | str) -> Checkpoint:
                          f"expected {FORMAT!r})")
     slip_d = _section(payload, "slip", str(p))
     skid_d = _section(payload, "skid", str(p))
+    for name, section in (("slip", slip_d), ("skid", skid_d)):
+        if not isinstance(section, dict) or "arch" not in section or "scaler" not in section:
+            raise ModelError(f"{p}: {name}: expected a mapping with arch, scaler, state_dict")
+        features = section.get("features", [])
+        if not isinstance(features, list | tuple) or not all(
+                isinstance(f, str) for f in features):
+            raise ModelError(f"{p}: {name}.features: expected a list of column names")
+    slip_arch: SlipArch = slip_arch_from_dict(_check_arch(slip_d["arch"], SlipArch(),
+                                                          f"{p}: slip.arch"))
+    skid_arch: SkidArch = skid_arch_from_dict(_check_arch(skid_d["arch"], SkidArch(),
+                                                          f"{p}: skid.arch"))
+    window = _int(_section(payload, "window", str(p)), f"{p}: window",
+                  max(min_window(slip_arch), min_window(skid_arch)), MAX_WINDOW)
+    period = _int(_section(payload, "period_samples", str(p)), f"{p}: period_samples", 1, window)
+    rate = _section(payload, "rate_hz", str(p))
+    if isinstance(rate, bool) or not isinstance(rate, int | float) or not (
+            math.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
+        raise ModelError(f"{p}: rate_hz: expected a rate in (0, {MAX_RATE_HZ:g}] Hz, "
+                         f"got {rate!r:.60}")
+    extra = payload.get("extra", {})
+    if not isinstance(extra, dict):
+        raise ModelError(f"{p}: extra: expected a mapping, got {type(extra).__name__}")
+    robot = _section(payload, "robot", str(p))
+    if not isinstance(robot, dict):
+        raise ModelError(f"{p}: robot: expected a mapping, got {type(robot).__name__}")
+    slip_scaler = _check_scaler(slip_d["scaler"], slip_arch.n_features, f"{p}: slip.scaler")
+    skid_scaler = _check_scaler(skid_d["scaler"], skid_arch.n_features, f"{p}: skid.scaler")
     try:
-        slip_arch: SlipArch = slip_arch_from_dict(dict(slip_d["arch"]))
-        skid_arch: SkidArch = skid_arch_from_dict(dict(skid_d["arch"]))
         slip, skid = SlipNet(slip_arch), SkidNet(skid_arch)
         slip.load_state_dict(slip_d["state_dict"])
         skid.load_state_dict(skid_d["state_dict"])
@@ -128,17 +215,17 @@ def load_checkpoint(path: Path | str) -> Checkpoint:
     return Checkpoint(
         slip=slip,
         skid=skid,
-        slip_scaler=Scaler.from_dict(slip_d["scaler"]),
-        skid_scaler=Scaler.from_dict(skid_d["scaler"]),
-        robot=dict(_section(payload, "robot", str(p))),
-        rate_hz=float(_section(payload, "rate_hz", str(p))),
-        window=int(_section(payload, "window", str(p))),
-        period_samples=int(_section(payload, "period_samples", str(p))),
+        slip_scaler=slip_scaler,
+        skid_scaler=skid_scaler,
+        robot=dict(robot),
+        rate_hz=float(rate),
+        window=window,
+        period_samples=period,
         data_sha256=str(_section(payload, "data_sha256", str(p))),
         package_version=str(payload.get("package_version", "unknown")),
         slip_features=tuple(slip_d.get("features", ())),
         skid_features=tuple(skid_d.get("features", ())),
-        extra=dict(payload.get("extra", {})),
+        extra=dict(extra),
         path=p,
         file_sha256=hashlib.sha256(data).hexdigest(),
     )

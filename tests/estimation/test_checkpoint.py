@@ -63,3 +63,40 @@ def test_checkpoint_with_other_features_is_refused(checkpoint: Checkpoint) -> No
     other = dataclasses.replace(checkpoint, skid_features=(*checkpoint.slip_features, "yaw_rad"))
     with pytest.raises(ModelError, match="features do not match: checkpoint has slip"):
         check_compatible(other, PIONEER_3AT)
+
+
+def _tampered(checkpoint: Checkpoint, tmp_path: Path, edit: object) -> Path:
+    payload = checkpoint.to_payload()
+    edit(payload)  # type: ignore[operator]
+    path = tmp_path / "tampered.pt"
+    torch.save(payload, path)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda p: p.update(window="abc"), r"window: expected a whole number, got 'abc'"),
+        (lambda p: p.update(window=0), r"window: 0 is outside 9\.\.10000"),
+        (lambda p: p.update(window=10_000_000), r"window: 10000000 is outside"),
+        (lambda p: p.update(period_samples=0), r"period_samples: 0 is outside 1\.\.50"),
+        (lambda p: p.update(rate_hz=float("inf")), r"rate_hz: expected a rate"),
+        (lambda p: p["slip"]["arch"].update(lstm_units=[-5, 50]),
+         r"slip\.arch\.lstm_units: -5 is outside 1\.\.4096"),
+        (lambda p: p["skid"]["arch"].update(dropout_lstm=1.5), r"skid\.arch\.dropout_lstm"),
+        (lambda p: p.update(extra=[1, 2]), r"extra: expected a mapping, got list"),
+        (lambda p: p["slip"]["scaler"].update(x_mean=[0.0, 0.0, 0.0]),
+         r"slip\.scaler\.x_mean: 3 values for 10 features"),
+        (lambda p: p["skid"]["scaler"].update(y_std=0.0), r"skid\.scaler: standard deviations"),
+        (lambda p: p["slip"]["scaler"].update(y_mean=float("nan")), r"slip\.scaler: non-finite"),
+        (lambda p: p["slip"].update(features="abc"), r"slip\.features: expected a list"),
+    ],
+    ids=["window-text", "window-0", "window-huge", "period-0", "rate-inf", "lstm-negative",
+         "dropout", "extra-list", "scaler-short", "std-0", "mean-nan", "features"],
+)
+def test_checkpoint_metadata_is_validated_before_use(
+    checkpoint: Checkpoint, tmp_path: Path, edit: object, match: str
+) -> None:
+    path = _tampered(checkpoint, tmp_path, edit)
+    with pytest.raises(ModelError, match=rf"tampered\.pt: {match}"):
+        load_checkpoint(path)
