@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import torch
+from pydantic import ValidationError
 
 from ssmr_cli.errors import ConfigError, DataError
 from ssmr_cli.estimation.checkpoint import load_checkpoint
@@ -134,7 +136,12 @@ def test_run_training_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
     assert list(m["model"]) == ["slip", "skid", "slip", "skid"]
     assert np.isfinite(m.loc[m["model"] == "skid", "accuracy_pct"]).all()
     assert result.metrics.shape[0] == 4
-    # the same data and seed give the same hash; another log a different one
+    # a second training to the same path is refused before it trains...
+    with pytest.raises(ConfigError, match=r"out\.metrics_csv: .*m\.csv exists; give another "
+                       r"path, or set out\.overwrite: true"):
+        run_training(cfg, events.append)
+    # ...unless asked; the same data and seed give the same hash
+    cfg.out.overwrite = True
     again = run_training(cfg)
     assert again.checkpoint.data_sha256 == ck.data_sha256
 
@@ -283,3 +290,44 @@ def test_several_test_runs_get_rows_each_and_a_summary(tmp_path: Path) -> None:
     assert result.summary is not None and (tmp_path / "m-summary.csv").is_file()
     assert set(result.summary["runs"]) == {2}
     assert {"network", "gbm-l1", "train-mean"} <= set(result.summary["predictor"])
+
+
+def test_unwritable_output_is_found_before_training(tmp_path: Path) -> None:
+    _runs(tmp_path, 2, rows=150)
+    data = DataConfig(train=[str(tmp_path / "run-0")], test=[str(tmp_path / "run-1")])
+    # /proc refuses new files even to root
+    bad = TrainConfig(data=data, window=20, epochs=1, out=OutputConfig(
+        checkpoint="/proc/ssmr-test.pt", metrics_csv=str(tmp_path / "m.csv")))
+    events: list[object] = []
+    with pytest.raises(ConfigError, match=r"out\.checkpoint: /proc/ssmr-test\.pt: cannot "
+                       r"write there"):
+        run_training(bad, events.append)
+    assert events == []  # nothing trained
+
+
+def test_ctrl_c_during_training_leaves_no_empty_output_folder(tmp_path: Path) -> None:
+    _runs(tmp_path, 2, rows=150)
+    data = DataConfig(train=[str(tmp_path / "run-0")], test=[str(tmp_path / "run-1")])
+    out = tmp_path / "new" / "models"
+    cfg = TrainConfig(data=data, window=20, epochs=1, max_train_windows=32, out=OutputConfig(
+        checkpoint=str(out / "m.pt"), metrics_csv=str(out / "m.csv")))
+
+    def interrupt(event: object) -> None:
+        assert out.is_dir()  # made before training, to be sure it can be written
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_training(cfg, interrupt)
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [("rate_hz", math.inf, "finite number"), ("rate_hz", 1e300, "less than or equal to 1000"),
+     ("threads", 1000, "less than or equal to 256"), ("period_s", math.nan, "finite number")],
+)
+def test_train_numbers_are_bounded(field: str, value: float, match: str) -> None:
+    data = DataConfig(train=["x"])
+    with pytest.raises(ValidationError, match=rf"{field}\n.*{match}"):
+        TrainConfig(data=data, out=OutputConfig(checkpoint="a.pt", metrics_csv="a.csv"),
+                    **{field: value})
