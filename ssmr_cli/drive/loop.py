@@ -169,6 +169,9 @@ def drive_cycle(
         else:
             skipped = True
     v_cmd, w_cmd = clip(v_c, c.v_cmd_max_mps), clip(w_c, c.w_cmd_max_radps)
+    if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):  # never sent to a robot
+        raise ModelError(f"t = {t:.2f} s: the controller produced a non-finite command "
+                         f"(v {v_cmd}, w {w_cmd}); the robot was stopped")
     robot.command(v_cmd, w_cmd)
     if estimator is not None:
         estimator.catch_up()  # its deferred work, now that the command is out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -309,3 +310,20 @@ def test_a_full_disk_is_a_run_error_not_a_traceback(tmp_path: Path,
     res = loop.drive(_cfg("straight", tmp_path, **{"manoeuvre.duration_s": 1.0}))
     assert res.ended == "error" and res.exit_code == 1
     assert "failed: [Errno 28] No space left on device" in res.message
+
+
+def test_a_non_finite_command_is_never_sent(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """Config values cannot be NaN (StrictModel); if a controller still produced one, the
+    run ends with an error before the command reaches the robot."""
+    import dataclasses
+
+    real = loop.track_step
+
+    def broken(*args: Any, **kwargs: Any) -> Any:
+        return dataclasses.replace(real(*args, **kwargs), v_r_mps=math.nan)
+
+    monkeypatch.setattr(loop, "track_step", broken)
+    res = loop.drive(_cfg("straight", tmp_path, **{"manoeuvre.duration_s": 1.0}))
+    assert res.ended == "error" and res.exit_code == 6
+    assert "non-finite command" in res.message and res.rows == 0
