@@ -246,3 +246,16 @@ def test_client_over_a_registered_project_url_scheme() -> None:
         assert client.connect().subclass == "p3at"
         state = client.read_sip(timeout=1.0)
         assert state is not None and state.motors_enabled
+
+
+def test_sips_waiting_unread_after_a_stall_are_not_blindness() -> None:
+    """A client that was slow to read (its host stalled) finds SIPs waiting: no stop."""
+    robot = FakePioneer(period_s=0.05)
+    with serve(robot, "pty") as server, ArcosClient.open(server.url) as client:
+        client.connect()
+        client.set_velocity(0.5, 0.0)
+        assert client.read_sip(timeout=1.0) is not None
+        time.sleep(2 * BLIND_S)  # the SIPs queue up meanwhile
+        assert client.read_sip(timeout=0.5) is not None
+        assert client.stats().extra["blind_stops"] == 0
+        assert robot.v_mmps == 500

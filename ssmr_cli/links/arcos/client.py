@@ -239,6 +239,12 @@ class ArcosClient(LinkClient):
         now = self._clock()
         blind_at = self._sips.last_item_s + self.blind_s
         if now >= blind_at and self._motion != _STOP:
+            # SIPs already waiting (this process was slow to read them) are not blindness
+            while self._sips.pump(now):
+                pass
+            now = self._clock()
+            blind_at = self._sips.last_item_s + self.blind_s
+        if now >= blind_at and self._motion != _STOP:
             self._send_motion(*_STOP)
             self._link.stats.extra["blind_stops"] += 1
         elif now - self._link.last_tx_s >= self.keepalive_s:
