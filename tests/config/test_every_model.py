@@ -39,25 +39,25 @@ def _all_models() -> list[type[StrictModel]]:
 MODELS = _all_models()
 
 
-def _shape(annotation: Any, value: float) -> Any:
-    """``value`` put where ``annotation`` holds a float (a list item, a mapping value...);
-    None if the annotation holds no float."""
-    if annotation is float:
-        return value
+def _shape(annotation: Any, value: float, number: type = float) -> Any:
+    """``value`` put where ``annotation`` holds a ``number`` (float or int: a list item, a
+    mapping value...); None if the annotation holds none."""
+    if annotation is number:
+        return number(value)
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
     if origin in (typing.Union, types.UnionType):
         for arg in args:
-            if (shaped := _shape(arg, value)) is not None:
+            if (shaped := _shape(arg, value, number)) is not None:
                 return shaped
         return None
     if origin in (list, tuple, set, frozenset) and args:
-        inner = _shape(args[0], value)
+        inner = _shape(args[0], value, number)
         return None if inner is None else [inner]
     if origin is dict and len(args) == 2:
-        inner = _shape(args[1], value)
+        inner = _shape(args[1], value, number)
         return None if inner is None else {"k": inner}
     if origin is typing.Annotated:
-        return _shape(args[0], value)
+        return _shape(args[0], value, number)
     return None
 
 
@@ -79,7 +79,7 @@ def test_the_models_are_all_found() -> None:
     names = {m.__name__ for m in MODELS}
     assert {"DriveConfig", "GainsConfig", "CompensationConfig", "SimConfig", "TrainConfig",
             "EvaluateConfig", "StatsConfig", "PlotConfig", "CampaignConfig"} <= names
-    assert len(FLOAT_FIELDS) >= 40
+    assert len(FLOAT_FIELDS) >= 40 and len(INT_FIELDS) >= 10
 
 
 @pytest.mark.parametrize(("model", "field"), FLOAT_FIELDS,
@@ -109,7 +109,13 @@ def _bounds(model: type[StrictModel], field: str) -> list[tuple[str, float]]:
     return out
 
 
-BOUNDED = [(m, f, b) for m, f in FLOAT_FIELDS for b in _bounds(m, f)]
+INT_FIELDS = [
+    (model, name)
+    for model in MODELS
+    for name, info in model.model_fields.items()
+    if _shape(info.annotation, 1, int) is not None
+]
+BOUNDED = [(m, f, b) for m, f in FLOAT_FIELDS + INT_FIELDS for b in _bounds(m, f)]
 
 
 @pytest.mark.parametrize(("model", "field", "bound"), BOUNDED,
@@ -120,12 +126,15 @@ def test_values_beyond_a_bound_are_rejected_naming_the_field(
     model: type[StrictModel], field: str, bound: tuple[str, float], excess: float
 ) -> None:
     kind, limit = bound
+    number: type = float if (model, field) in FLOAT_FIELDS else int
+    if number is int:
+        excess = max(1.0, round(excess))
     # just across the bound (exactly on it for the strict ones)
     if kind in ("gt", "ge"):
         value = limit if kind == "gt" else limit - max(excess, abs(limit) * 1e-9)
     else:
         value = limit if kind == "lt" else limit + max(excess, abs(limit) * 1e-9)
-    data = {field: _shape(model.model_fields[field].annotation, value)}
+    data = {field: _shape(model.model_fields[field].annotation, value, number)}
     errors = _errors_at(model, data, field)
     assert errors, f"{model.__name__}.{field} accepted {value} ({kind} {limit})"
 
