@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from ssmr_cli.analysis.synthetic import write_synthetic_run
 from ssmr_cli.cli import evaluate as evaluate_cli
-from ssmr_cli.cli.main import COMMANDS, app
+from ssmr_cli.cli.main import app
 
 runner = CliRunner()
 
@@ -26,7 +26,16 @@ def _deep(tmp_path: Path) -> Path:
     return path
 
 
-@pytest.mark.parametrize("command", COMMANDS)
+#: every subcommand that reads a YAML config (``export`` takes a run folder)
+YAML_COMMANDS = sorted(c.name or "" for c in app.registered_commands if c.name != "export")
+
+
+def test_the_yaml_commands_are_all_there() -> None:
+    assert {"drive", "campaign", "sim", "train", "evaluate", "stats", "plot", "import"} <= set(
+        YAML_COMMANDS)
+
+
+@pytest.mark.parametrize("command", YAML_COMMANDS)
 def test_deeply_nested_yaml_is_a_one_line_error_in_every_subcommand(
     tmp_path: Path, command: str
 ) -> None:
