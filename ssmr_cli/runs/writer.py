@@ -25,6 +25,8 @@ from ssmr_cli.errors import ConfigError, DataError, OutputError
 from ssmr_cli.runs.atomic import write_text
 from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE, TRUTH_COLUMNS, LogRecord
 
+_SAFE_DUMPER: type[yaml.SafeDumper] = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
 #: space kept back at the start of a run for its final run.yaml, bytes
 RESERVE_BYTES = 64 * 1024
 RESERVE_FILE = ".reserve"
@@ -170,7 +172,10 @@ class RunWriter:
             os.truncate(self.path / LOG_FILE, self._good_bytes)
 
     def _write_meta(self) -> None:
-        write_text(self.path / META_FILE, yaml.safe_dump(self.meta, sort_keys=False))
+        # libyaml's emitter where PyYAML has it: the same text as yaml.safe_dump (the
+        # representer is the same Python code) in a quarter of the time (~0.8 ms, twice a run)
+        write_text(self.path / META_FILE,
+                   yaml.dump(self.meta, Dumper=_SAFE_DUMPER, sort_keys=False))
 
     def close(self, ended: str, exit_code: int, message: str = "", **extra: Any) -> None:
         """Flush the log and write the final run.yaml (``ended``, ``exit_code``, ...; a

@@ -60,3 +60,16 @@ def test_a_row_of_the_wrong_length_is_rejected(tmp_path: Path) -> None:
 def test_columns_that_are_no_record_field_are_rejected(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"columns \['speed'\] are not LogRecord fields"):
         RunWriter(tmp_path, (*BASE_COLUMNS, "speed"), {"name": "t"})
+
+
+def test_run_yaml_is_the_text_yaml_safe_dump_gives(tmp_path: Path) -> None:
+    """The libyaml emitter (when PyYAML has it) writes exactly what yaml.safe_dump would."""
+    import yaml
+
+    meta = {"name": "t", "seed": 3, "x0_m": -0.135, "gains": {"gamma1": 0.5, "k": [1e-9, 2.5]},
+            "terrain": "grass", "note": "σ_v ≥ 0.2 — ünïcode", "flag": True, "none": None}
+    w = RunWriter(tmp_path, log_columns(False), dict(meta))
+    w.close("completed", 0)
+    text = (tmp_path / "run.yaml").read_text(encoding="utf-8")
+    assert text == yaml.safe_dump(yaml.safe_load(text), sort_keys=False)
+    assert {k: v for k, v in yaml.safe_load(text).items() if k in meta} == meta
