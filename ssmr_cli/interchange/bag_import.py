@@ -61,16 +61,17 @@ from ssmr_cli.config.loader import load_config
 from ssmr_cli.config.paths import resolve_path
 from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.warthog import (  # the DRIVE importer's resampling rules
-    _check_overwritable,
-    _window_mean,
-    _window_slope,
     body_from_world,
+    check_overwritable,
     quat_to_euler,
+    window_mean,
+    window_slope,
+    write_run_folder,
 )
 from ssmr_cli.links.ubx.geodesy import LocalEnu
 from ssmr_cli.model.geometry import PROFILES, RobotProfile
 from ssmr_cli.model.kinematics import slip_labels, wheel_speeds, wrap_angles
-from ssmr_cli.runs.schema import BASE_COLUMNS, LOG_FILE, META_FILE, TRUTH_COLUMNS
+from ssmr_cli.runs.schema import BASE_COLUMNS, TRUTH_COLUMNS
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -495,10 +496,10 @@ def _labels(grid: IntArray, x: FloatArray, y: FloatArray, roll: FloatArray, pitc
                         f"needs more than {cfg.label_window_s:g} s")
     pos = np.column_stack([x, y, np.zeros(n)])
     v_world = np.full_like(pos, np.nan)
-    v_world[h:-h] = _window_slope(pos, h, period)
+    v_world[h:-h] = window_slope(pos, h, period)
     v_body = body_from_world(roll, pitch, yaw, v_world)
     wl_avg, wr_avg = np.full(n, np.nan), np.full(n, np.nan)
-    wl_avg[h:-h], wr_avg[h:-h] = _window_mean(wl, h), _window_mean(wr, h)
+    wl_avg[h:-h], wr_avg[h:-h] = window_mean(wl, h), window_mean(wr, h)
     return slip_labels(wl_avg, wr_avg, v_body[:, 0], v_body[:, 1], profile.wheel_radius_m,
                        profile.track_m, profile.x0_m)
 
@@ -520,7 +521,7 @@ def import_bag(cfg: ImportConfig, base: Path | str = ".") -> Path:
     # the project's path rule (read from a file, they already are the file's folder's)
     bag, out = resolve_path(base, cfg.bag), resolve_path(base, cfg.out)
     profile = PROFILES[cfg.robot]
-    _check_overwritable(out, bag, IMPORTER, "source_bag")
+    check_overwritable(out, bag, IMPORTER, "source_bag")
     data = read_bag(bag, cfg, profile)
     log = resample_bag(data, cfg, profile)
     record = data.run_record or {}
@@ -557,13 +558,7 @@ def import_bag(cfg: ImportConfig, base: Path | str = ".") -> Path:
                    "source_run": record or None},
         "link_stats": {},
     }
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / (LOG_FILE + ".partial")
-    log.to_csv(tmp, index=False)
-    tmp.replace(out / LOG_FILE)
-    tmp_meta = out / (META_FILE + ".partial")
-    tmp_meta.write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
-    tmp_meta.replace(out / META_FILE)
+    write_run_folder(out, log, meta)
     return out
 
 

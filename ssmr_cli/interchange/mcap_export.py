@@ -37,6 +37,7 @@ from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.bag_import import COLUMN_TOPIC_COLUMNS
 from ssmr_cli.model.geometry import PROFILES, RobotProfile
 from ssmr_cli.model.kinematics import no_slip_velocity
+from ssmr_cli.runs.atomic import atomic_folder
 from ssmr_cli.runs.reader import load_run
 from ssmr_cli.sim.servers.xsens_server import euler_to_quaternion
 
@@ -120,14 +121,9 @@ def export_run(folder: Path | str, out: Path | str, topics: TopicMap | None = No
     extra_values = {c: col(c) if c != "comp_skipped" else _flag(log[c]) for c in extra}
     # the wheel odometry: no-slip velocity (Eqs. 11, 15), dead-reckoned from the first pose
     v_i, w_i = no_slip_velocity(wl, wr, profile.wheel_radius_m, profile.track_m)
-    odo_x, odo_y, odo_th = (float(np.nan_to_num(v[0])) for v in (x, y, th))
 
-    try:
-        writer = Writer(out, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
-        writer.open()
-    except (WriterError, OSError) as exc:
-        raise DataError(f"{out}: cannot write the bag: {exc}") from None
-    try:
+    def write_messages(writer: Any) -> None:
+        odo_x, odo_y, odo_th = (float(np.nan_to_num(v[0])) for v in (x, y, th))
         def conn(topic: str, msgtype: str) -> Any:
             return writer.add_connection(topic, msgtype, typestore=ts)
 
@@ -183,9 +179,23 @@ def export_run(folder: Path | str, out: Path | str, topics: TopicMap | None = No
                 put(c_des, t, odometry(t, "map", *(float(v) for v in des[k])))
             for c, series in extra_values.items():
                 put(c_cols[c], t, Float64(data=float(series[k])))
+    with atomic_folder(out) as tmp:  # a failed export leaves no half-written bag at out
+        _write_bag(tmp, out, write_messages)
+    return out
+
+
+def _write_bag(path: Path, out: Path, write_messages: Any) -> None:
+    """Open a ROS 2 MCAP bag writer at ``path``, let ``write_messages(writer)`` fill it, close
+    it (errors name ``out``, where the bag is going)."""
+    try:
+        writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+        writer.open()
+    except (WriterError, OSError) as exc:
+        raise DataError(f"{out}: cannot write the bag: {exc}") from None
+    try:
+        write_messages(writer)
     finally:
         writer.close()
-    return out
 
 
 def _flag(values: Any) -> np.ndarray:

@@ -55,6 +55,7 @@ from ssmr_cli import __version__
 from ssmr_cli.errors import DataError
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.model.kinematics import slip_labels
+from ssmr_cli.runs.atomic import atomic_path, write_text
 from ssmr_cli.runs.schema import BASE_COLUMNS, LOG_FILE, META_FILE
 
 FloatArray = npt.NDArray[np.float64]
@@ -105,7 +106,7 @@ def refresh_points(t: FloatArray, value: FloatArray, max_hold_s: float) -> npt.N
     return np.flatnonzero(keep)
 
 
-def _window_slope(y: FloatArray, h: int, dt: float) -> FloatArray:
+def window_slope(y: FloatArray, h: int, dt: float) -> FloatArray:
     """Least-squares slope of ``y`` (n, ...) over each centred window of 2h+1 samples, for the
     n - 2h windows that fit: sum_k k*y[i+k] / (dt * sum_k k^2)."""
     k = np.arange(-h, h + 1, dtype=float)
@@ -116,7 +117,7 @@ def _window_slope(y: FloatArray, h: int, dt: float) -> FloatArray:
     return acc / (dt * float(np.sum(k * k)))
 
 
-def _window_mean(y: FloatArray, h: int) -> FloatArray:
+def window_mean(y: FloatArray, h: int) -> FloatArray:
     """Mean of ``y`` over each centred window of 2h+1 samples that fits."""
     c = np.concatenate([[0.0], np.cumsum(y)])
     return (c[2 * h + 1:] - c[:-2 * h - 1]) / (2 * h + 1)
@@ -191,7 +192,7 @@ def resample_drive(
     pitch_g = _interp(grid, ti, pitch)
     yaw_g = _interp(grid, ti, np.unwrap(yaw))
     v_world = np.full_like(pos, np.nan)
-    v_world[h:-h] = _window_slope(pos, h, period)
+    v_world[h:-h] = window_slope(pos, h, period)
     v_body = body_from_world(roll_g, pitch_g, yaw_g, v_world)
 
     # wheels: per-wheel refresh points, linear interpolation
@@ -221,7 +222,7 @@ def resample_drive(
 
     wheels_avg = [np.full(len(grid), np.nan), np.full(len(grid), np.nan)]
     for w, avg in zip(wheels, wheels_avg, strict=True):
-        avg[h:-h] = _window_mean(w, h)
+        avg[h:-h] = window_mean(w, h)
     s_v, sigma_v = slip_labels(wheels_avg[0], wheels_avg[1], v_body[:, 0], v_body[:, 1],
                                profile.wheel_radius_m, profile.track_m, profile.x0_m)
     log = pd.DataFrame({c: np.full(len(grid), np.nan) for c in BASE_COLUMNS})
@@ -248,7 +249,7 @@ def resample_drive(
     return log
 
 
-def _check_overwritable(out: Path, src: Path, importer: str = "drive",
+def check_overwritable(out: Path, src: Path, importer: str = "drive",
                         source_key: str = "source_csv") -> None:
     """An import writes into ``out`` only if it is new, empty, or an earlier import (run.yaml
     ``config.importer``) of a source of the same name (``config.<source_key>``; re-running a
@@ -282,7 +283,7 @@ def import_drive_csv(
     if not src.is_file():
         raise DataError(f"{src}: no such CSV file")
     out = Path(out_folder)
-    _check_overwritable(out, src)
+    check_overwritable(out, src)
     data = src.read_bytes()
     try:
         raw = pd.read_csv(src, compression="infer")  # .csv.gz: gzip, by the suffix
@@ -290,8 +291,6 @@ def import_drive_csv(
             EOFError) as exc:
         raise DataError(f"{src}: cannot parse as CSV: {exc}") from None
     log = resample_drive(raw, profile, rate_hz, label_window_s, source=str(src))
-    out.mkdir(parents=True, exist_ok=True)
-    log.to_csv(out / LOG_FILE, index=False, float_format="%.9g")
     meta: dict[str, Any] = {
         "name": out.name,
         "manoeuvre": "imported",
@@ -314,8 +313,18 @@ def import_drive_csv(
                    "source_csv": str(src), "source_sha256": hashlib.sha256(data).hexdigest()},
         "link_stats": {},
     }
-    (out / META_FILE).write_text(yaml.safe_dump(meta, sort_keys=False), encoding="utf-8")
+    write_run_folder(out, log, meta, float_format="%.9g")
     return out
+
+
+def write_run_folder(out: Path, log: pd.DataFrame, meta: dict[str, Any],
+                     float_format: str | None = None) -> None:
+    """An imported run folder: log.csv, then run.yaml (which makes it a run), each written
+    whole or not at all (``runs.atomic``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out / LOG_FILE) as tmp:
+        log.to_csv(tmp, index=False, float_format=float_format)
+    write_text(out / META_FILE, yaml.safe_dump(meta, sort_keys=False))
 
 
 class ImportSpec(Protocol):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -64,3 +65,25 @@ def write_bytes(path: Path | str, data: bytes) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_bytes(data)
     return target
+
+
+@contextmanager
+def atomic_folder(path: Path | str) -> Iterator[Path]:
+    """Yield a temporary path (not yet existing) beside ``path`` for a writer that creates a
+    whole folder (a ROS 2 bag); when the block ends normally it is renamed to ``path``, which
+    must not exist. If the block raises, the temporary folder is removed: no half-written
+    folder is left under the target's name. An OSError becomes an OutputError naming ``path``."""
+    target = Path(path)
+    tmp = _temp_name(target)
+    try:
+        yield tmp
+        if target.exists():
+            raise FileExistsError(target)
+        os.replace(tmp, target)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise OutputError(f"{target}: cannot write: {reason}") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
