@@ -1,4 +1,5 @@
-"""``ssmr campaign CONFIG.yaml``: many drives on the simulator from one grid."""
+"""``ssmr campaign CONFIG.yaml``: many drives on the simulator from one grid, on all local
+cores or a Dask cluster, resumable."""
 
 from __future__ import annotations
 
@@ -11,30 +12,38 @@ from rich.markup import escape
 
 from ssmr_cli.cli.common import announce_compile, cli_errors
 from ssmr_cli.config.paths import cli_path
-from ssmr_cli.errors import RunInterrupted
 
 if TYPE_CHECKING:
-    from ssmr_cli.drive.campaign import CampaignItem, CampaignResult
-    from ssmr_cli.drive.loop import RunResult
+    from ssmr_cli.campaign.executors import Executor, Outcome, Status
+    from ssmr_cli.campaign.grid import Job
+    from ssmr_cli.campaign.runner import CampaignResult
 
-HELP = """Drive a grid of manoeuvres x controllers x terrains x seeds on the simulator.
+HELP = """Drive a grid of manoeuvres x controllers x terrains x seeds (x swept
+drive-config values) on the simulator, on all cores by default.
 
 Each drive is an ordinary run folder (log.csv + run.yaml) under output_dir, indexed in
-campaign.csv. Manoeuvres are the shipped ones unless drive_configs gives files. Example
-config (paths relative to the config file; --output relative to the working directory):
+campaign.csv (one row per item). Running it again drives only what is missing or failed.
+Example config (paths relative to the config file):
 
   manoeuvres: [straight, circular, bow]
   controllers: [smc, smc-ss]
   estimator: oracle          # for smc-ss: oracle | learned
   terrains: [grass]
   seeds: [0, 1, 2]           # trial = position in this list, from 1
+  sweep:                     # optional: any drive-config field, every combination
+    controller.gains.gamma1: [0.25, 0.5, 1.0]
+  cluster:                   # optional: a Dask scheduler (pip install 'ssmr[cluster]')
+    address: tcp://HOST:8786
+    files: send              # send: workers send run folders back; shared: same file system
   output_dir: ../../runs/paper-sim
 
 Examples:
 
   ssmr campaign configs/campaign/paper-grass.yaml
 
-  ssmr campaign configs/campaign/training-grass.yaml
+  ssmr campaign configs/campaign/training-grass.yaml --workers 1
+
+  ssmr campaign configs/campaign/smc-gain-sweep-grass.yaml --cluster tcp://10.0.0.5:8786
 """
 
 
@@ -47,40 +56,109 @@ def register(app: typer.Typer) -> None:
         output: Annotated[
             Path | None, typer.Option("--output", "-o", help="Override output_dir")
         ] = None,
+        workers: Annotated[
+            int | None, typer.Option("--workers", "-j", min=1,
+                                     help="Local processes (default: the number of cores; "
+                                     "1: one drive after the other in this process)")
+        ] = None,
+        cluster: Annotated[
+            str | None, typer.Option("--cluster", help="Run on the Dask scheduler at this "
+                                     "address (tcp://HOST:8786) instead of local processes; "
+                                     "overrides cluster.address of the config")
+        ] = None,
     ) -> None:
         try:
             with cli_errors():
-                result = _run(config, output)
-        except KeyboardInterrupt:  # outside a drive, which ends itself as interrupted
-            result = None
-        if result is None or result.interrupted:
-            # the interrupted drive says why (Ctrl-C: 130; drive() ends a drive the same way on
-            # SIGTERM/SIGHUP, with their codes); none did if Ctrl-C came between drives
-            last = result.runs[-1][1] if result is not None and result.runs else None
-            if last is not None and last.ended == "interrupted":
-                print(f"error: {last.message}", file=sys.stderr)
-                raise typer.Exit(code=last.exit_code)
+                result = _run(config, output, workers, cluster)
+        except KeyboardInterrupt:  # before the campaign started, or after it ended
             print("error: interrupted by the user (Ctrl-C)", file=sys.stderr)
-            raise typer.Exit(code=RunInterrupted.exit_code)
-        # this invocation's drives only: campaign.csv may also hold an earlier campaign's rows
+            raise typer.Exit(code=130) from None
+        if result.interruption is not None:
+            print(f"error: {result.interruption.message}; {len(result.runs)} finished "
+                  f"drive(s) indexed in {result.index}; run the campaign again to drive the "
+                  "rest", file=sys.stderr)
+            raise typer.Exit(code=result.interruption.exit_code)
+        # this invocation's drives only: campaign.csv may also hold earlier failures
         if result.failed:
             raise typer.Exit(code=1)
 
 
-def _run(config: Path, output: Path | None) -> CampaignResult:
+def _executor(workers: int | None, cluster: str | None, cfg_cluster: object) -> Executor:
+    from ssmr_cli.campaign.executors import (
+        DaskExecutor,
+        InProcessExecutor,
+        PoolExecutor,
+        default_workers,
+    )
+    from ssmr_cli.config.campaign import ClusterConfig
+
+    if cluster is not None or cfg_cluster is not None:
+        base = cfg_cluster if isinstance(cfg_cluster, ClusterConfig) else None
+        data = base.model_dump() if base is not None else {}
+        if cluster is not None:
+            data["address"] = cluster
+        try:
+            spec = ClusterConfig.model_validate(data)
+        except ValueError as exc:
+            from ssmr_cli.errors import ConfigError
+
+            raise ConfigError(f"--cluster: {cluster!r}: expected a scheduler address such as "
+                              "tcp://HOST:8786") from exc
+        return DaskExecutor(spec)
+    n = workers if workers is not None else default_workers()
+    return InProcessExecutor() if n == 1 else PoolExecutor(n)
+
+
+def _run(config: Path, output: Path | None, workers: int | None,
+         cluster: str | None) -> CampaignResult:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ssmr_cli.campaign.runner import run_campaign
     from ssmr_cli.config.campaign import CampaignConfig
     from ssmr_cli.config.loader import load_config
-    from ssmr_cli.drive.campaign import run_campaign
 
     cfg = load_config(config, CampaignConfig)
     announce_compile(cfg.uses_checkpoint())  # the first SMC-SS drive compiles the engine
     base = config.absolute().parent
-    if output is not None:
+    if output is not None:  # an option: from the working directory
         cfg.output_dir = str(cli_path(output))
+    executor = _executor(workers, cluster, cfg.cluster)
+    console = Console(stderr=True)
+    bar = Progress(
+        TextColumn("drives"), BarColumn(),
+        TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, "
+                   "{task.fields[running]} running of {task.total:.0f}"),
+        TimeElapsedColumn(), TextColumn("remaining {task.fields[remaining]}"),
+        console=console, transient=False,
+    )
+    task = bar.add_task("drives", total=None, done=0, failed=0, running=0, remaining="?")
 
-    def report(item: CampaignItem, res: RunResult) -> None:
-        typer.echo(f"{res.path.name}: {res.ended}")
+    def status(s: Status) -> None:
+        left = s.remaining_s
+        bar.update(task, total=s.total, completed=s.done + s.failed, done=s.done,
+                   failed=s.failed, running=s.running,
+                   remaining="?" if left is None else f"{left:.0f} s")
+        if not bar.live.is_started:
+            bar.start()
 
-    result = run_campaign(cfg, base, report, source=str(config))
-    typer.echo(f"index: {result.index}")
+    def report(job: Job, outcome: Outcome) -> None:
+        if outcome.ended != "completed":
+            where = outcome.run or job.config.name
+            bar.console.print(escape(f"{where}: {outcome.ended}: {outcome.message}"),
+                              highlight=False)
+
+    try:
+        result = run_campaign(cfg, base, executor, report, status, source=str(config))
+    finally:
+        bar.stop()
+    driven = len(result.runs)
+    if driven == 0 and result.interruption is None:
+        typer.echo(f"nothing to drive: all {result.planned} drives of the grid are done "
+                   f"(index: {result.index})")
+        return result
+    ok = driven - len(result.failed)
+    again = f"; {result.skipped} were done already" if result.skipped else ""
+    typer.echo(f"{driven} drive(s): {ok} completed, {len(result.failed)} failed{again} "
+               f"(index: {result.index})")
     return result

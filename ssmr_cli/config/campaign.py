@@ -1,12 +1,14 @@
-"""``ssmr campaign`` configuration: a grid of drives (manoeuvres x controllers x seeds)."""
+"""``ssmr campaign`` configuration: a grid of drives (manoeuvres x controllers x terrains x
+seeds x swept drive-config values) and where it runs (local cores or a Dask cluster)."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, Field, field_validator
+from pydantic import AfterValidator, BaseModel, Field, field_validator
 
+from ssmr_cli.config.drive import DriveConfig, SweepValue
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath, resolve_path, shipped_trajectory
 from ssmr_cli.sim.terrain import PRESETS
@@ -28,6 +30,69 @@ def _model(v: str) -> str:
     if v not in MODELS:
         raise ValueError(f"unknown model {v!r}; expected one of {sorted(MODELS)}")
     return v
+
+
+#: drive-config fields the grid itself sets (manoeuvres, controllers, estimator, terrains,
+#: model, seeds, output_dir) or that name the run: not sweepable
+GRID_FIELDS: dict[str, str] = {
+    "name": "the campaign names each run",
+    "output_dir": "set output_dir in the campaign config",
+    "seed": "use seeds:",
+    "trial": "the trial is the seed's position in seeds:",
+    "sweep": "it records the swept values",
+    "manoeuvre.kind": "use manoeuvres: and drive_configs:",
+    "controller.kind": "use controllers:",
+    "controller.estimator.kind": "use estimator:",
+    "controller.estimator.checkpoint": "use checkpoint:",
+    "robot.url": "use terrains: and model:",
+}
+
+
+def drive_field_problem(dotted: str) -> str | None:
+    """Why ``dotted`` is not a drive-config field one can sweep, or None if it is one (a
+    leaf, not a whole section)."""
+    if dotted in GRID_FIELDS:
+        return f"set by the campaign grid ({GRID_FIELDS[dotted]}), not sweepable"
+    model: type[BaseModel] = DriveConfig
+    parts = dotted.split(".")
+    for i, part in enumerate(parts):
+        fields = model.model_fields
+        if part not in fields:
+            where = ".".join(parts[:i]) or "the drive config"
+            return f"unknown drive-config field ({where} has {', '.join(sorted(fields))})"
+        ann: Any = fields[part].annotation
+        # a section is a config model (maybe optional): descend into it
+        sub = next((a for a in (ann, *getattr(ann, "__args__", ()))
+                    if isinstance(a, type) and issubclass(a, BaseModel)), None)
+        if sub is None:
+            if i != len(parts) - 1:
+                return f"unknown drive-config field ({'.'.join(parts[:i + 1])} is a value)"
+            return None
+        model = sub
+    return f"{dotted} is a section, not a value; sweep one of its fields"
+
+
+class ClusterConfig(StrictModel):
+    """A Dask distributed scheduler that runs the drives (``pip install 'ssmr[cluster]'``).
+
+    ``files: send``: each worker drives into its own temporary folder and sends the run
+    folder's files back to the client, which writes them into output_dir. ``files: shared``:
+    output_dir is on a file system every worker sees at the same path, and workers write
+    the run folders there themselves."""
+
+    address: str = Field(description="the scheduler, e.g. tcp://HOST:8786")
+    files: Literal["send", "shared"] = "send"
+    #: Dask's retries of a drive whose task raised (a lost worker is rescheduled by Dask
+    #: itself, up to its distributed.scheduler.allowed-failures)
+    retries: int = Field(2, ge=0, le=100)
+    connect_timeout_s: float = Field(30.0, gt=0, le=3600)
+
+    @field_validator("address")
+    @classmethod
+    def _address(cls, v: str) -> str:
+        if "://" not in v or not v.split("://", 1)[1]:
+            raise ValueError(f"{v!r}: expected a scheduler address such as tcp://HOST:8786")
+        return v
 
 
 class CampaignConfig(StrictModel):
@@ -57,6 +122,9 @@ class CampaignConfig(StrictModel):
     pose_source: Literal["truth", "fusion", "odometry"] | None = None
     #: relative to this file; unset: runs/campaign in the working directory
     output_dir: ConfigPath = "runs/campaign"
+    #: drive-config field (dotted) -> values; every combination is driven for every item
+    sweep: dict[str, list[SweepValue]] = Field(default_factory=dict)
+    cluster: ClusterConfig | None = None
 
     @field_validator("seeds")
     @classmethod
@@ -66,6 +134,20 @@ class CampaignConfig(StrictModel):
         if len(set(v)) != len(v):
             raise ValueError("seeds must be distinct")
         return v
+
+    def sweep_problems(self) -> list[str]:
+        """``sweep.FIELD: message`` for each swept field that is not a sweepable drive-config
+        value, or whose value list is empty or repeats a value."""
+        problems = []
+        for dotted, values in self.sweep.items():
+            why = drive_field_problem(dotted)
+            if why is not None:
+                problems.append(f"sweep.{dotted}: {why}")
+            elif not values:
+                problems.append(f"sweep.{dotted}: needs at least one value")
+            elif len({repr(x) for x in values}) != len(values):
+                problems.append(f"sweep.{dotted}: values must be distinct")
+        return problems
 
     def uses_checkpoint(self) -> bool:
         """Whether any drive loads a learned estimator (and so needs its checkpoint)."""

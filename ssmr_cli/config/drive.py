@@ -237,6 +237,10 @@ class RobotConfig(StrictModel):
         return sim.seed if sim is not None else None
 
 
+#: a value a campaign can sweep (a leaf of the drive config)
+SweepValue = bool | int | float | str | None
+
+
 class DriveConfig(StrictModel):
     #: the run folder's name (at most 200 characters: a file name may have 255, and "-N"
     #: may be appended when the folder exists)
@@ -250,6 +254,9 @@ class DriveConfig(StrictModel):
     #: relative to the config file; unset: runs/ in the working directory
     output_dir: ConfigPath = "runs"
     realtime: bool = False
+    #: the values a campaign sweep set in this config (dotted field -> value): recorded in
+    #: run.yaml and the run name by ``ssmr campaign``; ``ssmr evaluate`` can group by them
+    sweep: dict[str, SweepValue] = Field(default_factory=dict)
 
     @field_validator("name")
     @classmethod

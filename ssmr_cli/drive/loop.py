@@ -195,8 +195,12 @@ def drive_cycle(
     )  # fmt: skip
 
 
-def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
-    """Run one drive; returns where the run folder is and how it ended."""
+def drive(
+    cfg: DriveConfig, progress: Progress | None = None, staging: Path | None = None
+) -> RunResult:
+    """Run one drive; returns where the run folder is and how it ended. ``staging``: make
+    the run folder there instead of in ``output_dir`` (a campaign renames it into
+    ``output_dir`` once it has ended); run.yaml records ``output_dir`` either way."""
     profile = PROFILES[cfg.robot.profile]
     gains = cfg.controller.gains.build(
         cfg.controller.limits.v_max_mps, cfg.controller.limits.w_max_radps, profile.x0_m
@@ -220,7 +224,7 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
     seed = sim.seed if sim is not None else cfg.seed
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)
-    out_root = Path(cfg.output_dir)
+    out_root = Path(cfg.output_dir) if staging is None else staging
     try:  # before the run folder: a bad estimator config leaves nothing behind
         estimator = make_estimator(cfg, robot)
         path = create_run_dir(out_root, run_name(cfg, terrain, seed))
@@ -241,6 +245,8 @@ def drive(cfg: DriveConfig, progress: Progress | None = None) -> RunResult:
         "gains": {k: getattr(gains, k) for k in gains.__dataclass_fields__},
         "config": cfg.model_dump(mode="json"),
     }
+    if cfg.sweep:  # what a campaign sweep set (also in config; here for evaluate's group_by)
+        meta["sweep"] = dict(cfg.sweep)
     if estimator is not None and estimator.kind == "learned":  # the checkpoint actually used
         meta["config"]["controller"]["estimator"]["checkpoint"] = meta["estimator"]["checkpoint"]
     try:
