@@ -466,7 +466,7 @@ class DaskExecutor:
                     on_status(Status(len(jobs), counts["done"], counts["failed"],
                                      min(threads, len(futures)), time.monotonic() - t0))
 
-            ready = distributed.as_completed(list(futures))
+            ready = distributed.as_completed(list(futures), loop=client.loop)
             with _stop_signals():
                 try:
                     while not ready.is_empty():

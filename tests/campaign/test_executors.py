@@ -1,0 +1,125 @@
+"""The executors give the same run folders as one drive after the other: a local process
+pool, and a Dask LocalCluster with two worker processes on the loopback (one of them killed
+during a drive in one test)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from ssmr_cli.analysis.evaluation import EvaluationSettings, evaluate_folders
+from ssmr_cli.campaign.executors import INCOMING, DaskExecutor, PoolExecutor
+from ssmr_cli.campaign.runner import CampaignResult, run_campaign
+from ssmr_cli.config.campaign import CampaignConfig, ClusterConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.errors import ConfigError
+
+from .conftest import campaign_yaml, comparable, run_folders
+
+
+def _run(folder: Path, executor: object = None, **over: object) -> CampaignResult:
+    folder.mkdir()
+    cfg = load_config(campaign_yaml(folder, **over), CampaignConfig)  # type: ignore[arg-type]
+    result = run_campaign(cfg, folder, executor)  # type: ignore[arg-type]
+    assert not result.failed and not result.interrupted
+    return result
+
+
+def _same_runs(a: Path, b: Path) -> None:
+    """Every run folder byte for byte the same apart from time stamps and output_dir."""
+    ra, rb = run_folders(a / "out"), run_folders(b / "out")
+    assert [p.name for p in ra] == [p.name for p in rb] and ra
+    for x, y in zip(ra, rb, strict=True):
+        assert comparable(x) == comparable(y), x.name
+    assert (a / "out" / "campaign.csv").read_bytes() == (b / "out" / "campaign.csv").read_bytes()
+    assert not (b / "out" / INCOMING).exists()
+
+
+@pytest.fixture(scope="module")
+def alone(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The small grid driven one after the other in this process (--workers 1)."""
+    folder = tmp_path_factory.mktemp("grid") / "alone"
+    _run(folder)
+    return folder
+
+
+def test_two_local_workers_give_the_same_runs_and_metrics(alone: Path, tmp_path: Path) -> None:
+    _run(tmp_path / "pool", PoolExecutor(2))
+    _same_runs(alone, tmp_path / "pool")
+    settings = EvaluationSettings()
+    metrics = [evaluate_folders(run_folders(f / "out"), settings).per_run
+               for f in (alone, tmp_path / "pool")]
+    assert metrics[0].equals(metrics[1])
+
+
+def test_a_missing_cluster_extra_is_a_one_line_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    tmp_path.joinpath("c").mkdir()
+    cfg = load_config(campaign_yaml(tmp_path / "c"), CampaignConfig)
+    with pytest.raises(ConfigError) as err:
+        run_campaign(cfg, tmp_path / "c", DaskExecutor(ClusterConfig(address="tcp://x:1")))
+    assert str(err.value) == ("cluster: Dask is not installed; install the extra with "
+                              "pip install 'ssmr[cluster]' (dask and distributed)")
+
+
+@pytest.fixture(scope="module")
+def cluster() -> object:
+    """A Dask LocalCluster: two single-threaded worker processes, loopback only."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None,
+                                  worker_dashboard_address=None) as lc:
+        yield lc
+
+
+@pytest.mark.parametrize("files", ["send", "shared"])
+def test_a_dask_cluster_gives_the_same_runs(
+    alone: Path, tmp_path: Path, cluster: object, files: str
+) -> None:
+    spec = ClusterConfig(address=cluster.scheduler_address, files=files)  # type: ignore[attr-defined]
+    _run(tmp_path / "dask", DaskExecutor(spec))
+    _same_runs(alone, tmp_path / "dask")
+
+
+def test_a_worker_killed_during_a_drive_leaves_a_complete_campaign(
+    tmp_path: Path, cluster: object
+) -> None:
+    distributed = pytest.importorskip("distributed")
+    address = cluster.scheduler_address  # type: ignore[attr-defined]
+    # drives at the robot's pace (2 s each), so that one is surely running when killed
+    over = {"drive": {"realtime": True}, "duration_s": 2}
+    (tmp_path / "alone").mkdir()
+    alone = load_config(campaign_yaml(tmp_path / "alone", **over), CampaignConfig)
+    run_campaign(alone, tmp_path / "alone")
+    killed: list[str] = []
+
+    def kill_a_busy_worker() -> None:
+        with distributed.Client(address, set_as_default=False) as client:
+            pids = client.run(os.getpid)
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy:
+                    time.sleep(0.7)  # well inside the drive
+                    killed.extend(client.processing()[busy[0]])
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    return
+                time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_a_busy_worker)
+    killer.start()
+    result = _run(tmp_path / "dask", DaskExecutor(ClusterConfig(address=address)), **over)
+    killer.join()
+    assert killed, "no worker was killed"
+    assert len(result.runs) == 4  # every drive, the killed one run again elsewhere
+    _same_runs(tmp_path / "alone", tmp_path / "dask")
+    for run in run_folders(tmp_path / "dask" / "out"):  # no partial folder
+        assert (run / "run.yaml").read_text().count("ended: completed") == 1
