@@ -69,7 +69,10 @@ class Problem:
 @dataclass(frozen=True)
 class EvaluationSettings:
     """How runs are evaluated. ``manoeuvre``: if set, runs of other manoeuvres are problems.
-    ``include_incomplete``: evaluate runs whose run.yaml says they did not complete."""
+    ``include_incomplete``: evaluate runs whose run.yaml says they did not complete.
+    ``group_by``: drive-config fields (dotted, as a campaign's ``sweep`` names them) whose
+    values become part of the controller label (``smc gamma1=0.5``), so that the variants of
+    a sweep are the algorithms compared."""
 
     window: TimeWindow = field(default_factory=TimeWindow)
     convergence: Convergence = field(default_factory=Convergence)
@@ -79,6 +82,42 @@ class EvaluationSettings:
     #: two runs of one (manoeuvre, controller, trial): ``error`` refuses the selection,
     #: naming them; ``newest`` keeps the one whose run.yaml start_time is latest
     duplicates: Literal["error", "newest"] = "error"
+    group_by: tuple[str, ...] = ()
+
+
+def _config_value(meta: dict[str, Any], dotted: str) -> Any:
+    """The value of a drive-config field for a run: run.yaml's ``sweep`` (what a campaign
+    swept), else its resolved ``config``; KeyError if neither has it."""
+    sweep = meta.get("sweep")
+    if isinstance(sweep, dict) and dotted in sweep:
+        return sweep[dotted]
+    node: Any = meta.get("config")
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(dotted)
+        node = node[part]
+    if isinstance(node, dict | list):
+        raise KeyError(dotted)
+    return node
+
+
+def group_label(controller: str, meta: dict[str, Any], group_by: Sequence[str],
+                source: Path | str) -> str:
+    """``controller`` followed by ``field=value`` for each ``group_by`` field (by its last
+    name, unless two share it); a run without one of the fields is a DataError."""
+    if not group_by:
+        return controller
+    leaves = [f.rsplit(".", 1)[-1] for f in group_by]
+    parts = []
+    for dotted, leaf in zip(group_by, leaves, strict=True):
+        try:
+            value = _config_value(meta, dotted)
+        except KeyError:
+            raise DataError(f"{source}: run.yaml has no value for group_by field "
+                            f"{dotted!r} (neither in sweep nor in config)") from None
+        name = leaf if leaves.count(leaf) == 1 else dotted
+        parts.append(f"{name}={'default' if value is None else value}")
+    return " ".join([controller, *parts])
 
 
 @dataclass
@@ -114,6 +153,7 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
     if controller == "smc-ss" and estimator == "oracle":
         # the simulator's truth is not an estimator: never averaged with learned SMC-SS
         controller = ORACLE_CONTROLLER
+    controller = group_label(controller, run.meta, settings.group_by, run.folder)
     row: dict[str, Any] = {
         "run": run.name,
         "manoeuvre": run.manoeuvre,

@@ -188,6 +188,8 @@ def run_job(job: Job, staging_root: Path | str | None = None) -> Outcome:
     """Drive ``job`` in a fresh folder under ``staging_root`` (default
     ``output_dir/.incoming``, which must be on output_dir's file system) and rename the run
     folder into output_dir when it has ended."""
+    if _STOPPED is not None and _STOPPED.is_set():
+        return Outcome("interrupted", 130, "not started: the campaign was stopped")
     out = Path(job.config.output_dir)
     staging = Path(staging_root) if staging_root is not None else out / INCOMING
     staging = staging / uuid.uuid4().hex
@@ -271,7 +273,13 @@ class InProcessExecutor:
 
 # ---- a local process pool ----------------------------------------------------------------
 
-def _worker_init() -> None:
+#: set in a pool worker: the campaign was stopped, so a job handed over already is not started
+_STOPPED: Any = None
+
+
+def _worker_init(stopped: Any) -> None:
+    global _STOPPED
+    _STOPPED = stopped
     # idle, a worker ignores Ctrl-C (the campaign decides); during a drive it interrupts it
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # one core per worker: the pool is the parallelism
@@ -335,8 +343,9 @@ class PoolExecutor:
             ctx.set_forkserver_preload(["ssmr_cli.campaign.executors"])
         t0 = time.monotonic()
         counts = {"done": 0, "failed": 0}
+        stopped = ctx.Event()
         pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                   initializer=_worker_init)
+                                   initializer=_worker_init, initargs=(stopped,))
         futures: dict[Future[Outcome], Job] = {}
         interruption: Interruption | None = None
 
@@ -376,6 +385,7 @@ class PoolExecutor:
                     interruption = Interruption(exc.exit_code, exc.message)
             if interruption is not None:
                 with deferred_interrupts():  # a second Ctrl-C must not lose finished drives
+                    stopped.set()  # a job a worker has taken but not started stays undone
                     self._stop(pool, futures, settle)
             status()
         finally:

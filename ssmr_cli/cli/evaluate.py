@@ -38,6 +38,8 @@ Example config:
   convergence: {band_cm: 10, hold_s: 5}
   estimator: {slip_threshold: 0.2, skid_deadband_mps: 0.0}
   printed: null            # {csv: printed.csv}: check a paper's cells
+  group_by: []             # e.g. [controller.gains.gamma1]: a sweep's variants are
+                           # the controllers compared ("smc gamma1=0.5")
 
 Examples:
 

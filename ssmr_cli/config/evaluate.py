@@ -64,6 +64,9 @@ class EvaluateConfig(StrictModel):
     convergence: ConvergenceConfig = Field(default_factory=ConvergenceConfig)
     estimator: EstimatorConfig = Field(default_factory=EstimatorConfig)
     printed: PrintedConfig | None = None
+    #: drive-config fields (dotted) whose values join the controller label: a sweep's
+    #: variants become the controllers compared ("smc gamma1=0.5")
+    group_by: list[str] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _has_input(self) -> EvaluateConfig:
@@ -83,4 +86,5 @@ class EvaluateConfig(StrictModel):
             manoeuvre=self.manoeuvre,
             include_incomplete=self.include_incomplete,
             duplicates=self.duplicates,
+            group_by=tuple(self.group_by),
         )

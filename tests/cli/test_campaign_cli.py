@@ -63,18 +63,46 @@ def test_a_copied_config_finds_the_shipped_manoeuvres(tmp_path: Path,
     assert not list((tmp_path / "elsewhere").iterdir())
 
 
+def test_a_rerun_drives_nothing_and_says_so(tmp_path: Path) -> None:
+    cfg = _campaign(tmp_path, seeds=[0, 1])
+    r = CliRunner().invoke(app, ["campaign", str(cfg), "--workers", "2"])
+    assert r.exit_code == 0, r.output
+    assert "2 drive(s): 2 completed, 0 failed" in r.output
+    again = CliRunner().invoke(app, ["campaign", str(cfg)])
+    assert again.exit_code == 0, again.output
+    assert "nothing to drive: all 2 drives of the grid are done" in again.output
+    assert len(pd.read_csv(tmp_path / "out" / "campaign.csv")) == 2
+
+
 def test_exit_code_counts_only_this_invocations_drives(tmp_path: Path) -> None:
     cfg = _campaign(tmp_path)
     out = tmp_path / "out"
     out.mkdir()
-    (out / "campaign.csv").write_text(  # an earlier campaign, interrupted
+    (out / "campaign.csv").write_text(  # an index of an earlier version, without keys
         "run,manoeuvre,controller,terrain,seed,trial,ended\n"
         "old-run,straight,smc,asphalt,0,1,interrupted\n"
     )
     r = CliRunner().invoke(app, ["campaign", str(cfg)])
     assert r.exit_code == 0, r.output
     table = pd.read_csv(out / "campaign.csv")
-    assert list(table.ended) == ["interrupted", "completed"]
+    assert list(table.ended) == ["completed"]
+
+
+def test_output_dir_naming_a_file_is_one_line(tmp_path: Path) -> None:
+    cfg = _campaign(tmp_path)
+    (tmp_path / "out").write_text("")
+    r = CliRunner().invoke(app, ["campaign", str(cfg)])
+    assert r.exit_code == 2
+    out = tmp_path / "out"
+    assert r.output.strip() == f"error: {cfg}: output_dir: {out} is a file, not a folder"
+
+
+def test_a_bad_cluster_address_on_the_command_line_is_a_config_error(tmp_path: Path) -> None:
+    r = CliRunner().invoke(app, ["campaign", str(_campaign(tmp_path)), "--cluster", "8786"])
+    assert r.exit_code == 2
+    assert "error: --cluster: '8786': expected a scheduler address such as tcp://HOST:8786" \
+        in r.output
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(
@@ -111,27 +139,71 @@ def test_all_problems_of_a_grid_are_reported_one_a_line(tmp_path: Path) -> None:
     ]  # fmt: skip
 
 
-def test_ctrl_c_stops_after_the_interrupted_drive_and_exits_130(tmp_path: Path) -> None:
-    cfg = _campaign(tmp_path, duration_s=20, seeds=[0, 1])
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_ctrl_c_cancels_the_rest_keeps_what_finished_and_exits_130(
+    tmp_path: Path, workers: str
+) -> None:
+    cfg = _campaign(tmp_path, duration_s=20, seeds=[0, 1, 2, 3])
     drive = yaml.safe_load((tmp_path / "short.yaml").read_text())
-    drive["realtime"] = True  # so that there is time to press Ctrl-C during the first drive
+    drive["realtime"] = True  # so that there is time to press Ctrl-C during the first drives
     (tmp_path / "short.yaml").write_text(yaml.safe_dump(drive))
-    p = subprocess.Popen(
-        [*CMD, "campaign", str(cfg)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+    p = subprocess.Popen([*CMD, "campaign", str(cfg), "--workers", workers],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     out = tmp_path / "out"
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        logs = list(out.glob("*/log.csv"))
+        logs = list(out.glob(".incoming/*/*/log.csv"))
         if logs and len(logs[0].read_text().splitlines()) > 10:
             break
         time.sleep(0.1)
     p.send_signal(signal.SIGINT)
-    stdout, err = p.communicate(timeout=30)
+    stdout, err = p.communicate(timeout=60)
     assert p.returncode == 130, stdout + err
-    assert "Traceback" not in err and "interrupted" in err
-    table = pd.read_csv(out / "campaign.csv")
-    assert list(table.ended) == ["interrupted"]  # the second drive never started
-    (run,) = [d for d in out.iterdir() if d.is_dir()]
-    assert table.run[0] == run.name
-    assert yaml.safe_load((run / "run.yaml").read_text())["ended"] == "interrupted"
+    assert "Traceback" not in err and "interrupted by the user (Ctrl-C)" in err
+    assert "run the campaign again to drive the rest" in err
+    # nothing finished, nothing indexed; the cut drives set aside, none half-written in out
+    assert [d.name for d in out.iterdir() if d.is_dir() and not d.name.startswith(".")] == []
+    assert pd.read_csv(out / "campaign.csv").empty
+    aside = sorted((out / ".attempts").iterdir())
+    assert 1 <= len(aside) <= int(workers)
+    for run in aside:
+        assert yaml.safe_load((run / "run.yaml").read_text())["ended"] == "interrupted"
+
+
+def test_a_sweep_evaluated_by_its_values_and_compared_by_stats(tmp_path: Path) -> None:
+    cfg = _campaign(tmp_path, seeds=[0, 1, 2],
+                    sweep={"controller.gains.gamma1": [0.25, 1.0],
+                           "controller.gains.k1": [5.5]})  # fmt: skip
+    r = CliRunner().invoke(app, ["campaign", str(cfg), "--workers", "1"])
+    assert r.exit_code == 0, r.output
+    run = tmp_path / "out" / "straight-smc-asphalt-s0-t1-gamma1_0.25-k1_5.5"
+    meta = yaml.safe_load((run / "run.yaml").read_text())
+    assert meta["sweep"] == {"controller.gains.gamma1": 0.25, "controller.gains.k1": 5.5}
+    assert meta["gains"]["gamma1"] == 0.25
+    (tmp_path / "ev.yaml").write_text(
+        "runs: [out/*]\ngroup_by: [controller.gains.gamma1, controller.gains.k1, "
+        "robot.pose_source]\nbaseline: smc gamma1=0.25 k1=5.5 pose_source=truth\n")
+    r = CliRunner().invoke(app, ["evaluate", str(tmp_path / "ev.yaml"), "-o",
+                                 str(tmp_path / "ev")])
+    assert r.exit_code == 0, r.output
+    per_run = pd.read_csv(tmp_path / "ev" / "per_run.csv")
+    variants = ["smc gamma1=0.25 k1=5.5 pose_source=truth",
+                "smc gamma1=1.0 k1=5.5 pose_source=truth"]
+    assert sorted(per_run.controller.unique()) == variants
+    assert (per_run.controller.value_counts() == 3).all()
+    assert set(pd.read_csv(tmp_path / "ev" / "improvements.csv").controller) == {variants[1]}
+    (tmp_path / "st.yaml").write_text("metrics_csv: [ev/per_run.csv]\nmetrics: [mean_dis_cm]\n"
+                                      "blocks: trial\n")
+    r = CliRunner().invoke(app, ["stats", str(tmp_path / "st.yaml"), "-o", str(tmp_path / "st")])
+    assert r.exit_code == 0, r.output
+    assert list(pd.read_csv(tmp_path / "st" / "blocks.csv").columns[-2:]) == variants
+
+
+def test_group_by_a_field_a_run_does_not_have_leaves_it_out(tmp_path: Path) -> None:
+    cfg = _campaign(tmp_path)
+    assert CliRunner().invoke(app, ["campaign", str(cfg), "--workers", "1"]).exit_code == 0
+    (tmp_path / "ev.yaml").write_text("runs: [out/*]\ngroup_by: [controller.gains.nope]\n")
+    r = CliRunner().invoke(app, ["evaluate", str(tmp_path / "ev.yaml"), "-o",
+                                 str(tmp_path / "ev")])
+    assert r.exit_code == 3
+    assert "run.yaml has no value for group_by field 'controller.gains.nope'" in r.output
