@@ -126,7 +126,7 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem) -> DriveCo
         "robot.pose_source": cfg.pose_source,
         "seed": item.seed,
         "trial": item.trial,
-        "output_dir": str((base / cfg.output_dir).absolute()),
+        "output_dir": str(resolve(base, cfg.output_dir)),
         "name": run_name(item, cfg.estimator),
     }
     over.update(item.sweep)
@@ -198,9 +198,9 @@ def plan_campaign(cfg: CampaignConfig, base: Path, source: str = "campaign confi
     ConfigError with one ``source: field: message`` line each, raised before anything is
     written. ``base`` is the campaign config's folder, ``source`` its name for the messages."""
     problems = cfg.path_problems(base) + cfg.sweep_problems()
-    out = base / cfg.output_dir
+    out = resolve(base, cfg.output_dir)
     if out.exists() and not out.is_dir():
-        problems.append(f"output_dir: {out.absolute()} is a file, not a folder")
+        problems.append(f"output_dir: {out} is a file, not a folder")
     if problems:
         raise ConfigError("\n".join(f"{source}: {p}" for p in problems))
     jobs: list[Job] = []
