@@ -282,11 +282,9 @@ def _worker_init(stopped: Any) -> None:
     _STOPPED = stopped
     # idle, a worker ignores Ctrl-C (the campaign decides); during a drive it interrupts it
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # one core per worker: the pool is the parallelism
-    with suppress(ImportError):
-        import torch
-
-        torch.set_num_threads(1)
+    # one core per worker, the pool being the parallelism: torch (the learned estimator,
+    # imported when a drive needs it) reads this when it is imported
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 def default_workers() -> int:
@@ -340,7 +338,9 @@ class PoolExecutor:
             else "spawn"
         ctx = multiprocessing.get_context(method)
         if method == "forkserver":  # imported once, in the server every worker forks from
-            ctx.set_forkserver_preload(["ssmr_cli.campaign.executors"])
+            ctx.set_forkserver_preload(["ssmr_cli.campaign.executors",
+                                        "ssmr_cli.robot.sim_backend",
+                                        "ssmr_cli.estimation.oracle"])
         t0 = time.monotonic()
         counts = {"done": 0, "failed": 0}
         stopped = ctx.Event()
