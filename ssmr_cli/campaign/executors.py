@@ -248,6 +248,33 @@ def _failed(exc: BaseException) -> Outcome:
     return Outcome("error", 1, f"{type(exc).__name__}: {exc}")
 
 
+class _StopSignal(BaseException):
+    def __init__(self, exit_code: int, message: str) -> None:
+        super().__init__(message)
+        self.exit_code, self.message = exit_code, message
+
+
+@contextmanager
+def _stop_signals() -> Iterator[None]:
+    """SIGTERM and SIGHUP stop the campaign like Ctrl-C (main thread only)."""
+    if not _in_main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        name = signal.Signals(signum).name
+        raise _StopSignal(128 + signum, f"terminated by {name}")
+
+    old = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    for s in old:
+        signal.signal(s, stop)
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
 # ---- in this process ---------------------------------------------------------------------
 
 class InProcessExecutor:
@@ -257,15 +284,21 @@ class InProcessExecutor:
             on_status: OnStatus | None = None) -> Interruption | None:
         t0 = time.monotonic()
         done = failed = 0
-        for job in jobs:
-            if on_status is not None:
-                on_status(Status(len(jobs), done, failed, 1, time.monotonic() - t0))
-            outcome = run_job(job)
-            if outcome.interrupted:
-                return Interruption(outcome.exit_code, outcome.message)
-            on_outcome(job, outcome)
-            done, failed = (done + 1, failed) if outcome.ended == "completed" else (done,
-                                                                                    failed + 1)
+        try:
+            with _stop_signals():  # between drives; during one, the drive loop's own
+                for job in jobs:
+                    if on_status is not None:
+                        on_status(Status(len(jobs), done, failed, 1, time.monotonic() - t0))
+                    outcome = run_job(job)
+                    if outcome.interrupted:
+                        return Interruption(outcome.exit_code, outcome.message)
+                    on_outcome(job, outcome)
+                    if outcome.ended == "completed":
+                        done += 1
+                    else:
+                        failed += 1
+        except _StopSignal as exc:
+            return Interruption(exc.exit_code, exc.message)
         if on_status is not None:
             on_status(Status(len(jobs), done, failed, 0, time.monotonic() - t0))
         return None
@@ -293,33 +326,6 @@ def default_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
-
-
-class _StopSignal(BaseException):
-    def __init__(self, exit_code: int, message: str) -> None:
-        super().__init__(message)
-        self.exit_code, self.message = exit_code, message
-
-
-@contextmanager
-def _stop_signals() -> Iterator[None]:
-    """SIGTERM and SIGHUP stop the campaign like Ctrl-C (main thread only)."""
-    if not _in_main_thread():
-        yield
-        return
-
-    def stop(signum: int, frame: object) -> None:
-        name = signal.Signals(signum).name
-        raise _StopSignal(128 + signum, f"terminated by {name}")
-
-    old = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
-    for s in old:
-        signal.signal(s, stop)
-    try:
-        yield
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
 
 
 class PoolExecutor:

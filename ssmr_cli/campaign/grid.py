@@ -15,7 +15,7 @@ import itertools
 import json
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +48,7 @@ class ItemKey:
     seed: int
     trial: int
     sweep: tuple[tuple[str, SweepValue], ...]
-    config_sha256: str = field(compare=True)
+    config_sha256: str
 
     @property
     def id(self) -> str:

@@ -185,7 +185,4 @@ class CampaignIndex:
 def _cell(v: SweepValue) -> str:
     """A swept value in YAML scalar syntax (``null``, ``true``, ``0.5``, ``'1'`` for text
     that would read as a number), so that reading it back gives the same value."""
-    if isinstance(v, str):
-        text = yaml.safe_dump(v, default_flow_style=True).strip()
-        return text.removesuffix("...").strip()
     return yaml.safe_dump(v, default_flow_style=True).strip().removesuffix("...").strip()
