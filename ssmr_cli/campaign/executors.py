@@ -350,7 +350,8 @@ class PoolExecutor:
         t0 = time.monotonic()
         counts = {"done": 0, "failed": 0}
         stopped = ctx.Event()
-        pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+        pool = ProcessPoolExecutor(max_workers=max(1, min(self.workers, len(jobs))),
+                                   mp_context=ctx,
                                    initializer=_worker_init, initargs=(stopped,))
         futures: dict[Future[Outcome], Job] = {}
         interruption: Interruption | None = None

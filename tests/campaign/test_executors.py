@@ -15,9 +15,11 @@ import pytest
 
 from ssmr_cli.analysis.evaluation import EvaluationSettings, evaluate_folders
 from ssmr_cli.campaign.executors import INCOMING, DaskExecutor, PoolExecutor
+from ssmr_cli.campaign.grid import plan_campaign
 from ssmr_cli.campaign.runner import CampaignResult, run_campaign
 from ssmr_cli.config.campaign import CampaignConfig, ClusterConfig
 from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive.loop import drive
 from ssmr_cli.errors import ConfigError
 
 from .conftest import campaign_yaml, comparable, run_folders
@@ -47,6 +49,14 @@ def alone(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("grid") / "alone"
     _run(folder)
     return folder
+
+
+def test_a_campaigns_run_is_the_same_as_its_drive_alone(alone: Path, tmp_path: Path) -> None:
+    cfg = load_config(alone / "c.yaml", CampaignConfig)
+    for job in plan_campaign(cfg, alone):
+        res = drive(job.config.model_copy(update={"output_dir": str(tmp_path)}))
+        assert res.path.name == job.config.name
+        assert comparable(res.path) == comparable(alone / "out" / job.config.name)
 
 
 def test_two_local_workers_give_the_same_runs_and_metrics(alone: Path, tmp_path: Path) -> None:
