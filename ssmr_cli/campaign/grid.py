@@ -10,18 +10,19 @@ A changed drive config (a gain, a duration, another checkpoint) is a new key.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 import json
 import re
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ssmr_cli.config.campaign import CampaignConfig
 from ssmr_cli.config.drive import DriveConfig, SweepValue
-from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.loader import apply_overrides, read_yaml, validate
 from ssmr_cli.errors import ConfigError
 
 
@@ -109,10 +110,12 @@ def run_name(item: CampaignItem, estimator: str) -> str:
     return "-".join(parts)
 
 
-def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem) -> DriveConfig:
+def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem,
+                 read: Callable[[Path], dict[str, Any]] = read_yaml) -> DriveConfig:
     """The drive config of ``item``: its manoeuvre's drive config with the grid's values and
     swept values set (``name`` and ``output_dir`` included; relative ``output_dir`` and
-    checkpoint are taken from ``base``, the campaign config's folder)."""
+    checkpoint are taken from ``base``, the campaign config's folder). ``read`` reads a
+    drive config file into a fresh mapping."""
     url = f"sim://{item.terrain}?seed={item.seed}"
     if cfg.model:
         url += f"&model={cfg.model}"
@@ -131,7 +134,9 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem) -> DriveCo
     }
     over.update(item.sweep)
     data_over = {k: v for k, v in over.items() if v is not None}
-    dcfg = load_config(cfg.drive_config_path(base, item.manoeuvre), DriveConfig, data_over)
+    path = cfg.drive_config_path(base, item.manoeuvre)
+    dcfg = validate(DriveConfig, apply_overrides(read(path), data_over, path), str(path),
+                    path.absolute().parent)
     # None is a value a sweep may set (a gain back to its preset): applied after loading
     for dotted, value in item.sweep:
         if value is None:
@@ -205,10 +210,17 @@ def plan_campaign(cfg: CampaignConfig, base: Path, source: str = "campaign confi
         raise ConfigError("\n".join(f"{source}: {p}" for p in problems))
     jobs: list[Job] = []
     hashes: dict[Path, str] = {}
+    files: dict[Path, dict[str, Any]] = {}
+
+    def read(path: Path) -> dict[str, Any]:  # each drive config file parsed once
+        if path not in files:
+            files[path] = read_yaml(path)
+        return copy.deepcopy(files[path])
+
     drive_errors: list[str] = []
     for it in items(cfg):
         try:
-            dcfg = drive_config(cfg, base, it)
+            dcfg = drive_config(cfg, base, it, read)
         except ConfigError as exc:  # a swept value the drive config rejects
             what = ", ".join(f"{f}={v!r}" for f, v in it.sweep)
             drive_errors += [f"{line} (sweep {what})" if what else line

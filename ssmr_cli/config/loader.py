@@ -100,12 +100,10 @@ def validate(model: type[M], data: dict[str, Any], source: str,
         raise ConfigError(f"{source}: a value is nested too deeply") from None
 
 
-def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | None = None) -> M:
-    """Load ``path`` into ``model``. ``overrides`` maps dotted keys (``controller.kind``) to
-    values applied before validation (CLI options: give their paths through
-    :func:`ssmr_cli.config.paths.cli_path`, so that they stay relative to the working
-    directory). Paths in the file are relative to the file (:mod:`ssmr_cli.config.paths`)."""
-    data = read_yaml(path)
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None,
+                    source: Path | str) -> dict[str, Any]:
+    """Set dotted keys (``controller.kind``) in ``data`` (in place; None values are left
+    out) and return it; ``source`` names the file in errors."""
     for dotted, value in (overrides or {}).items():
         if value is None:
             continue
@@ -114,7 +112,16 @@ def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | No
         for key in parents:
             nxt = node.setdefault(key, {})
             if not isinstance(nxt, dict):
-                raise ConfigError(f"{path}: {dotted}: cannot override inside a non-mapping value")
+                raise ConfigError(f"{source}: {dotted}: cannot override inside a non-mapping value")
             node = nxt
         node[leaf] = value
+    return data
+
+
+def load_config(path: Path | str, model: type[M], overrides: dict[str, Any] | None = None) -> M:
+    """Load ``path`` into ``model``. ``overrides`` maps dotted keys (``controller.kind``) to
+    values applied before validation (CLI options: give their paths through
+    :func:`ssmr_cli.config.paths.cli_path`, so that they stay relative to the working
+    directory). Paths in the file are relative to the file (:mod:`ssmr_cli.config.paths`)."""
+    data = apply_overrides(read_yaml(path), overrides, path)
     return validate(model, data, str(path), Path(path).absolute().parent)
