@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import queue
 import signal
 import tempfile
 import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
@@ -357,7 +358,9 @@ class PoolExecutor:
         interruption: Interruption | None = None
 
         def settle(fut: Future[Outcome]) -> None:
-            job = futures.pop(fut)
+            job = futures.pop(fut, None)
+            if job is None:  # settled already
+                return
             if fut.cancelled():
                 return
             try:
@@ -378,14 +381,20 @@ class PoolExecutor:
         try:
             with _stop_signals():
                 try:
+                    ended: queue.SimpleQueue[Future[Outcome]] = queue.SimpleQueue()
                     for job in jobs:
-                        futures[pool.submit(run_job, job)] = job
+                        fut = pool.submit(run_job, job)
+                        futures[fut] = job
+                        fut.add_done_callback(ended.put)  # O(1) a drive, not a scan
+                    shown = 0.0
                     while futures:
-                        done, _ = wait(list(futures), timeout=0.5, return_when=FIRST_COMPLETED)
-                        for fut in done:
+                        with suppress(queue.Empty):
+                            fut = ended.get(timeout=0.5)
                             with deferred_interrupts():
                                 settle(fut)
-                        status()
+                        if time.monotonic() - shown > 0.2 or not futures:
+                            status()
+                            shown = time.monotonic()
                 except KeyboardInterrupt:
                     interruption = Interruption(130, "interrupted by the user (Ctrl-C)")
                 except _StopSignal as exc:
