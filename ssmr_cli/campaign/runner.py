@@ -174,7 +174,8 @@ def run_campaign(
             with deferred_interrupts():  # whatever ended the campaign: index what finished
                 index.adopt_folders()
                 index.order(order)
-                index.write()
+                if index.entries or index.path.exists():
+                    index.write()
         if result.interruption is None:
             _clear_incoming(out)
         return result

@@ -20,7 +20,7 @@ from ssmr_cli.campaign.runner import CampaignResult, run_campaign
 from ssmr_cli.config.campaign import CampaignConfig, ClusterConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.drive.loop import drive
-from ssmr_cli.errors import ConfigError
+from ssmr_cli.errors import ConfigError, LinkError
 
 from .conftest import campaign_yaml, comparable, run_folders
 
@@ -133,3 +133,15 @@ def test_a_worker_killed_during_a_drive_leaves_a_complete_campaign(
     _same_runs(tmp_path / "alone", tmp_path / "dask")
     for run in run_folders(tmp_path / "dask" / "out"):  # no partial folder
         assert (run / "run.yaml").read_text().count("ended: completed") == 1
+
+
+def test_an_unreachable_scheduler_is_a_link_error_naming_it(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    tmp_path.joinpath("c").mkdir()
+    cfg = load_config(campaign_yaml(tmp_path / "c"), CampaignConfig)
+    spec = ClusterConfig(address="tcp://127.0.0.1:9", connect_timeout_s=1)
+    with pytest.raises(LinkError, match=r"^cluster\.address: cannot connect to the Dask "
+                       r"scheduler at tcp://127\.0\.0\.1:9: "):
+        run_campaign(cfg, tmp_path / "c", DaskExecutor(spec))
+    assert not [p for p in (tmp_path / "c" / "out").iterdir() if not p.name.startswith(".")]
+    # nothing but the lock file

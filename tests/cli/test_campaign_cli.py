@@ -163,7 +163,7 @@ def test_ctrl_c_cancels_the_rest_keeps_what_finished_and_exits_130(
     assert "run the campaign again to drive the rest" in err
     # nothing finished, nothing indexed; the cut drives set aside, none half-written in out
     assert [d.name for d in out.iterdir() if d.is_dir() and not d.name.startswith(".")] == []
-    assert pd.read_csv(out / "campaign.csv").empty
+    assert not (out / "campaign.csv").exists()
     aside = sorted((out / ".attempts").iterdir())
     assert 1 <= len(aside) <= int(workers)
     for run in aside:
