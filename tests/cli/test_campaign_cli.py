@@ -207,3 +207,26 @@ def test_group_by_a_field_a_run_does_not_have_leaves_it_out(tmp_path: Path) -> N
                                  str(tmp_path / "ev")])
     assert r.exit_code == 3
     assert "run.yaml has no value for group_by field 'controller.gains.nope'" in r.output
+
+
+def test_ctrl_c_then_a_rerun_equals_an_uninterrupted_campaign(tmp_path: Path) -> None:
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    seeds = list(range(8))
+    whole, cut = (_campaign(tmp_path / d, duration_s=30, seeds=seeds) for d in ("a", "b"))
+    assert CliRunner().invoke(app, ["campaign", str(whole), "--workers", "1"]).exit_code == 0
+    p = subprocess.Popen([*CMD, "campaign", str(cut), "--workers", "2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    index = tmp_path / "b" / "out" / "campaign.csv"
+    deadline = time.monotonic() + 60
+    while not index.exists() and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)  # after the first drive was indexed
+    _, err = p.communicate(timeout=60)
+    assert p.returncode in (0, 130), err  # 0: it had finished before the signal
+    r = CliRunner().invoke(app, ["campaign", str(cut), "--workers", "2"])
+    assert r.exit_code == 0, r.output
+    assert index.read_bytes() == (tmp_path / "a" / "out" / "campaign.csv").read_bytes()
+    for run in pd.read_csv(index).run:
+        a, b = (tmp_path / d / "out" / run for d in ("a", "b"))
+        assert (a / "log.csv").read_bytes() == (b / "log.csv").read_bytes()
