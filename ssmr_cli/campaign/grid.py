@@ -89,16 +89,12 @@ def _value_text(v: SweepValue) -> str:
     return _UNSAFE.sub("_", str(v))
 
 
-def sweep_label(sweep: tuple[tuple[str, SweepValue], ...] | Mapping[str, SweepValue],
-                sep: str = "_") -> list[str]:
-    """``field<sep>value`` per swept field, the field by its last name unless two swept
-    fields share it (then by the whole dotted name)."""
-    pairs = list(sweep.items()) if isinstance(sweep, Mapping) else list(sweep)
-    leaves = [f.rsplit(".", 1)[-1] for f, _ in pairs]
-    names = [leaf if leaves.count(leaf) == 1 else f for leaf, (f, _) in zip(leaves, pairs,
-                                                                             strict=True)]
-    return [f"{n}{sep}{_value_text(v) if sep == '_' else v}"
-            for n, (_, v) in zip(names, pairs, strict=True)]
+def sweep_label(sweep: tuple[tuple[str, SweepValue], ...]) -> list[str]:
+    """``field_value`` per swept field, for a run name: the field by its last name unless
+    two swept fields share it (then by the whole dotted name)."""
+    leaves = [f.rsplit(".", 1)[-1] for f, _ in sweep]
+    return [f"{leaf if leaves.count(leaf) == 1 else f}_{_value_text(v)}"
+            for leaf, (f, v) in zip(leaves, sweep, strict=True)]
 
 
 def run_name(item: CampaignItem, estimator: str) -> str:
