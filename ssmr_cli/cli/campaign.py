@@ -43,7 +43,9 @@ Examples:
 
   ssmr campaign configs/campaign/training-grass.yaml --workers 1
 
-  ssmr campaign configs/campaign/smc-gain-sweep-grass.yaml --cluster tcp://10.0.0.5:8786
+  ssmr campaign configs/campaign/smc-gain-sweep-grass.yaml --workers 2
+
+On a Dask cluster: add --cluster tcp://HOST:8786 (or cluster: in the config).
 """
 
 
