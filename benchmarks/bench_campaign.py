@@ -1,29 +1,42 @@
 """Benchmark (not a test): ``ssmr campaign`` wall time with 1 and N local workers.
 
-    python benchmarks/bench_campaign.py [--workers 2] [--part training|sweep|both]
+    python benchmarks/bench_campaign.py [--workers 2] [--part training|sweep|cpu|all]
 
 ``training``: the 96-drive ``configs/campaign/training-grass.yaml`` with ``--workers 1`` and
 ``--workers N`` (each into a fresh temporary folder), the speed-up, and whether the two give
 the same run folders (log.csv byte for byte, run.yaml apart from time stamps).
 ``sweep``: a 1,000-drive sweep of short straight drives (5 s of simulated time, SMC on grass,
 10 seeds x 100 values of controller.gains.gamma1) with 1 and N workers: drives per second in
-all and per worker. Each campaign is run as a user runs it (``ssmr campaign`` in a
-subprocess), start-up included. The load average is printed before each timing: other work
-on the machine slows the parallel runs more than the single-process one.
+all and per worker.
+``cpu``: the CPU time of one such drive (200 of them) in this process and in a pool worker,
+which the machine's load does not change: what a worker costs beyond the drive itself.
+Each campaign is run as a user runs it (``ssmr campaign`` in a subprocess), start-up
+included. The load average is printed before each timing: with other work on the machine
+the processes get whatever share the scheduler gives them, so wall times and speed-ups mean
+something only on an otherwise idle machine (the ``cpu`` part does not depend on it).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import yaml
 from machine import machine_line
+
+from ssmr_cli.campaign.executors import init_worker, run_job
+from ssmr_cli.campaign.grid import plan_campaign
+from ssmr_cli.config.campaign import CampaignConfig
+from ssmr_cli.config.loader import load_config
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -90,17 +103,46 @@ def sweep(workers: int, tmp: Path) -> None:
               f"{n / wall:.1f} drives/s, {n / wall / w:.1f} drives/s per worker")
 
 
+def _timed(job: Any) -> float:
+    t = time.process_time()
+    run_job(job)
+    return time.process_time() - t
+
+
+def cpu(workers: int, tmp: Path, n: int = 200) -> None:
+    config = sweep_config(tmp)
+    cfg = load_config(config, CampaignConfig)
+    per_drive = {}
+    for mode in ("in process", "pool worker"):
+        cfg.output_dir = str(tmp / f"cpu-{mode.replace(' ', '-')}")
+        Path(cfg.output_dir).mkdir()
+        jobs = plan_campaign(cfg, tmp)[:n]
+        if mode == "in process":
+            times = [_timed(j) for j in jobs]
+        else:
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(["ssmr_cli.campaign.executors"])
+            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker,
+                                     initargs=(ctx.Event(),)) as pool:
+                times = list(pool.map(_timed, jobs))
+        per_drive[mode] = 1000 * statistics.median(times)
+    print(f"CPU per short straight drive (median of {n}): in process "
+          f"{per_drive['in process']:.1f} ms, in a pool worker {per_drive['pool worker']:.1f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--part", choices=("training", "sweep", "both"), default="both")
+    ap.add_argument("--part", choices=("training", "sweep", "cpu", "all"), default="all")
     args = ap.parse_args()
     print(machine_line())
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
-        if args.part in ("training", "both"):
+        if args.part in ("training", "all"):
             training(args.workers, Path(tmp))
-        if args.part in ("sweep", "both"):
+        if args.part in ("sweep", "all"):
             sweep(args.workers, Path(tmp))
+        if args.part in ("cpu", "all"):
+            cpu(args.workers, Path(tmp))
 
 
 if __name__ == "__main__":

@@ -311,7 +311,8 @@ class InProcessExecutor:
 _STOPPED: Any = None
 
 
-def _worker_init(stopped: Any) -> None:
+def init_worker(stopped: Any) -> None:
+    """A pool worker's set-up; ``stopped``: the pool's stop event (multiprocessing.Event)."""
     global _STOPPED
     _STOPPED = stopped
     # idle, a worker ignores Ctrl-C (the campaign decides); during a drive it interrupts it
@@ -353,7 +354,7 @@ class PoolExecutor:
         stopped = ctx.Event()
         pool = ProcessPoolExecutor(max_workers=max(1, min(self.workers, len(jobs))),
                                    mp_context=ctx,
-                                   initializer=_worker_init, initargs=(stopped,))
+                                   initializer=init_worker, initargs=(stopped,))
         futures: dict[Future[Outcome], Job] = {}
         interruption: Interruption | None = None
 
