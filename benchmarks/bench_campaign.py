@@ -1,6 +1,7 @@
 """Benchmark (not a test): ``ssmr campaign`` wall time with 1 and N local workers.
 
     python benchmarks/bench_campaign.py [--workers 2] [--part training|sweep|cpu|all]
+                                        [--autogroup-nice -15]
 
 ``training``: the 96-drive ``configs/campaign/training-grass.yaml`` with ``--workers 1`` and
 ``--workers N`` (each into a fresh temporary folder), the speed-up, and whether the two give
@@ -13,12 +14,17 @@ which the machine's load does not change: what a worker costs beyond the drive i
 Each campaign is run as a user runs it (``ssmr campaign`` in a subprocess), start-up
 included. The load average is printed before each timing: with other work on the machine
 the processes get whatever share the scheduler gives them, so wall times and speed-ups mean
-something only on an otherwise idle machine (the ``cpu`` part does not depend on it).
+something only on an otherwise idle machine (the ``cpu`` part does not depend on it). On a
+shared Linux machine with autogroup scheduling (``/proc/sys/kernel/sched_autogroup_enabled``)
+every session gets an equal share of the CPU whatever its number of processes, so N workers
+cannot be faster than one while other sessions are busy; ``--autogroup-nice -15`` (root) puts
+the benchmark in a session of its own with that weight, which approximates an idle machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import multiprocessing
 import os
 import statistics
@@ -68,12 +74,16 @@ def same_runs(a: Path, b: Path) -> bool:
     return True
 
 
-def training(workers: int, tmp: Path) -> None:
+def training(workers: int, tmp: Path, repeats: int = 1) -> None:
     config = REPO / "configs" / "campaign" / "training-grass.yaml"
-    one = timed_campaign(config, tmp / "w1", 1)
-    many = timed_campaign(config, tmp / f"w{workers}", workers)
+    one = many = math.inf
+    for i in range(repeats):  # alternating, the fastest of each: the least disturbed
+        suffix = f"-{i}" if i else ""
+        one = min(one, timed_campaign(config, tmp / f"w1{suffix}", 1))
+        many = min(many, timed_campaign(config, tmp / f"w{workers}{suffix}", workers))
     n = sum(1 for p in (tmp / "w1").iterdir() if p.is_dir() and not p.name.startswith("."))
-    print(f"training-grass.yaml ({n} drives): --workers 1 {one:.1f} s, --workers {workers} "
+    print(f"training-grass.yaml ({n} drives, fastest of {repeats}): --workers 1 {one:.1f} s, "
+          f"--workers {workers} "
           f"{many:.1f} s, speed-up {one / many:.2f}x; same run folders: "
           f"{same_runs(tmp / 'w1', tmp / f'w{workers}')}")
 
@@ -134,11 +144,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--part", choices=("training", "sweep", "cpu", "all"), default="all")
+    ap.add_argument("--repeats", type=int, default=1, help="training: runs of each, fastest kept")
+    ap.add_argument("--autogroup-nice", type=int, default=None,
+                    help="run in a new session whose autogroup has this nice value (Linux)")
     args = ap.parse_args()
     print(machine_line())
+    if args.autogroup_nice is not None:
+        if os.getpid() != os.getsid(0):
+            os.setsid()
+        Path("/proc/self/autogroup").write_text(str(args.autogroup_nice))
+        print(f"autogroup: {Path('/proc/self/autogroup').read_text().strip()}")
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
         if args.part in ("training", "all"):
-            training(args.workers, Path(tmp))
+            training(args.workers, Path(tmp), args.repeats)
         if args.part in ("sweep", "all"):
             sweep(args.workers, Path(tmp))
         if args.part in ("cpu", "all"):
