@@ -8,17 +8,17 @@ output: ../../runs/paper-grass-plot
 formats: [png, pdf]
 figures:
   - name: straight-trial1
-    runs: ["../../runs/paper-grass/straight-smc-grass-s0-t1-*",
-           "../../runs/paper-grass/straight-smc-ss-learned-grass-s0-t1-*"]
+    runs: ["../../runs/paper-grass/straight-smc-grass-s0-t1*",
+           "../../runs/paper-grass/straight-smc-ss-learned-grass-s0-t1*"]
   - name: circular-trial1
-    runs: ["../../runs/paper-grass/circular-smc-grass-s0-t1-*",
-           "../../runs/paper-grass/circular-smc-ss-learned-grass-s0-t1-*"]
+    runs: ["../../runs/paper-grass/circular-smc-grass-s0-t1*",
+           "../../runs/paper-grass/circular-smc-ss-learned-grass-s0-t1*"]
   - name: bow-trial1
-    runs: ["../../runs/paper-grass/bow-smc-grass-s0-t1-*",
-           "../../runs/paper-grass/bow-smc-ss-learned-grass-s0-t1-*"]
+    runs: ["../../runs/paper-grass/bow-smc-grass-s0-t1*",
+           "../../runs/paper-grass/bow-smc-ss-learned-grass-s0-t1*"]
 estimator_figures:      # Figs. 16-17: the learned estimates against the simulator's truth
-  - runs: ["../../runs/paper-grass/straight-smc-ss-learned-grass-s0-t1-*",
-           "../../runs/paper-grass/bow-smc-ss-learned-grass-s0-t1-*"]
+  - runs: ["../../runs/paper-grass/straight-smc-ss-learned-grass-s0-t1*",
+           "../../runs/paper-grass/bow-smc-ss-learned-grass-s0-t1*"]
 tables:
   evaluation: ../../runs/paper-grass-evaluate
   baseline: smc

@@ -23,6 +23,7 @@ from typing import Any
 from ssmr_cli.config.campaign import CampaignConfig
 from ssmr_cli.config.drive import DriveConfig, SweepValue
 from ssmr_cli.config.loader import apply_overrides, read_yaml, validate
+from ssmr_cli.config.paths import resolve_path
 from ssmr_cli.errors import ConfigError
 
 
@@ -125,7 +126,7 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem,
         "robot.pose_source": cfg.pose_source,
         "seed": item.seed,
         "trial": item.trial,
-        "output_dir": str(resolve(base, cfg.output_dir)),
+        "output_dir": str(resolve_path(base, cfg.output_dir)),
         "name": run_name(item, cfg.estimator),
     }
     over.update(item.sweep)
@@ -199,7 +200,7 @@ def plan_campaign(cfg: CampaignConfig, base: Path, source: str = "campaign confi
     ConfigError with one ``source: field: message`` line each, raised before anything is
     written. ``base`` is the campaign config's folder, ``source`` its name for the messages."""
     problems = cfg.path_problems(base) + cfg.sweep_problems()
-    out = resolve(base, cfg.output_dir)
+    out = resolve_path(base, cfg.output_dir)
     if out.exists() and not out.is_dir():
         problems.append(f"output_dir: {out} is a file, not a folder")
     if problems:

@@ -27,7 +27,8 @@ from ssmr_cli.campaign.executors import (
 )
 from ssmr_cli.campaign.grid import Job, plan_campaign
 from ssmr_cli.campaign.index import CampaignIndex
-from ssmr_cli.config.campaign import CampaignConfig, resolve
+from ssmr_cli.config.campaign import CampaignConfig
+from ssmr_cli.config.paths import resolve_path
 from ssmr_cli.errors import ConfigError
 
 #: called as each drive ends (in the caller's thread)
@@ -141,7 +142,7 @@ def run_campaign(
     end, whatever ends the campaign; Ctrl-C cancels the drives not started, and the result
     says it was interrupted, for the caller's exit code."""
     jobs = plan_campaign(cfg, base, source)
-    out = resolve(base, cfg.output_dir)
+    out = resolve_path(base, cfg.output_dir)
     _make_output(out)
     with _locked(out):
         _clear_incoming(out)

@@ -24,7 +24,8 @@ from ssmr_cli.config.stats import StatsConfig
 from ssmr_cli.errors import DataError, RunInterrupted
 
 if TYPE_CHECKING:
-    from ssmr_cli.drive.campaign import CampaignResult
+    from ssmr_cli.campaign.grid import ItemKey
+    from ssmr_cli.campaign.runner import CampaignResult
 
 HELP = """Reproduce the paper's results section from one config: the campaign, then evaluate,
 stats and plot on its runs, all in one folder (campaign/, evaluate/, stats/, plot/), with
@@ -50,21 +51,23 @@ Example:
 
 
 def _campaign(cfg: ReproduceConfig, folder: Path) -> CampaignResult:
+    from ssmr_cli.campaign.executors import PoolExecutor, default_workers
+    from ssmr_cli.campaign.runner import run_campaign
     from ssmr_cli.config.campaign import CampaignConfig
-    from ssmr_cli.drive.campaign import run_campaign
 
     source = Path(cfg.campaign)
     campaign = load_config(source, CampaignConfig)
     campaign.output_dir = str(folder / "campaign")
     announce_compile(campaign.uses_checkpoint())
-    result = run_campaign(campaign, source.parent,
-                          lambda _item, res: typer.echo(f"{res.path.name}: {res.ended}"),
+    workers = default_workers()
+    result = run_campaign(campaign, source.parent, PoolExecutor(workers) if workers > 1 else None,
+                          lambda job, res: typer.echo(f"{res.run or job.config.name}: {res.ended}"),
                           source=str(source))
     if result.interrupted:
         raise RunInterrupted("interrupted by the user (Ctrl-C) during the campaign; the runs "
                              f"so far are in {folder / 'campaign'}")
     if result.failed:
-        names = ", ".join(res.path.name for _, res in result.failed)
+        names = ", ".join(res.run or str(job.config.name) for job, res in result.failed)
         raise DataError(f"{len(result.failed)} drive(s) of the campaign failed: {names}")
     return result
 
@@ -81,7 +84,7 @@ def reproduce(cfg: ReproduceConfig, config: Path, output: Path | None) -> Path:
     if note:
         print(f"note: {note}")
     result = _campaign(cfg, folder)
-    runs = [res.path for _, res in result.runs]
+    runs = [path for _, path in _run_paths(result)]
 
     printed = ({"printed": {"csv": cfg.printed, "average_decimals": cfg.average_decimals}}
                if cfg.printed else {})
@@ -101,19 +104,25 @@ def reproduce(cfg: ReproduceConfig, config: Path, output: Path | None) -> Path:
 def _plot_config(cfg: ReproduceConfig, result: CampaignResult, evaluation: Path) -> PlotConfig:
     """One figure set per manoeuvre (its ``figures_trial`` runs, every controller), the
     estimator figures of that trial's learned SMC-SS runs, and the tables."""
-    chosen = [(it, res) for it, res in result.runs if it.trial == cfg.figures_trial]
+    chosen = [(it, path) for it, path in _run_paths(result) if it.trial == cfg.figures_trial]
     if not chosen:
         raise DataError(f"figures_trial: the campaign has no trial {cfg.figures_trial}")
     manoeuvres = list(dict.fromkeys(it.manoeuvre for it, _ in chosen))
     figures = [FigureSet(name=f"{m}-trial{cfg.figures_trial}",
-                         runs=[str(res.path) for it, res in chosen if it.manoeuvre == m])
+                         runs=[str(path) for it, path in chosen if it.manoeuvre == m])
                for m in manoeuvres]
-    learned = [str(res.path) for it, res in chosen
-               if it.controller == "smc-ss" and _estimator(res.path) == "learned"]
+    learned = [str(path) for it, path in chosen
+               if it.controller == "smc-ss" and _estimator(path) == "learned"]
     estimator = [EstimatorFigureSet(runs=learned)] if learned else []
     return PlotConfig(formats=cfg.formats, figures=figures, estimator_figures=estimator,
                       tables=TablesConfig(evaluation=str(evaluation),
                                           estimator_labels={"learned": "CNN-LSTM"}))
+
+
+def _run_paths(result: CampaignResult) -> list[tuple[ItemKey, Path]]:
+    """The campaign's drives that made a run folder: their keys and folders."""
+    return [(job.key, Path(job.config.output_dir) / res.run)
+            for job, res in result.runs if res.run is not None]
 
 
 def _estimator(run: Path) -> Any:

@@ -149,8 +149,8 @@ def test_campaign_rejects_a_bad_grid_before_driving(tmp_path: Path) -> None:
         ),
         ({"model": "bogus"}, r"c\.yaml: model: unknown model 'bogus'; expected one of \['physics'"),
         (
-            {"manoeuvres": ["circular", "bow"]},
-            r"c\.yaml: manoeuvres\[1\]: no drive config for 'bow'",
+            {"manoeuvres": ["circular", "zigzag"]},
+            r"c\.yaml: manoeuvres\[1\]: Input should be 'straight', 'circular' or 'bow'",
         ),
         ({"cluster": {"address": "8786"}}, r"c\.yaml: cluster\.address: '8786': expected a "
          r"scheduler address such as tcp://HOST:8786"),

@@ -19,6 +19,7 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
+from ssmr_cli.campaign.grid import plan_campaign
 from ssmr_cli.cli.main import app
 from ssmr_cli.config.campaign import CampaignConfig
 from ssmr_cli.config.drive import DriveConfig
@@ -30,7 +31,6 @@ from ssmr_cli.config.plot import PlotConfig
 from ssmr_cli.config.reproduce import ReproduceConfig
 from ssmr_cli.config.sim import SimConfig
 from ssmr_cli.config.stats import StatsConfig
-from ssmr_cli.drive.campaign import plan_campaign
 from ssmr_cli.estimation.train import TrainConfig
 
 from ..conftest import REPO
