@@ -45,9 +45,10 @@ from machine import cpu_name
 from ssmr_cli.estimation.checkpoint import Checkpoint, load_checkpoint, robot_geometry
 from ssmr_cli.estimation.dataset import Scaler, WindowSet
 from ssmr_cli.estimation.fast import StreamingEngine
-from ssmr_cli.estimation.networks import SkidNet, SlipNet, sequence_length
+from ssmr_cli.estimation.networks import SkidNet, SlipNet
 from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine
 from ssmr_cli.estimation.train import fit_model
+from ssmr_cli.model.architectures import sequence_length
 from ssmr_cli.model.geometry import PIONEER_3AT
 from ssmr_cli.types import ImuSample, Observation
 

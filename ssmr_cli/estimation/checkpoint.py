@@ -22,11 +22,10 @@ from ssmr_cli import __version__
 from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation.dataset import Scaler
 from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
-from ssmr_cli.estimation.networks import (
+from ssmr_cli.estimation.networks import SkidNet, SlipNet
+from ssmr_cli.model.architectures import (
     SkidArch,
-    SkidNet,
     SlipArch,
-    SlipNet,
     min_window,
     skid_arch_from_dict,
     slip_arch_from_dict,

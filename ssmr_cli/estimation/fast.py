@@ -54,7 +54,8 @@ from torch import nn
 from ssmr_cli.estimation import kernels as K
 from ssmr_cli.estimation.checkpoint import Checkpoint
 from ssmr_cli.estimation.dataset import Scaler
-from ssmr_cli.estimation.networks import _ConvFront, lstm_param, sequence_length
+from ssmr_cli.estimation.networks import _ConvFront, lstm_param
+from ssmr_cli.model.architectures import sequence_length
 
 F32 = npt.NDArray[np.float32]
 

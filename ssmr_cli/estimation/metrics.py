@@ -20,11 +20,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ssmr_cli.analysis.metrics import confusion_tally, regression_tally
+from ssmr_cli.model.kinematics import SLIP_F1_THRESHOLD
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Default slip threshold of the F1 classes (s_v >= threshold is "high slip").
-SLIP_F1_THRESHOLD = 0.2
 
 
 def _arrays(y: npt.ArrayLike, y_hat: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:

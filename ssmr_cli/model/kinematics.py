@@ -68,6 +68,11 @@ def undesired_skid(w_i_radps: float, v_y_mps: float, x0_m: float) -> float:
     return -x0_m * w_i_radps - v_y_mps
 
 
+#: Default slip threshold of the estimators' F1 classes (Tables 9-10): s_v >= 0.2 is "high
+#: slip" (the paper's ~20 % steady slip on grass, Sec. VI).
+SLIP_F1_THRESHOLD = 0.2
+
+
 def slip_labels(
     wheel_l_radps: FloatArray,
     wheel_r_radps: FloatArray,

@@ -31,7 +31,7 @@ from ssmr_cli.config.plot import PlotConfig
 from ssmr_cli.config.reproduce import ReproduceConfig
 from ssmr_cli.config.sim import SimConfig
 from ssmr_cli.config.stats import StatsConfig
-from ssmr_cli.estimation.train import TrainConfig
+from ssmr_cli.config.train import TrainConfig
 
 from ..conftest import REPO
 

@@ -9,13 +9,11 @@ from ssmr_cli.estimation.networks import (
     SKID_PARAMETERS_PAPER,
     SKID_PARAMETERS_TABLE1,
     SLIP_PARAMETERS_PAPER,
-    SkidArch,
     SkidNet,
     SlipNet,
-    min_window,
-    sequence_length,
     trainable_parameters,
 )
+from ssmr_cli.model.architectures import SkidArch, min_window, sequence_length
 
 torch.set_num_threads(1)
 

@@ -11,20 +11,12 @@ import pytest
 import torch
 from pydantic import ValidationError
 
+from ssmr_cli.config.train import DataConfig, OutputConfig, SplitConfig, TrainConfig
 from ssmr_cli.errors import ConfigError, DataError
 from ssmr_cli.estimation.checkpoint import load_checkpoint
 from ssmr_cli.estimation.dataset import build_windows, rows_from_log
 from ssmr_cli.estimation.networks import SlipNet
-from ssmr_cli.estimation.train import (
-    DataConfig,
-    OutputConfig,
-    SplitConfig,
-    TrainConfig,
-    assign_runs,
-    fit_model,
-    load_train_config,
-    run_training,
-)
+from ssmr_cli.estimation.train import assign_runs, fit_model, load_train_config, run_training
 from ssmr_cli.model.geometry import PIONEER_3AT
 
 from .synth import synth_log, write_run

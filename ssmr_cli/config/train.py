@@ -1,0 +1,145 @@
+"""``ssmr train`` configuration: the run folders (and raw logs to import first), where results
+go, and the training settings. Paths are relative to the config file (``ConfigPath``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from ssmr_cli.config.loader import StrictModel
+from ssmr_cli.config.paths import ConfigPath
+from ssmr_cli.model.architectures import SkidArch, SlipArch, min_window
+from ssmr_cli.model.geometry import PROFILES, RobotProfile
+from ssmr_cli.model.kinematics import SLIP_F1_THRESHOLD
+
+
+class ImportConfig(StrictModel):
+    """A raw CSV to import into a run folder before training (``ssmr train`` runs the import,
+    :mod:`ssmr_cli.interchange.warthog`; training itself reads only run folders)."""
+
+    csv: ConfigPath
+    out: ConfigPath
+    format: Literal["drive"] = "drive"
+    #: recorded in the run's run.yaml (e.g. grass, asphalt)
+    terrain: str = "unknown"
+    #: span of the least-squares velocity behind the slip and skid labels, s
+    label_window_s: float = Field(1.0, gt=0.0)
+
+
+class SplitConfig(StrictModel):
+    """Divide the runs listed in ``data.train`` by run: a seeded shuffle, then these shares go
+    to validation and test (at least one run each when the share is > 0)."""
+
+    val: float = Field(0.15, ge=0.0, lt=1.0)
+    test: float = Field(0.15, ge=0.0, lt=1.0)
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _leaves_training(self) -> SplitConfig:
+        if self.val + self.test >= 1.0:
+            raise ValueError("val + test must leave runs for training (sum < 1)")
+        return self
+
+
+class DataConfig(StrictModel):
+    """Run folders (paths or globs, relative to the config file). Validation: ``val``
+    runs if given; else ``split``; else the last ``val_tail_fraction`` of each training run
+    (cut in time, no window crosses the cut)."""
+
+    train: list[ConfigPath] = Field(min_length=1)
+    val: list[ConfigPath] = Field(default_factory=list)
+    test: list[ConfigPath] = Field(default_factory=list)
+    split: SplitConfig | None = None
+    val_tail_fraction: float = Field(0.2, gt=0.0, lt=1.0)
+    imports: list[ImportConfig] = Field(default_factory=list)
+
+
+class OutputConfig(StrictModel):
+    """Where results go. ``checkpoint`` is required except in cross-validation, which trains
+    one model per fold and keeps none. ``summary_csv`` (mean and spread of every metric over
+    the folds, or over the test runs when there are several): default beside ``metrics_csv``,
+    ``<name>-summary.csv``."""
+
+    checkpoint: ConfigPath | None = None
+    metrics_csv: ConfigPath
+    summary_csv: ConfigPath | None = None
+    #: replace existing output files (otherwise one is an error before training)
+    overwrite: bool = False
+
+    @property
+    def summary_path(self) -> Path:
+        if self.summary_csv is not None:
+            return Path(self.summary_csv)
+        m = Path(self.metrics_csv)
+        return m.with_name(f"{m.stem}-summary{m.suffix or '.csv'}")
+
+
+#: The predictors the metrics compare with the networks (``baselines``): ``constants`` are the
+#: training mean, training median and the test windows' own mean; the rest are
+#: :mod:`ssmr_cli.estimation.baselines` on window summaries.
+BaselineName = Literal["constants", "ridge", "ridge-l1", "gbm-l1"]
+
+
+class TrainConfig(StrictModel):
+    """``ssmr train`` configuration. Defaults: Table 1 batch sizes; 50-sample windows at 10 Hz
+    (one sample per 100 ms control cycle, 5 s of history) and an estimate every 0.2 s (5 Hz,
+    as in Fig. 16)."""
+
+    robot: str = "pioneer-3at"
+    data: DataConfig
+    out: OutputConfig
+    window: int = Field(50, ge=2)
+    rate_hz: float = Field(10.0, gt=0.0, le=1000.0)
+    period_s: float = Field(0.2, gt=0.0, le=60.0)
+    min_wheel_speed_mps: float = Field(0.05, ge=0.0)
+    slip_min_speed_mps: float = Field(0.05, ge=0.0)
+    max_abs_slip: float = Field(1.0, gt=0.0)
+    slip_f1_threshold: float = Field(SLIP_F1_THRESHOLD, gt=0.0, lt=1.0)
+    epochs: int = Field(30, ge=1)
+    patience: int = Field(5, ge=1)
+    learning_rate: float = Field(1e-3, gt=0.0)
+    #: mse; huber (quadratic within 1 std of the label, linear beyond: heavy-tailed labels);
+    #: l1 (the absolute error: the MAE the tables report, minimised by the median)
+    loss: Literal["mse", "huber", "l1"] = "mse"
+    #: leave-one-run-out: one fold per run of data.train, tested on that run and trained on the
+    #: others (the last val_tail_fraction of each validates); metrics per fold and a summary
+    cross_validation: Literal["none", "leave-one-run-out"] = "none"
+    #: predictors evaluated on the same validation and test windows as the networks
+    baselines: list[BaselineName] = Field(default_factory=list)
+    slip_batch_size: int = Field(SlipArch().batch_size, ge=1)
+    skid_batch_size: int = Field(SkidArch().batch_size, ge=1)
+    max_train_windows: int | None = Field(None, ge=1)
+    #: pad each run's start with rest rows (the robot stood still before t = 0), so the
+    #: models see, and the online estimator can answer, the first windows of a run
+    pad_start: bool = False
+    seed: int = 0
+    threads: int = Field(1, ge=1, le=256)
+
+    @model_validator(mode="after")
+    def _check(self) -> TrainConfig:
+        if self.robot not in PROFILES:
+            raise ValueError(f"robot: unknown robot {self.robot!r}; known: "
+                             f"{', '.join(sorted(PROFILES))}")
+        need = max(min_window(SlipArch()), min_window(SkidArch()))
+        if self.window < need:
+            raise ValueError(f"window: must be at least {need} samples (the convolutions' span)")
+        k = self.period_s * self.rate_hz
+        if abs(k - round(k)) > 1e-6 or round(k) < 1:
+            raise ValueError("period_s: period_s * rate_hz must be a whole number of samples >= 1")
+        if self.cross_validation == "none" and self.out.checkpoint is None:
+            raise ValueError("out.checkpoint: required (only cross-validation keeps no model)")
+        if self.cross_validation != "none" and (self.data.val or self.data.test
+                                                or self.data.split):
+            raise ValueError("cross_validation: the folds come from data.train alone; "
+                             "remove data.val, data.test and data.split")
+        return self
+
+    @property
+    def period_samples(self) -> int:
+        return round(self.period_s * self.rate_hz)
+
+    @property
+    def profile(self) -> RobotProfile:
+        return PROFILES[self.robot]
