@@ -17,7 +17,8 @@ CSV importer (:mod:`ssmr_cli.interchange.warthog`):
 - ground truth (the log's pose): nav_msgs/Odometry (position, orientation) or
   sensor_msgs/NavSatFix (east-north metres around the first fix, heading and tilt from the
   IMU, which REP-103/145 put in the same ENU frame; the antenna lever arm removed); position
-  and unwrapped angles interpolated linearly to t_k;
+  and unwrapped angles interpolated linearly to t_k; the heading stays continuous, as drives
+  log it (an export of a drive comes back exactly);
 - labels: the body velocity is the slope of a least-squares line through the position over
   ``label_window_s`` centred on t_k, rotated into the body frame; the wheel speeds are averaged
   over the same window; s_v and sigma_v by Eqs. 10-15 (``slip_labels``);
@@ -425,7 +426,7 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
         y = _interp(grid_s, tg, gt.values[:, 1])
         roll_g, pitch_g = _interp(grid_s, tg, groll), _interp(grid_s, tg, gpitch)
         yaw_g = _interp(grid_s, tg, np.unwrap(gyaw))
-    theta = wrap_angles(yaw_g)
+    theta = yaw_g  # continuous, as drives log the heading (not wrapped)
 
     log = pd.DataFrame({c: np.full(n, np.nan) for c in BASE_COLUMNS})
     log["t_s"] = grid_s
@@ -443,7 +444,7 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
         _, _, dyaw = quat_to_euler(*(desired.values[:, j] for j in range(2, 6)))
         xd = _interp(grid_s, td, desired.values[:, 0])
         yd = _interp(grid_s, td, desired.values[:, 1])
-        thd = wrap_angles(_interp(grid_s, td, np.unwrap(dyaw)))
+        thd = _interp(grid_s, td, np.unwrap(dyaw))  # continuous, as drives log it
         log["x_d_m"], log["y_d_m"], log["theta_d_rad"] = xd, yd, thd
         log["v_d_mps"] = _interp(grid_s, td, desired.values[:, 6])
         log["w_d_radps"] = _interp(grid_s, td, desired.values[:, 7])

@@ -85,6 +85,18 @@ def test_import_of_an_export_is_the_same_log(exported: Path, smc_ss_run: Path,
         assert back.meta[key] == original.meta[key], key
 
 
+def test_a_heading_past_pi_comes_back_continuous(tmp_path: Path) -> None:
+    """Drives log the heading continuously (the circle passes pi after ~16 s); the import keeps
+    it so, rather than wrapping it, and the round trip stays exact."""
+    run = sim_drive(tmp_path / "runs", "circular", 25.0, seed=0)
+    original = load_run(run).log
+    assert original["theta_rad"].max() > np.pi and original["theta_d_rad"].max() > np.pi
+    back = load_run(import_bag(ImportConfig(bag=str(export_run(run, tmp_path / "bag")),
+                                            out=str(tmp_path / "back")))).log
+    for col in ("theta_rad", "theta_d_rad", "e_theta_rad"):
+        np.testing.assert_allclose(back[col], original[col], atol=1e-9, err_msg=col)
+
+
 def test_export_never_overwrites(exported: Path, smc_ss_run: Path) -> None:
     with pytest.raises(DataError, match="bow-mcap: exists; the export will not overwrite it"):
         export_run(smc_ss_run, exported)
