@@ -55,7 +55,10 @@ class Observation:
 
     ``imu`` holds the newest orientation with angular rates and accelerations averaged over
     the cycle's samples; ``gps`` is the newest fix (``gps_new`` says whether it arrived in this
-    cycle). ``odom_*`` is the robot's own wheel odometry. ``truth`` is set by simulators only.
+    cycle). ``odom_*`` is the robot's own wheel odometry. ``rot_vel_radps`` is the body rotation
+    the robot reports (ARIA's ``getRotVel()``: the SIP's RotVel, else (R - L) / 2 x
+    DiffConvFactor; None: not reported, see ``ssmr_cli.drive.pose``). ``truth`` is set by
+    simulators only.
     """
 
     t_s: float
@@ -68,6 +71,7 @@ class Observation:
     gps: GpsFix | None = None
     gps_new: bool = False
     truth: TruthState | None = None
+    rot_vel_radps: float | None = None
 
 
 @dataclass

@@ -2,8 +2,9 @@
 from. The name of the source goes into run.yaml.
 
 * ``truth``: the simulator's true state (simulated runs only).
-* ``odometry``: the robot's own wheel odometry (SIP x, y, th) and no-slip velocity from the
-  wheel speeds (Eqs. 11, 15) -- for MobileSim/AMRISim-type simulators without IMU or GPS.
+* ``odometry``: the robot's own wheel odometry (SIP x, y, th) and the body velocity the robot
+  reports (:func:`measured_velocity`) -- for MobileSim/AMRISim-type simulators without IMU or
+  GPS.
 * ``fusion``: RTK-GPS + IMU + wheel odometry, a complementary filter:
   heading = IMU yaw (aligned to the initial heading at the first sample, so a magnetic or ENU
   offset does not matter), yaw rate = IMU gyro z; between fixes the position is dead-reckoned
@@ -16,6 +17,14 @@ from. The name of the source goes into run.yaml.
   the origin's noise is a third of one fix's), or the first fix if there is no standstill.
   Speed v = GPS-corrected dead-reckoning speed: v_Ix scaled by the ratio of GPS-measured to
   dead-reckoned displacement over the last second, which captures longitudinal slip.
+
+The measured body velocities are what the robot reports, as ARIA's ``getVel()`` and
+``getRotVel()`` give them: v = (L + R) / 2 (Eq. 11), and the rotation the SIP's RotVel field
+carries, else (R - L) / 2 x DiffConvFactor, the firmware's calibration (the profile's
+``firmware_half_track_m`` = 1 / DiffConvFactor). Not Eq. 15 with the physical track: a
+skid-steer's wheels slide sideways while it turns, so their speed difference is about 1.5x
+what the physical track gives for the body's rotation (0.0034 rad/s per mm/s on a p3at,
+against 1 / 197 mm). Eqs. 10-15 stay where the paper uses them: the slip and skid labels.
 """
 
 from __future__ import annotations
@@ -27,7 +36,7 @@ from typing import Protocol
 
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import RobotProfile
-from ssmr_cli.model.kinematics import no_slip_velocity, wrap_angle
+from ssmr_cli.model.kinematics import body_from_sides, wrap_angle
 from ssmr_cli.types import Observation
 
 
@@ -65,6 +74,17 @@ class TruthPose:
         return Pose(tr.x_m, tr.y_m, tr.theta_rad, tr.vx_mps, tr.w_radps, tr.vy_mps)
 
 
+def measured_velocity(obs: Observation, profile: RobotProfile) -> tuple[float, float]:
+    """The body velocity the robot reports (m/s, rad/s): (L + R) / 2 and its rotation,
+    ``obs.rot_vel_radps`` when the robot reported one, else the DiffConvFactor rule
+    (R - L) / (2 c_fw) with the profile's calibration (see the module docstring)."""
+    r = profile.wheel_radius_m
+    v_l, v_r = r * obs.wheel_l_radps, r * obs.wheel_r_radps
+    if obs.rot_vel_radps is not None:
+        return (v_l + v_r) / 2.0, obs.rot_vel_radps
+    return body_from_sides(v_l, v_r, 2.0 * profile.firmware_half_track_m)
+
+
 class OdometryPose:
     name = "odometry"
 
@@ -75,9 +95,7 @@ class OdometryPose:
         """Nothing to calibrate: odometry starts where the robot stands."""
 
     def update(self, obs: Observation) -> Pose:
-        prof = self.profile
-        v, w = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, prof.wheel_radius_m,
-                                prof.track_m)
+        v, w = measured_velocity(obs, self.profile)
         return Pose(obs.odom_x_m, obs.odom_y_m, obs.odom_theta_rad, v, w)
 
 
@@ -141,8 +159,7 @@ class FusionPose:
             w_imu = obs.imu.gyro_z_radps
         self._w_imu = w_imu
         self._theta = theta
-        v_ix, _ = no_slip_velocity(obs.wheel_l_radps, obs.wheel_r_radps, prof.wheel_radius_m,
-                                   prof.track_m)
+        v_ix, _ = measured_velocity(obs, prof)
         if self._t is None:
             self._t0 = obs.t_s
         dt = 0.0 if self._t is None else obs.t_s - self._t

@@ -19,8 +19,17 @@ class RobotProfile:
     track_m: float
     x0_m: float
     max_wheel_radps: float
+    #: the firmware's calibration: the effective half-track c_fw, m, by which it turns a body
+    #: rotation omega into a wheel-speed difference 2 c_fw omega and back (1 / DiffConvFactor;
+    #: a skid-steer's wheels slide sideways while it turns, so c_fw > c on the floor it was
+    #: calibrated on; ssmr_cli.sim.firmware). 0: the physical half track
+    firmware_half_track_m: float = 0.0
     #: GPS antenna position ahead of the tracked reference point, m (lever arm)
     gps_lever_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.firmware_half_track_m == 0.0:
+            object.__setattr__(self, "firmware_half_track_m", self.track_m / 2.0)
 
     @property
     def c_m(self) -> float:
@@ -32,13 +41,16 @@ class RobotProfile:
 #: speed -> wheel rad/s. The tracked reference point is the middle of the front axle, where the
 #: paper's GPS antenna and IMU sit (Sec. V); a skid-steer turns about a point near its geometric
 #: centre, 0.135 m behind the front axle (URDF axles at +0.135 / -0.134 m), so the ICR offset of
-#: the reference point is x0 = -0.135 m (inside Table 2's [-0.15, 0.15] m band).
+#: the reference point is x0 = -0.135 m (inside Table 2's [-0.15, 0.15] m band). The firmware's
+#: calibration is ARIA's DiffConvFactor for the p3at (effective half-track 294 mm, 1.5x the
+#: physical 197 mm; the simulated asphalt, ssmr_cli.sim.physics, is its calibration floor).
 PIONEER_3AT = RobotProfile(
     name="pioneer-3at",
     wheel_radius_m=0.111,
     track_m=0.394,
     x0_m=-0.135,
     max_wheel_radps=1.2 / 0.111,
+    firmware_half_track_m=1.0 / 3.4,  # ARIA p3at-sh DiffConvFactor 0.0034 rad/s per mm/s
     gps_lever_m=0.0,
 )
 

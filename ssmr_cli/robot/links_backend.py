@@ -301,6 +301,8 @@ class LinksRobot:
             imu=imu,
             gps=fix,
             gps_new=new,
+            # ARIA's getRotVel(): RotVel, else (R - L) / 2 x DiffConvFactor (sip_state)
+            rot_vel_radps=sip.rot_vel_radps,
         )
 
     # -- commands ------------------------------------------------------------------------
@@ -310,7 +312,9 @@ class LinksRobot:
         arcos = self._require()
         self._commands += 1
         if self.cfg.command_mode == "vel2":
-            arcos.set_wheel_velocities(*side_speeds(v_mps, w_radps, self.profile.track_m))
+            # through the firmware's calibration, as it turns VEL/RVEL into wheel speeds
+            track = 2.0 * self.profile.firmware_half_track_m
+            arcos.set_wheel_velocities(*side_speeds(v_mps, w_radps, track))
         else:
             arcos.set_velocity(v_mps, w_radps)
 

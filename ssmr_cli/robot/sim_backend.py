@@ -37,20 +37,20 @@ class SimRobot:
 
     def _observe(self) -> Observation:
         s = self.sim
-        wl, wr = s.wheel_speeds()
-        ox, oy, oth = s.odometry()
+        fw = s.firmware_report()  # the encoders, read once, and the firmware's odometry
         gps = s.drain_gps()
         return Observation(
             t_s=s.t_s,
-            wheel_l_radps=wl,
-            wheel_r_radps=wr,
-            odom_x_m=ox,
-            odom_y_m=oy,
-            odom_theta_rad=oth,
+            wheel_l_radps=fw.wheel_l_radps,
+            wheel_r_radps=fw.wheel_r_radps,
+            odom_x_m=fw.x_m,
+            odom_y_m=fw.y_m,
+            odom_theta_rad=fw.theta_rad,
             imu=s.drain_imu_average(),
             gps=gps[-1] if gps else None,
             gps_new=bool(gps),
             truth=s.truth(),
+            rot_vel_radps=fw.rot_vel_radps,
         )
 
     def open(self) -> Observation:

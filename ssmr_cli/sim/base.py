@@ -1,20 +1,22 @@
-"""What every simulated vehicle model shares: the command latch, stepping in ``dt_s`` ticks,
-the IMU/GPS sample queues at their rates (GPS with its latency), firmware odometry, and the
-noise source.
+"""What every simulated vehicle model shares: the firmware (command latency and ramps, its
+calibration, odometry and SIP conventions: ssmr_cli.sim.firmware), stepping in ``dt_s`` ticks,
+the IMU/GPS sample queues at their rates (GPS with its latency), the encoders, and the noise
+source.
 
 A model subclasses :class:`SimModelBase`, calls ``_init_sensors`` in its constructor, and in its
-``_step`` integrates one tick, then calls ``_dead_reckon`` and ``_tick_sensors``.
+``_step`` takes the firmware's command or wheel set-points, integrates one tick, then calls
+``_dead_reckon`` (the encoders' rolled distance) and ``_tick_sensors``.
 """
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 
 import numpy as np
 
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.model.kinematics import side_speeds
+from ssmr_cli.sim.firmware import Firmware, FirmwareParams, FirmwareReport, encoder_speed
 from ssmr_cli.sim.sensors import GpsModel, ImuModel, NoiseSource, SensorNoise
 from ssmr_cli.types import GpsFix, ImuSample, average_imu
 
@@ -27,7 +29,15 @@ class SimModelBase(ABC):
     v_cmd: float
     w_cmd: float
 
-    def _init_sensors(self, seed: int, noise: SensorNoise | None) -> None:
+    firmware: Firmware
+
+    def _init_sensors(
+        self, seed: int, noise: SensorNoise | None, firmware: FirmwareParams | None = None,
+        firmware_half_track_m: float | None = None,
+    ) -> None:
+        """Sensors, noise and the firmware (``firmware_half_track_m``: the model's own
+        calibration floor when it differs from the profile's, see :class:`Firmware`)."""
+        self.firmware = Firmware(self.profile, firmware, half_track_m=firmware_half_track_m)
         nz = noise or SensorNoise()
         self._noise = NoiseSource(np.random.default_rng([seed, 1]))
         self.imu = ImuModel(nz, self._noise)
@@ -39,7 +49,6 @@ class SimModelBase(ABC):
         self.t_s = 0.0
         self.v_cmd = 0.0
         self.w_cmd = 0.0
-        self.odom = [0.0, 0.0, 0.0]
         #: distance each side's wheels have rolled (m, signed): what the encoders count
         self.wheel_travel = [0.0, 0.0]
         self._imu_out: list[ImuSample] = []
@@ -50,9 +59,11 @@ class SimModelBase(ABC):
 
     # --- commands ------------------------------------------------------------------------
     def command(self, v_mps: float, w_radps: float) -> None:
-        """Body-velocity command to the low-level wheel-speed loop (VEL/RVEL)."""
+        """Body-velocity command (VEL/RVEL) to the firmware; ``v_cmd``, ``w_cmd`` hold the
+        latest (the firmware applies it after its latency)."""
         self.v_cmd = float(v_mps)
         self.w_cmd = float(w_radps)
+        self.firmware.command(self.v_cmd, self.w_cmd, self.t_s)
 
     def advance(self, duration_s: float) -> None:
         for _ in range(round(duration_s / self.dt_s)):
@@ -62,18 +73,18 @@ class SimModelBase(ABC):
     def _step(self) -> None:
         """Integrate one tick of ``dt_s`` (each model its own physics)."""
 
+    @abstractmethod
+    def wheel_speeds(self) -> tuple[float, float]:
+        """Encoder-measured wheel angular speeds (rad/s; exactly 0 at rest)."""
+
     # --- shared per-tick bookkeeping -------------------------------------------------------
     def _dead_reckon(self, v_i: float, w_i: float) -> None:
-        """Wheel odometry (no-slip dead reckoning, as the robot's firmware does) and the
-        wheels' rolled distance, from the no-slip body velocity of the wheel speeds."""
+        """The wheels' rolled distance (what the encoders count), from the no-slip body
+        velocity of the wheel speeds (the firmware's odometry integrates it: ``report``)."""
         dt = self.dt_s
         v_l, v_r = side_speeds(v_i, w_i, self.profile.track_m)
         self.wheel_travel[0] += dt * v_l
         self.wheel_travel[1] += dt * v_r
-        oth = self.odom[2] + 0.5 * dt * w_i
-        self.odom[0] += dt * v_i * math.cos(oth)
-        self.odom[1] += dt * v_i * math.sin(oth)
-        self.odom[2] += dt * w_i
 
     def _tick_sensors(
         self,
@@ -112,9 +123,17 @@ class SimModelBase(ABC):
         out, self._gps_out = self._gps_out, []
         return out
 
-    def odometry(self) -> tuple[float, float, float]:
-        return self.odom[0], self.odom[1], self.odom[2]
+    def firmware_report(self, diff_conv_half_track_m: float | None = None) -> FirmwareReport:
+        """Read the encoders once (each read draws encoder noise) and let the firmware
+        integrate its odometry and report (:meth:`Firmware.report`; ``diff_conv_half_track_m``:
+        1 / DiffConvFactor of the client's units, the firmware's own calibration if None)."""
+        wl, wr = self.wheel_speeds()
+        c = self.firmware.half_track_m if diff_conv_half_track_m is None else diff_conv_half_track_m
+        left, right = self.wheel_travel
+        return self.firmware.report(wl, wr, (left, right), c)
 
     def _encoder(self, wl_radps: float, wr_radps: float) -> tuple[float, float]:
+        """Encoder speed readings: noise on motion only, exactly 0 at rest."""
         n = self._noise
-        return wl_radps + self._enc_noise * n(), wr_radps + self._enc_noise * n()
+        nl, nr = self._enc_noise * n(), self._enc_noise * n()
+        return encoder_speed(wl_radps, nl), encoder_speed(wr_radps, nr)

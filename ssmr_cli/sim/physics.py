@@ -35,12 +35,14 @@ geometry plus longitudinal and lateral load transfer from the specific force (Co
 gravity components along and across the robot from the ground's roll and pitch
 (ssmr_cli.sim.ground).
 
-Drive train. The command (v, omega) is rate-limited by the firmware's default accelerations
-(ARCOS TransAccel 300 mm/s^2, RotAccel 100 deg/s^2), mapped to side wheel speeds by Eq. 9
-(Eq. 20 with s_L = s_R = 0) and clamped to the motors' maximum; per side a PI wheel-speed loop
-drives the torque of two coupled DC motors, limited by a linear torque-speed line (stall torque,
-no-load speed). Wheel dynamics J domega/dt = tau - R sum F_x - friction (Remark 2: both wheels
-of a side turn together).
+Drive train. The firmware (ssmr_cli.sim.firmware) ramps the command (v, omega) by its
+default accelerations (ARCOS TransAccel 300 mm/s^2, RotAccel 100 deg/s^2) and turns it into
+side wheel-speed set-points through its calibration, v -/+ c_fw omega (not Eq. 9's physical
+half track: on asphalt, the calibration floor, the body then turns at the commanded rate),
+clamped to the motors' maximum; these set-points are the input of the step. Per side a PI
+wheel-speed loop drives the torque of two coupled DC motors, limited by a linear torque-speed
+line (stall torque, no-load speed). Wheel dynamics J domega/dt = tau - R sum F_x - friction
+(Remark 2: both wheels of a side turn together).
 
 Integration. The contact forces are stiff (at low speed their slope dF/dslip-velocity is
 ~mu N / (2 (K/L) v_eps), time constants well below 1 ms), so each step (the 10 ms ``dt_s`` by
@@ -72,9 +74,9 @@ from ssmr_cli.model.kinematics import (
     no_slip_velocity,
     undesired_skid,
     vehicle_slip,
-    wheel_speeds,
 )
 from ssmr_cli.sim.base import SimModelBase
+from ssmr_cli.sim.firmware import FirmwareParams
 from ssmr_cli.sim.ground import GroundField
 from ssmr_cli.sim.sensors import (
     GRAVITY_MPS2,
@@ -118,7 +120,10 @@ class PhysicsTerrain:
 #:   ~0.55); sand from tan(phi), phi ~ 25-30 deg (Wong, Ch. 2); grass 0.55 for a knobby tyre on
 #:   turf (the earth-road value).
 #: lateral_ratio: Wong's skid-steering chapter uses a coefficient of lateral resistance distinct
-#:   from (and on soft ground below) the traction coefficient; 0.6-0.8 is a choice. Grass is
+#:   from (and on soft ground below) the traction coefficient; 0.6-0.8 is a choice. Asphalt is
+#:   the firmware's calibration floor: with 1.0 (an isotropic rubber-asphalt contact) the body
+#:   turns at (R - L) / (2 x 294 mm), ARIA's DiffConvFactor for the p3at, within 1 % on a spin
+#:   in place and 2 % on the circle (0.8 gave 273 mm; tests/sim/test_firmware.py). Grass is
 #:   calibrated to 0.38: the paper's plain SMC, limited to |w_r| <= 0.3 rad/s, follows the
 #:   circular's 0.2 rad/s on grass, so the body yaw rate there must be >= 2/3 of the no-slip
 #:   one (0.65 gives ~0.58 and the SMC loses the circle; 0.38 gives ~0.68).
@@ -148,7 +153,7 @@ PHYSICS_TERRAIN: dict[str, PhysicsTerrain] = {
     t.name: t
     for t in (
         PhysicsTerrain(
-            "asphalt", mu=0.80, lateral_ratio=0.8, shear_k_m=0.0006, lateral_shear_k_m=0.0006,
+            "asphalt", mu=0.80, lateral_ratio=1.0, shear_k_m=0.0006, lateral_shear_k_m=0.0006,
             contact_len_m=0.03, rolling_coeff=0.015, static_sinkage=0.0,
             rolling_radius_ratio=1.0, bump_m=0.0, patch_rel=0.0,
         ),
@@ -196,8 +201,6 @@ class BodyParams:
     no_load_radps: float = 15.0
     kp_nms: float = 4.0  # wheel-speed PI, N m per rad/s
     ki_nm: float = 40.0  # N m per rad
-    trans_accel_mps2: float = 0.3  # ARCOS default TransAccel 300 mm/s^2
-    rot_accel_radps2: float = math.radians(100.0)  # ARCOS default RotAccel 100 deg/s^2
     v_eps_mps: float = 0.05  # slip-ratio denominator floor
     v_rr_mps: float = 0.02  # rolling resistance regularisation near standstill
     v_slow_mps: float = 0.05  # speed scale of the extra resistance of a sunk-in wheel
@@ -241,6 +244,7 @@ class PhysicsSim(SimModelBase):
         slope_rad: float | None = None,
         slope_dir_rad: float | None = None,
         substeps: int = 1,
+        firmware: FirmwareParams | None = None,
     ) -> None:
         self.terrain = terrain
         self.profile = profile
@@ -258,7 +262,7 @@ class PhysicsSim(SimModelBase):
             rolling_coeff=gp.rolling_coeff * float(rng.uniform(1 - param_band, 1 + param_band)),
             slope_dir_rad=self.ground.slope_dir_rad,
         )
-        self._init_sensors(seed, noise)
+        self._init_sensors(seed, noise, firmware)
         # geometry: wheels FL, RL (left side), FR, RR (right side)
         self._ref_m = -profile.x0_m  # reference point ahead of the centre
         self._wheels = (
@@ -289,8 +293,6 @@ class PhysicsSim(SimModelBase):
         self._du = 0.0
         self._dv = 0.0
         self._dr = 0.0
-        self._v_sp = 0.0
-        self._w_sp = 0.0
         self.roll, self.pitch = self.ground.attitude(self.x, self.y, self.psi)
         self._mu_side = [self.true.mu, self.true.mu]
         self._update_ground()
@@ -310,18 +312,9 @@ class PhysicsSim(SimModelBase):
 
     def _step(self) -> None:
         dt = self.dt_s
-        b = self.body
         prof = self.profile
-        # firmware acceleration limits on the set-point, then Eq. 9 to side wheel speeds
-        dv_max = b.trans_accel_mps2 * dt
-        dw_max = b.rot_accel_radps2 * dt
-        self._v_sp += min(max(self.v_cmd - self._v_sp, -dv_max), dv_max)
-        self._w_sp += min(max(self.w_cmd - self._w_sp, -dw_max), dw_max)
-        wl_sp, wr_sp = wheel_speeds(self._v_sp, self._w_sp, prof.wheel_radius_m, prof.track_m)
-        m_sp = max(abs(wl_sp), abs(wr_sp))
-        if m_sp > prof.max_wheel_radps:
-            k = prof.max_wheel_radps / m_sp
-            wl_sp, wr_sp = wl_sp * k, wr_sp * k
+        # the firmware's wheel-speed set-points (its ramps and calibration: sim/firmware.py)
+        wl_sp, wr_sp = self.firmware.set_points(self.t_s, dt)
         roll0, pitch0, r0 = self.roll, self.pitch, self.r
         u0, v0 = self.u, self.v
         h = dt / self.substeps

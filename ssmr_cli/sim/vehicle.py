@@ -24,6 +24,7 @@ from ssmr_cli.model.dynamics import NOMINAL, DynamicParams, mu_dot
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
 from ssmr_cli.model.kinematics import wheel_speeds as wheel_speeds_of
 from ssmr_cli.sim.base import SimModelBase
+from ssmr_cli.sim.firmware import FirmwareParams
 from ssmr_cli.sim.sensors import SensorNoise, specific_force
 from ssmr_cli.sim.terrain import SlipProcess, TerrainPreset
 from ssmr_cli.types import TruthState
@@ -50,6 +51,7 @@ class VehicleLevelSim(SimModelBase):
         start: tuple[float, float, float] = (0.0, 0.0, 0.0),
         param_band: float = 0.25,
         x0_band: float = 0.1,
+        firmware: FirmwareParams | None = None,
     ) -> None:
         self.terrain = terrain
         self.profile = profile
@@ -60,7 +62,9 @@ class VehicleLevelSim(SimModelBase):
             x0_m=float(profile.x0_m * rng.uniform(1 - x0_band, 1 + x0_band)),
             slope_dir_rad=float(rng.uniform(-math.pi, math.pi)),
         )
-        self._init_sensors(seed, noise)
+        # Eq. 16 has no sideways wheel slide of a turning skid-steer (its sigma_v is the
+        # undesired skid only): this model's calibration floor is the physical half track
+        self._init_sensors(seed, noise, firmware, firmware_half_track_m=profile.c_m)
         self.slip = SlipProcess(terrain, np.random.default_rng([seed, 2]), self.dt_s)
         self.x, self.y, self.theta = start
         self.v_i = 0.0
@@ -84,9 +88,10 @@ class VehicleLevelSim(SimModelBase):
         p = self.true.dynamics
         prof = self.profile
         v, w = self.v_i, self.w_i
-        # Eq. 30 (low-level loop), explicit midpoint
-        dv, dw = mu_dot(v, w, self.v_cmd, self.w_cmd, p)
-        dv, dw = mu_dot(v + 0.5 * dt * dv, w + 0.5 * dt * dw, self.v_cmd, self.w_cmd, p)
+        # Eq. 30 (low-level loop) on the command the firmware holds now, explicit midpoint
+        v_c, w_c = self.firmware.due_command(self.t_s)
+        dv, dw = mu_dot(v, w, v_c, w_c, p)
+        dv, dw = mu_dot(v + 0.5 * dt * dv, w + 0.5 * dt * dw, v_c, w_c, p)
         v += dt * dv
         w += dt * dw
         # wheel-speed saturation of the motors

@@ -35,7 +35,6 @@ from ssmr_cli.links.arcos.codec import (
 )
 from ssmr_cli.links.arcos.units import P3AT_SH, ArcosUnits, make_sip
 from ssmr_cli.links.framing import StreamFramer
-from ssmr_cli.model.kinematics import body_from_sides
 from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.sim.servers.world import SimWorld
 
@@ -146,7 +145,7 @@ class ArcosServer:
         elif n == Cmd.VEL2:
             left, right = vel2_unpack(arg)
             vl, vr = self.units.vel2_mps(left), self.units.vel2_mps(right)
-            v, w = body_from_sides(vl, vr, self.world.profile.track_m)
+            v, w = self.world.body_of_wheels(vl, vr)
             self._v_mmps = 1000.0 * v
             self._w_degps = math.degrees(w)
             self._motion()
@@ -200,12 +199,19 @@ class ArcosServer:
         return self._sip() if sip_due else b""
 
     def _sip(self) -> bytes:
-        x, y, th, left, right = self.world.robot_state()
-        _, rot = body_from_sides(left, right, self.world.profile.track_m)
-        sip = make_sip(
-            self.units, x_m=x, y_m=y, theta_rad=th, left_mps=left, right_mps=right,
-            motors_enabled=self.world.motors, rot_vel_radps=rot,
-        )  # fmt: skip
+        # the firmware reports its wheel speeds by the client's DiffConvFactor rule, so
+        # (R - L) / 2 x DiffConvFactor and RotVel both give its rotation (sim/firmware.py)
+        fw = self.world.robot_state(0.001 / self.units.diff_conv_per_mm)
+        if fw is None:
+            sip = make_sip(self.units, x_m=0.0, y_m=0.0, theta_rad=0.0, left_mps=0.0,
+                           right_mps=0.0, motors_enabled=self.world.motors)
+        else:
+            rot = fw.rot_vel_radps if self.world.firmware.rot_vel else None
+            sip = make_sip(
+                self.units, x_m=fw.x_m, y_m=fw.y_m, theta_rad=fw.theta_rad,
+                left_mps=fw.sip_left_mps, right_mps=fw.sip_right_mps,
+                motors_enabled=self.world.motors, rot_vel_radps=rot,
+            )  # fmt: skip
         self.stats.sips += 1
         self._awaiting_command = True
         self._steps_since_sip = 0

@@ -14,12 +14,12 @@ command.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol
 
 from ssmr_cli.model.geometry import PIONEER_3AT, RobotProfile
 from ssmr_cli.sim import DEFAULT_MODEL
+from ssmr_cli.sim.firmware import Firmware, FirmwareParams, FirmwareReport
 from ssmr_cli.sim.terrain import PRESETS
 from ssmr_cli.types import GpsFix, ImuSample, TruthState
 
@@ -39,9 +39,9 @@ class VehicleModel(Protocol):
 
     def drain_gps(self) -> list[GpsFix]: ...
 
-    def wheel_speeds(self) -> tuple[float, float]: ...
+    firmware: Firmware
 
-    def odometry(self) -> tuple[float, float, float]: ...
+    def firmware_report(self, diff_conv_half_track_m: float | None = None) -> FirmwareReport: ...
 
     def truth(self) -> TruthState: ...
 
@@ -68,6 +68,7 @@ class SimWorld:
         *,
         sip_every: int = 10,
         watchdog_s: float = 2.0,
+        firmware: FirmwareParams | None = None,
     ) -> None:
         from ssmr_cli.sim import MODELS
 
@@ -80,6 +81,8 @@ class SimWorld:
         # compile or load the model's kernels now, not when a client's session starts (a
         # second's stall there would read as a lost link)
         MODELS[model].warm_up()
+        #: the simulated firmware's conventions (``ssmr sim``'s ``firmware:`` section)
+        self.firmware = firmware or FirmwareParams()
         self.sip_every = sip_every
         self.watchdog_s = watchdog_s
         self.sim: VehicleModel | None = None
@@ -91,7 +94,6 @@ class SimWorld:
         self._v = 0.0
         self._w = 0.0
         self._last_command_s = 0.0
-        self._odom0 = (0.0, 0.0, 0.0)
 
     # -- session -------------------------------------------------------------------------
     @property
@@ -106,14 +108,15 @@ class SimWorld:
     def start_session(self) -> None:
         from ssmr_cli.sim import MODELS
 
-        self.sim = MODELS[self.model](PRESETS[self.terrain], self.seed, profile=self.profile)
+        self.sim = MODELS[self.model](
+            PRESETS[self.terrain], self.seed, profile=self.profile, firmware=self.firmware
+        )
         self.sessions += 1
         self.k = 0
         self.motors = False
         self.watchdog_tripped = False
         self._v = self._w = 0.0
         self._last_command_s = 0.0
-        self._odom0 = (0.0, 0.0, 0.0)
 
     def end_session(self) -> None:
         self.sim = None
@@ -134,6 +137,12 @@ class SimWorld:
         self.watchdog_tripped = False
         self._apply()
 
+    def body_of_wheels(self, left_mps: float, right_mps: float) -> tuple[float, float]:
+        """VEL2's wheel speeds as the body command the firmware turns back into them."""
+        if self.sim is None:
+            return 0.0, 0.0
+        return self.sim.firmware.body_of_wheels(left_mps, right_mps)
+
     def _apply(self) -> None:
         if self.sim is None:
             return
@@ -143,7 +152,8 @@ class SimWorld:
     def reset_odometry(self) -> None:
         """SETO: the reported odometry restarts at (0, 0, 0) from the current pose."""
         if self.sim is not None:
-            self._odom0 = self.sim.odometry()
+            left, right = self.sim.wheel_travel
+            self.sim.firmware.reset_odometry((left, right))
 
     # -- stepping --------------------------------------------------------------------------
     def step(self) -> TickOutput:
@@ -167,21 +177,14 @@ class SimWorld:
         return TickOutput(self.t_s, imu, [(f, truth) for f in fixes], self.k % self.sip_every == 0)
 
     # -- what a SIP reports --------------------------------------------------------------------
-    def robot_state(self) -> tuple[float, float, float, float, float]:
-        """(x, y, theta of the firmware odometry since SETO; left, right wheel speed m/s).
-
-        Reads the encoders once (each read draws encoder noise, as the in-process backend's
-        one read per cycle does)."""
-        sim = self.sim
-        if sim is None:
-            return 0.0, 0.0, 0.0, 0.0, 0.0
-        wl, wr = sim.wheel_speeds()
-        x, y, th = sim.odometry()
-        x0, y0, th0 = self._odom0
-        c, s = math.cos(th0), math.sin(th0)
-        dx, dy = x - x0, y - y0
-        r = self.profile.wheel_radius_m
-        return c * dx + s * dy, -s * dx + c * dy, th - th0, wl * r, wr * r
+    def robot_state(self, diff_conv_half_track_m: float) -> FirmwareReport | None:
+        """The firmware's report for a SIP (odometry since SETO, wheel speeds, rotation;
+        :meth:`ssmr_cli.sim.firmware.Firmware.report`), None without a session. Reads the
+        encoders once (each read draws encoder noise, as the in-process backend's one read per
+        cycle does)."""
+        if self.sim is None:
+            return None
+        return self.sim.firmware_report(diff_conv_half_track_m)
 
     def encoder_counts(self, ticks_per_mm: float) -> tuple[int, int]:
         """(left, right) raw encoder counts of the session: each side's rolled distance in
