@@ -20,7 +20,10 @@ def build_host(cfg: SimConfig) -> SimHost:
     """The world and its servers with every configured channel open (ptys, listeners).
 
     Raises :class:`LinkError` naming the address when a TCP port cannot be bound."""
-    world = SimWorld(cfg.terrain, cfg.seed, cfg.model, watchdog_s=cfg.watchdog_s)
+    world = SimWorld(
+        cfg.terrain, cfg.seed, cfg.model, watchdog_s=cfg.watchdog_s,
+        firmware=cfg.firmware.build(),
+    )
     o = cfg.origin
     host = SimHost(
         world,

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import ipaddress
+import math
 
 from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.sim import DEFAULT_MODEL, MODELS
+from ssmr_cli.sim.firmware import FirmwareParams
 from ssmr_cli.sim.servers.host import FIELD_ORIGIN
 from ssmr_cli.sim.terrain import PRESETS
 
@@ -57,6 +59,35 @@ class OriginConfig(StrictModel):
     height_m: float = Field(FIELD_ORIGIN.h0_m, ge=-500.0, le=9000.0)
 
 
+class FirmwareConfig(StrictModel):
+    """The simulated firmware's conventions (ssmr_cli.sim.firmware); the defaults are the
+    Pioneer 3-AT's ARCOS firmware. MobileSim/AMRISim-like: ``heading_resolution_deg: 1``,
+    ``extra_latency_cycles: 1``, ``rot_vel: false``."""
+
+    #: the odometry heading (SIP TH) rounded to this; null: TH's own 360/4096 deg
+    heading_resolution_deg: float | None = Field(None, gt=0, le=10)
+    #: SIP cycles (100 ms) a command takes effect later than the next 10 ms step
+    extra_latency_cycles: int = Field(0, ge=0, le=10)
+    #: the SIP carries the rotational velocity (RotVel); false: old firmware, the client
+    #: takes (R - L) / 2 x DiffConvFactor
+    rot_vel: bool = True
+    #: relative scale error of the odometry's distances and rotations (0.02: 2 % too much)
+    odometry_error: float = Field(0.0, ge=-0.5, le=0.5)
+    #: the firmware's calibration, the effective half-track (m) by which it turns RVEL into a
+    #: wheel-speed difference; null: the robot profile's (ARIA DiffConvFactor: 0.294 m)
+    half_track_m: float | None = Field(None, gt=0.05, le=1.0)
+
+    def build(self, cycle_s: float = 0.1) -> FirmwareParams:
+        res = self.heading_resolution_deg
+        return FirmwareParams(
+            half_track_m=self.half_track_m,
+            heading_resolution_rad=None if res is None else math.radians(res),
+            extra_latency_s=self.extra_latency_cycles * cycle_s,
+            rot_vel=self.rot_vel,
+            odometry_error=self.odometry_error,
+        )
+
+
 class SimConfig(StrictModel):
     terrain: str = "grass"
     seed: int = Field(0, ge=0)
@@ -66,6 +97,7 @@ class SimConfig(StrictModel):
     imu: EndpointConfig | None = EndpointConfig(pty=True)
     gps: EndpointConfig | None = EndpointConfig(pty=True)
     origin: OriginConfig = OriginConfig()
+    firmware: FirmwareConfig = FirmwareConfig()
     #: motors stop this long after the last command (ARCOS CONFIG ``watchdog``)
     watchdog_s: float = Field(2.0, gt=0, le=60)
     #: stop serving when the robot client sends CLOSE (tests, scripted runs)

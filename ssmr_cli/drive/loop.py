@@ -225,8 +225,11 @@ def drive(
     pose_src = make_pose_source(cfg.robot.pose_source, profile)
     columns = log_columns(with_truth=simulated)
     out_root = Path(cfg.output_dir) if staging is None else staging
-    try:  # before the run folder: a bad estimator config leaves nothing behind
+    # before the run folder: a bad estimator config or a failed handshake (a busy server, a
+    # wrong port) leaves nothing behind
+    try:
         estimator = make_estimator(cfg, robot)
+        obs = robot.open()
         path = create_run_dir(out_root, run_name(cfg, terrain, seed))
     except BaseException:
         robot.close()
@@ -262,7 +265,6 @@ def drive(
                        profile.x0_m)
     restore_signals = _exit_signals_raise()
     try:
-        obs = robot.open()
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
             robot.command(0.0, 0.0)
             t_settle = obs.t_s + cfg.robot.settle_s

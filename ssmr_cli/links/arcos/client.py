@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ssmr_cli.errors import HandshakeError, LinkError
+from ssmr_cli.errors import HandshakeError, LinkError, LinkLostError
 from ssmr_cli.links.arcos.codec import (
     ARCOS_FRAME,
     SYNC0,
@@ -148,6 +148,16 @@ class ArcosClient(LinkClient):
         return identity
 
     def _sync(self) -> RobotIdentity:
+        try:
+            return self._sync_steps()
+        except LinkLostError as exc:
+            raise HandshakeError(
+                f"{self.name}: the robot closed the connection during the ARCOS sync ({exc}); "
+                "is it serving another client? (ssmr sim, MobileSim and a robot's serial port "
+                "take one client at a time)"
+            ) from exc
+
+    def _sync_steps(self) -> RobotIdentity:
         self._link.reset_capture()
         tries = 0
         seq = 0

@@ -39,10 +39,17 @@ from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.sim.servers.world import SimWorld
 
 
+#: the CONFIG serial number: ARIA treats a peer as a simulator when its serial number is
+#: "SIM" (or its name "MobileSim"), and then does not try the MTX battery/sonar hardware
+#: of a real robot; ssmr sim is a simulator and says so, while its name stays its own
+SIMULATOR_SERIAL = "SIM"
+
+
 def default_config_packet(name: str, watchdog_ms: int = 2000) -> ConfigPacket:
-    """The CONFIG reply of a p3at-sh with ARCOS defaults (velocities in mm/s and deg/s)."""
+    """The CONFIG reply of a p3at-sh with ARCOS defaults (velocities in mm/s and deg/s), as a
+    simulator (serial number ``SIMULATOR_SERIAL``)."""
     return ConfigPacket(
-        robot_type="Pioneer", subtype="p3at-sh", serial_number="SSMR-SIM", reserved=0,
+        robot_type="Pioneer", subtype="p3at-sh", serial_number=SIMULATOR_SERIAL, reserved=0,
         rot_vel_top=300, trans_vel_top=1200, rot_acc_top=300, trans_acc_top=1000,
         pwm_max=1000, name=name, sip_cycle=100, host_baud=0, aux_baud=0, gripper=0,
         front_sonar=0, rear_sonar=0, low_battery=110, rev_count=16570, watchdog=watchdog_ms,

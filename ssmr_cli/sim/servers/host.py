@@ -171,8 +171,8 @@ class _SocketChannel(_Channel):
 
 
 class _TcpListener:
-    """Accepts one client at a time; the next is accepted once the current one has left or
-    ended its robot session (CLOSE)."""
+    """Serves one client at a time; the next is accepted once the current one has left or
+    ended its robot session (CLOSE), and refused (closed at once, logged) before that."""
 
     def __init__(self, device: str, host: str, port: int) -> None:
         self.device = device
@@ -301,9 +301,8 @@ class SimHost:
         for ch in self._channels:
             if not ch.closed:
                 readers[ch.fileno()] = ch
-        for lst in self._listeners:
-            if lst.current is None or lst.current.closed or self._session_ended(lst.current):
-                readers[lst.fileno()] = lst
+        for lst in self._listeners:  # always: a second client is refused at once
+            readers[lst.fileno()] = lst
         writers = [ch.fileno() for ch in self._channels if ch.out and not ch.closed]
         try:
             ready, wready, _ = select.select(list(readers), writers, [], timeout)
@@ -334,8 +333,19 @@ class SimHost:
             sock, peer = lst.sock.accept()
         except (BlockingIOError, InterruptedError):
             return
-        if lst.current is not None and not lst.current.closed:
-            self._drop(lst.current)
+        current = lst.current
+        if current is not None and not current.closed:
+            if not self._session_ended(current):
+                # one client at a time: refuse the next at once (it sees the connection
+                # closed) rather than leave it waiting in the listen backlog
+                self.log(
+                    f"{lst.device}: refused a second client from {peer[0]}:{peer[1]} "
+                    f"(serving {current.label})"
+                )
+                with contextlib.suppress(OSError):
+                    sock.close()
+                return
+            self._drop(current)
         ch = _SocketChannel(lst.device, sock, f"tcp {peer[0]}:{peer[1]}")
         lst.current = ch
         self._channels.append(ch)
