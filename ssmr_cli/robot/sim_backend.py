@@ -8,6 +8,7 @@ from typing import Any
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.robot.base import Simulation
 from ssmr_cli.sim import MODELS
+from ssmr_cli.sim.firmware import FirmwareParams
 from ssmr_cli.sim.terrain import PRESETS
 from ssmr_cli.sim.urls import parse_sim_url
 from ssmr_cli.sim.vehicle import VehicleLevelSim
@@ -18,7 +19,8 @@ class SimRobot:
     """The simulated Pioneer 3-AT behind the Robot interface, stepped one cycle at a time."""
 
     def __init__(
-        self, url: str, profile: RobotProfile, default_seed: int = 0, realtime: bool = False
+        self, url: str, profile: RobotProfile, default_seed: int = 0, realtime: bool = False,
+        firmware: FirmwareParams | None = None,
     ) -> None:
         parsed = parse_sim_url(url)
         self.url = url
@@ -28,7 +30,8 @@ class SimRobot:
             parsed.terrain, parsed.seed_or(default_seed), parsed.model
         )
         self.sim: VehicleLevelSim = MODELS[parsed.model](
-            PRESETS[parsed.terrain], parsed.seed_or(default_seed), profile=profile
+            PRESETS[parsed.terrain], parsed.seed_or(default_seed), profile=profile,
+            firmware=firmware,
         )
         self.realtime = realtime
         self._t_wall0 = 0.0

@@ -123,14 +123,12 @@ class SimModelBase(ABC):
         out, self._gps_out = self._gps_out, []
         return out
 
-    def firmware_report(self, diff_conv_half_track_m: float | None = None) -> FirmwareReport:
+    def firmware_report(self) -> FirmwareReport:
         """Read the encoders once (each read draws encoder noise) and let the firmware
-        integrate its odometry and report (:meth:`Firmware.report`; ``diff_conv_half_track_m``:
-        1 / DiffConvFactor of the client's units, the firmware's own calibration if None)."""
+        integrate its odometry and report (:meth:`Firmware.report`)."""
         wl, wr = self.wheel_speeds()
-        c = self.firmware.half_track_m if diff_conv_half_track_m is None else diff_conv_half_track_m
         left, right = self.wheel_travel
-        return self.firmware.report(wl, wr, (left, right), c)
+        return self.firmware.report(wl, wr, (left, right))
 
     def _encoder(self, wl_radps: float, wr_radps: float) -> tuple[float, float]:
         """Encoder speed readings: noise on motion only, exactly 0 at rest."""

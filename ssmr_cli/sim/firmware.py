@@ -15,11 +15,10 @@ project's ARCOS fact sheet, section "Body velocities"):
   on softer ground it turns slower than commanded.
 * Its odometry integrates the encoders with the same calibration: rotation
   (R - L) / (2 c_fw), distance (L + R) / 2.
-* SIPs carry the wheel speeds, the odometry pose (TH in 2 pi / 4096 units) and, on current
-  firmware, the rotational velocity (RotVel); ARIA's ``getRotVel()`` is RotVel when present,
-  else (R - L) / 2 x DiffConvFactor. The firmware reports the wheel speeds by that rule of its
-  own rotation estimate (as MobileSim/AMRISim do), so an ARIA client gets the same rotation
-  from either field.
+* SIPs carry the encoders' wheel speeds, the odometry pose (TH in 2 pi / 4096 units) and, on
+  current firmware, the rotational velocity (RotVel: the firmware's rotation estimate); ARIA's
+  ``getRotVel()`` is RotVel when present, else (R - L) / 2 x DiffConvFactor. On the floor the
+  firmware was calibrated on, both give the body's rotation.
 * A robot at rest reports wheel speeds of exactly 0 (the stopped SIP type 0x32).
 * Acceleration limits: ARCOS defaults TransAccel 300 mm/s^2, RotAccel 100 deg/s^2.
 
@@ -69,9 +68,8 @@ class FirmwareParams:
 @dataclass(frozen=True, slots=True)
 class FirmwareReport:
     """What the firmware reports for one SIP: its odometry pose (m, rad; heading continuous,
-    rounded to the heading resolution), the encoder wheel speeds (rad/s; exactly 0 at rest),
-    its body velocity estimate (m/s, rad/s: (L + R) / 2 and (R - L) / (2 c_fw)) and the wheel
-    speeds it puts in the SIP by the DiffConvFactor rule of ``rot_vel_radps`` (m/s)."""
+    rounded to the heading resolution), the encoder wheel speeds (rad/s; exactly 0 at rest)
+    and its body velocity estimate (m/s, rad/s: (L + R) / 2 and (R - L) / (2 c_fw))."""
 
     x_m: float
     y_m: float
@@ -80,8 +78,6 @@ class FirmwareReport:
     wheel_r_radps: float
     v_mps: float
     rot_vel_radps: float
-    sip_left_mps: float
-    sip_right_mps: float
 
 
 class Firmware:
@@ -158,13 +154,11 @@ class Firmware:
         self._travel = travel_m
 
     def report(
-        self, wheel_l_radps: float, wheel_r_radps: float, travel_m: tuple[float, float],
-        diff_conv_half_track_m: float,
+        self, wheel_l_radps: float, wheel_r_radps: float, travel_m: tuple[float, float]
     ) -> FirmwareReport:
         """Integrate the odometry up to the encoders' rolled distances ``travel_m`` (left,
-        right, m, from the session's start; midpoint heading) and report. The encoder speeds
-        (rad/s) are those read now; ``diff_conv_half_track_m`` is 1 / DiffConvFactor of the
-        client's unit table (ARIA's), by which the SIP's wheel speeds carry the rotation."""
+        right, m, from the session's start; midpoint heading) and report; the encoder speeds
+        (rad/s) are those read now."""
         p, c = self.params, self.half_track_m
         k = 1.0 + p.odometry_error
         tl, tr = travel_m
@@ -181,14 +175,12 @@ class Firmware:
         vl, vr = rad * wheel_l_radps, rad * wheel_r_radps
         v = (vl + vr) / 2.0
         rot = k * (vr - vl) / (2.0 * c)
-        half = rot * diff_conv_half_track_m
         th = self._odom[2]
         res = p.heading_resolution_rad
         if res is not None and res > 0.0:
             th = round(th / res) * res
         return FirmwareReport(
-            self._odom[0], self._odom[1], th, wheel_l_radps, wheel_r_radps, v, rot,
-            v - half, v + half,
+            self._odom[0], self._odom[1], th, wheel_l_radps, wheel_r_radps, v, rot
         )
 
 

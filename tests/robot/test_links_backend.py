@@ -115,11 +115,12 @@ def test_vel2_mode_sends_wheel_velocities() -> None:
     with serve(pioneer, "pty") as server:
         robot = LinksRobot(_cfg(server.url, command_mode="vel2").link_settings(), PIONEER_3AT)
         robot.open()
-        robot.command(0.2, 0.5)  # wheels 0.2 -/+ 0.197 * 0.5 m/s
+        robot.command(0.2, 0.5)  # wheels 0.2 -/+ 0.294 * 0.5 m/s (the firmware's calibration)
         assert eventually(lambda: pioneer.commands[-1].number == Cmd.VEL2)
         robot.close()
     vel2 = next(c for c in pioneer.commands if c.number == Cmd.VEL2)
-    assert vel2.vel2_wheels() == (round(101.5 / 20), round(298.5 / 20))
+    c = PIONEER_3AT.firmware_half_track_m
+    assert vel2.vel2_wheels() == (round((200 - 500 * c) / 20), round((200 + 500 * c) / 20))
 
 
 def test_robot_silence_is_a_lost_link_and_stop_is_still_safe() -> None:

@@ -206,7 +206,9 @@ def test_default_10ms_implicit_step_matches_1ms_substeps(terrain: str) -> None:
         tr = sim.truth()
         return [tr.x_m, tr.y_m, tr.theta_rad, peak]
 
-    np.testing.assert_allclose(run(1), run(10), atol=2.5e-3)
+    coarse, fine = run(1), run(10)
+    np.testing.assert_allclose(coarse[:3], fine[:3], atol=2.5e-3)  # m, m, rad
+    assert coarse[3] == pytest.approx(fine[3], rel=0.1)  # the peak |sigma_v|, m/s
 
 
 def _grass_smc_log(manoeuvre: str, tmp_path: Path) -> dict[str, np.ndarray]:

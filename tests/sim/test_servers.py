@@ -112,7 +112,8 @@ def test_motion_commands_reach_the_vehicle_model() -> None:
     assert (world.sim.v_cmd, world.sim.w_cmd) == pytest.approx((0.3, math.radians(-20)))
     server.receive(Command.vel2(-5, 10).encode())  # left -100, right +200 mm/s
     assert world.sim.v_cmd == pytest.approx(0.05)
-    assert world.sim.w_cmd == pytest.approx(0.3 / PIONEER_3AT.track_m)
+    # VEL2 through the firmware's calibration, the effective half-track
+    assert world.sim.w_cmd == pytest.approx(0.3 / (2 * PIONEER_3AT.firmware_half_track_m))
     server.receive(Command(Cmd.SETV, 100).encode() + Command(Cmd.VEL, 500).encode())
     assert world.sim.v_cmd == pytest.approx(0.1)  # SETV caps VEL
     server.receive(Command(Cmd.STOP).encode())
@@ -132,11 +133,14 @@ def test_sips_every_100_ms_of_simulated_time_carry_odometry_and_wheels() -> None
             sips.append((out.t_s, p))
     assert [round(t, 9) for t, _ in sips] == [round(0.1 * k, 9) for k in range(1, 11)]
     last = sips[-1][1]
-    x = world.robot_state()[0]
+    fw = world.robot_state()
+    assert fw is not None
+    x = fw.x_m
     assert last.moving and last.motors_enabled
     assert abs(last.x - round(1000 * x)) <= 1 and last.vel_l > 300
     server.receive(Command(Cmd.SETO).encode())
-    assert world.robot_state()[0] == pytest.approx(0.0, abs=1e-12)
+    fw = world.robot_state()
+    assert fw is not None and fw.x_m == pytest.approx(0.0, abs=1e-12)
 
 
 def test_encoder_packets_follow_the_sips_as_requested_and_count_the_wheels_travel() -> None:
@@ -466,7 +470,7 @@ def test_close_ends_the_session_and_the_next_client_starts_afresh(kind: str) -> 
                 sip = client.read_sip(timeout=1.0)
                 assert sip is not None
                 firsts.append((sip.x_m, sip.y_m, sip.theta_rad))
-                client.set_velocity(0.5, 0.3)
+                client.set_velocity(0.5, 0.1)
                 client.send(Command(Cmd.ENCODER, 2))  # ENCODER packets after the SIPs
                 for _ in range(5):
                     last = client.read_sip(timeout=1.0)

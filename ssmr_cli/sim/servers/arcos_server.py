@@ -38,7 +38,6 @@ from ssmr_cli.links.framing import StreamFramer
 from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.sim.servers.world import SimWorld
 
-
 #: the CONFIG serial number: ARIA treats a peer as a simulator when its serial number is
 #: "SIM" (or its name "MobileSim"), and then does not try the MTX battery/sonar hardware
 #: of a real robot; ssmr sim is a simulator and says so, while its name stays its own
@@ -206,17 +205,16 @@ class ArcosServer:
         return self._sip() if sip_due else b""
 
     def _sip(self) -> bytes:
-        # the firmware reports its wheel speeds by the client's DiffConvFactor rule, so
-        # (R - L) / 2 x DiffConvFactor and RotVel both give its rotation (sim/firmware.py)
-        fw = self.world.robot_state(0.001 / self.units.diff_conv_per_mm)
+        fw = self.world.robot_state()
         if fw is None:
             sip = make_sip(self.units, x_m=0.0, y_m=0.0, theta_rad=0.0, left_mps=0.0,
                            right_mps=0.0, motors_enabled=self.world.motors)
         else:
             rot = fw.rot_vel_radps if self.world.firmware.rot_vel else None
+            r = self.world.profile.wheel_radius_m
             sip = make_sip(
                 self.units, x_m=fw.x_m, y_m=fw.y_m, theta_rad=fw.theta_rad,
-                left_mps=fw.sip_left_mps, right_mps=fw.sip_right_mps,
+                left_mps=fw.wheel_l_radps * r, right_mps=fw.wheel_r_radps * r,
                 motors_enabled=self.world.motors, rot_vel_radps=rot,
             )  # fmt: skip
         self.stats.sips += 1

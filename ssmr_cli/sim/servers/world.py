@@ -41,7 +41,7 @@ class VehicleModel(Protocol):
 
     firmware: Firmware
 
-    def firmware_report(self, diff_conv_half_track_m: float | None = None) -> FirmwareReport: ...
+    def firmware_report(self) -> FirmwareReport: ...
 
     def truth(self) -> TruthState: ...
 
@@ -177,14 +177,14 @@ class SimWorld:
         return TickOutput(self.t_s, imu, [(f, truth) for f in fixes], self.k % self.sip_every == 0)
 
     # -- what a SIP reports --------------------------------------------------------------------
-    def robot_state(self, diff_conv_half_track_m: float) -> FirmwareReport | None:
+    def robot_state(self) -> FirmwareReport | None:
         """The firmware's report for a SIP (odometry since SETO, wheel speeds, rotation;
         :meth:`ssmr_cli.sim.firmware.Firmware.report`), None without a session. Reads the
         encoders once (each read draws encoder noise, as the in-process backend's one read per
         cycle does)."""
         if self.sim is None:
             return None
-        return self.sim.firmware_report(diff_conv_half_track_m)
+        return self.sim.firmware_report()
 
     def encoder_counts(self, ticks_per_mm: float) -> tuple[int, int]:
         """(left, right) raw encoder counts of the session: each side's rolled distance in
