@@ -208,7 +208,7 @@ def test_a_second_tcp_client_is_refused_at_once_and_the_drive_says_why(tmp_path:
                 "output_dir": str(tmp_path / "runs"),
                 "robot": {"url": url, "pose_source": "odometry"},
             })  # fmt: skip
-            with pytest.raises(HandshakeError, match=r"closed the connection.*another client"):
+            with pytest.raises(HandshakeError, match=r"closed during the ARCOS sync.*another"):
                 drive(cfg)
             assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
     finally:

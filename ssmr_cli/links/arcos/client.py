@@ -152,9 +152,9 @@ class ArcosClient(LinkClient):
             return self._sync_steps()
         except LinkLostError as exc:
             raise HandshakeError(
-                f"{self.name}: the robot closed the connection during the ARCOS sync ({exc}); "
-                "is it serving another client? (ssmr sim, MobileSim and a robot's serial port "
-                "take one client at a time)"
+                f"{self.name}: the connection was closed during the ARCOS sync; is the robot "
+                "serving another client? (ssmr sim, MobileSim and a robot's serial port take "
+                "one client at a time)"
             ) from exc
 
     def _sync_steps(self) -> RobotIdentity:
