@@ -127,7 +127,7 @@ class SimModelBase(ABC):
         """Read the encoders once (each read draws encoder noise) and let the firmware
         integrate its odometry and report (:meth:`Firmware.report`)."""
         wl, wr = self.wheel_speeds()
-        left, right = self.wheel_travel
+        left, right = (float(d) for d in self.wheel_travel)  # a state-array view when compiled
         return self.firmware.report(wl, wr, (left, right))
 
     def _encoder(self, wl_radps: float, wr_radps: float) -> tuple[float, float]:

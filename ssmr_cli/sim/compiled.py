@@ -138,10 +138,6 @@ class _Compiled(SimModelBase):
         r = self._imu_mean.tolist()
         return ImuSample(r[0], r[1], r[2], wrap_angle(r[3]), *r[4:])
 
-    def odometry(self) -> tuple[float, float, float]:
-        x, y, th = self._st[self._ODOM:self._ODOM + 3].tolist()
-        return x, y, th
-
 
 class CompiledPhysicsSim(_Compiled, PhysicsSim):
     """:class:`PhysicsSim` (the force-level model) advanced by ``physics_advance``."""
@@ -173,9 +169,13 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
         self._st = np.zeros(len(K.STATE))
         super().__init__(*args, **kwargs)
         b, gp, prof, g = self.body, self.ground_params, self.profile, self.ground
+        fw = self.firmware
         self._par = _params(K.PAR, {
-            "trans_accel": b.trans_accel_mps2, "rot_accel": b.rot_accel_radps2,
+            # the firmware's ramps and calibration (ssmr_cli.sim.firmware): set-points
+            # v -/+ (fw_track / 2) omega with fw_track = 2 c_fw
+            "trans_accel": fw.params.trans_accel_mps2, "rot_accel": fw.params.rot_accel_radps2,
             "wheel_radius": prof.wheel_radius_m, "track": prof.track_m,
+            "fw_track": 2.0 * fw.half_track_m,
             "max_wheel": prof.max_wheel_radps, "substeps": self.substeps,
             "mass": b.mass_kg, "cog_h": b.cog_height_m, "wb": self._wb,
             "y_contact": b.y_contact_m, "iz": self._iz, "st_f": self._static[0],
@@ -196,7 +196,7 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
         nz = self._noise
         k, nz.pos, self._imu_n, n_gps = K.physics_advance(
             self._st, self._par, self._waves, self._patches, self._sen, self._ticks,
-            self.v_cmd, self.w_cmd, nz.stream, nz.pos, self._imu_buf, self._imu_n,
+            *self.firmware.due_command(self.t_s), nz.stream, nz.pos, self._imu_buf, self._imu_n,
             self._gps_buf, 0,
         )  # fmt: skip
         return k, n_gps
@@ -267,7 +267,7 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
         nz, sn = self._noise, self.slip.noise
         sn.reserve(n * K.SLIP_NOISE_PER_TICK)
         k, nz.pos, sn.pos, self._imu_n, n_gps = K.vehicle_advance(
-            self._st, self._par, self._sen, self._ticks, self.v_cmd, self.w_cmd,
+            self._st, self._par, self._sen, self._ticks, *self.firmware.due_command(self.t_s),
             nz.stream, nz.pos, sn.stream, sn.pos, self._imu_buf, self._imu_n, self._gps_buf, 0,
         )  # fmt: skip
         return k, n_gps

@@ -66,11 +66,13 @@ PAR = _names(
     "mass", "cog_h", "wb", "y_contact", "iz", "st_f", "st_r", "x_front", "x_rear",
     "rad_eff", "kc", "kc_y", "v_eps", "f_rr", "slow", "v_slow", "lat_k", "v_rr",
     "kp", "ki", "stall", "no_load", "viscous", "coulomb", "inertia", "mu", "ref", "gx0", "gy0",
+    "fw_track",
 )
 (P_TRANS, P_ROT, P_RAD, P_TRACK, P_WMAX, P_SUBSTEPS,
  P_MASS, P_COGH, P_WB, P_YC, P_IZ, P_STF, P_STR, P_XF, P_XR,
  P_RADEFF, P_KC, P_KCY, P_VEPS, P_FRR, P_SLOW, P_VSLOW, P_LATK, P_VRR,
  P_KP, P_KI, P_STALL, P_NOLOAD, P_VISC, P_COUL, P_INERTIA, P_MU, P_REF, P_GX0, P_GY0,
+ P_FWTRACK,
  ) = range(len(PAR))  # fmt: skip
 STATE = _names(
     "x", "y", "psi", "u", "v", "r", "wl", "wr", "integ_l", "integ_r", "du", "dv",
@@ -347,7 +349,8 @@ def physics_advance(
         st[VSP] += min(max(v_cmd - st[VSP], -dv_max), dv_max)
         st[WSP] += min(max(w_cmd - st[WSP], -dw_max), dw_max)
         rad, track = par[P_RAD], par[P_TRACK]
-        c = track / 2.0
+        # the firmware's set-points: its calibration (2 c_fw), not the physical track
+        c = par[P_FWTRACK] / 2.0
         wl_sp, wr_sp = (st[VSP] - c * st[WSP]) / rad, (st[VSP] + c * st[WSP]) / rad
         m_sp = max(abs(wl_sp), abs(wr_sp))
         if m_sp > par[P_WMAX]:

@@ -20,7 +20,7 @@ from ssmr_cli.sim.vehicle import VehicleLevelSim
 def observe(s: Any) -> list[Any]:
     """Every output of the model after one cycle, as the drive and the byte servers read it."""
     return [
-        s.t_s, s.wheel_speeds(), s.odometry(), s.truth(), s.actual_slip(),
+        s.t_s, s.firmware_report(), s.truth(), s.actual_slip(),
         s.drain_imu(), s.drain_gps(), [float(w) for w in s.wheel_travel],
     ]  # fmt: skip
 
@@ -42,8 +42,8 @@ def test_compiled_model_equals_the_reference_bit_for_bit(
             s.advance(cycle)
         a, b = observe(ref), observe(fast)
         assert repr(a) == repr(b), f"cycle {k}"
-        n_imu += len(a[5])
-        n_gps += len(a[6])
+        n_imu += len(a[4])
+        n_gps += len(a[5])
     assert n_imu == round(22.0 / 0.01) and n_gps > 100  # the samples were compared, not skipped
     assert ref.describe() == fast.describe()
 
