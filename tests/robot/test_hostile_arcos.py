@@ -16,6 +16,7 @@ import yaml
 
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.drive import loop
+from ssmr_cli.errors import HandshakeError
 from ssmr_cli.links.arcos.codec import Cmd, Sip
 
 from ..links.fakes import FakePioneer, serve
@@ -91,11 +92,13 @@ def test_wrong_length_sips_do_not_complete(tmp_path: Path) -> None:
 
 
 def test_a_config_sip_cycle_other_than_100_ms_is_a_handshake_error(tmp_path: Path) -> None:
+    """A failed handshake raises (the CLI prints it, exit code 4) and leaves no run folder
+    (issue 12: the robot is opened before the run folder is made)."""
     device = FakePioneer(period_s=0.05, sip_cycle_ms=50)
-    result, meta, _ = _drive(device, tmp_path)
-    assert result.ended == "error" and result.exit_code == 4
-    assert "CONFIG reports a SIP cycle of 50 ms" in meta["message"]
-    assert result.rows == 0
+    with pytest.raises(HandshakeError, match="CONFIG reports a SIP cycle of 50 ms") as exc:
+        _drive(device, tmp_path)
+    assert exc.value.exit_code == 4
+    assert not any(tmp_path.iterdir())
 
 
 def _flags_from(first: int, flags: int) -> Any:
