@@ -293,9 +293,11 @@ def read_bag(path: Path | str, cfg: ImportConfig, profile: RobotProfile) -> BagD
     by_col = {roles[t][7:]: s for t, s in series.items() if roles[t].startswith("column:")}
     if "wheel_speeds" in by_role:
         by_role.pop("odometry", None)
-    else:  # Eq. 9: wheel speeds of the firmware's (v, w)
+    else:  # wheel speeds of the firmware's (v, w): RosAria publishes ARIA's getRotVel(),
+        # (R - L)/2 x DiffConvFactor, so the sides split w by the firmware's effective half-track
+        # (the profile's firmware_half_track_m; the physical track where it has none)
         odo = by_role.pop("odometry")
-        r, tr = profile.wheel_radius_m, profile.track_m
+        r, tr = profile.wheel_radius_m, 2.0 * profile.firmware_half_track_m
         wl, wr = wheel_speeds(odo.values[:, 6], odo.values[:, 7], r, tr)  # type: ignore[arg-type]
         by_role["wheel_speeds"] = Series(odo.topic, odo.msgtype, odo.t_ns,
                                          np.column_stack([wl, wr]))

@@ -119,8 +119,11 @@ def export_run(folder: Path | str, out: Path | str, topics: TopicMap | None = No
     extra = [c for c in COLUMN_TOPIC_COLUMNS
              if c in log and bool(log[c].notna().any())] if topics.columns_prefix else []
     extra_values = {c: col(c) if c != "comp_skipped" else _flag(log[c]) for c in extra}
-    # the wheel odometry: no-slip velocity (Eqs. 11, 15), dead-reckoned from the first pose
-    v_i, w_i = no_slip_velocity(wl, wr, profile.wheel_radius_m, profile.track_m)
+    # the wheel odometry as RosAria publishes it: ARIA's getVel() / getRotVel(), (R + L)/2 and
+    # (R - L)/2 x DiffConvFactor (the profile's firmware half-track), dead-reckoned from the
+    # first pose
+    v_i, w_i = no_slip_velocity(wl, wr, profile.wheel_radius_m,
+                                2.0 * profile.firmware_half_track_m)
 
     def write_messages(writer: Any) -> None:
         odo_x, odo_y, odo_th = (float(np.nan_to_num(v[0])) for v in (x, y, th))

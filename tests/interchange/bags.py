@@ -120,9 +120,11 @@ def write_rosaria_bag(
     bag = BagWriter(path, storage)
     t = log["t_s"].to_numpy(float)
     t_ns = T0_NS + np.round(t * 1e9).astype(np.int64)
-    r, tr = PIONEER_3AT.wheel_radius_m, PIONEER_3AT.track_m
+    # what the firmware reports (ARIA's getVel, getRotVel): the sides' difference over the
+    # firmware's effective track (DiffConvFactor), not the physical one
+    r, tr = PIONEER_3AT.wheel_radius_m, 2.0 * PIONEER_3AT.firmware_half_track_m
     wl, wr = log["wheel_l_radps"].to_numpy(float), log["wheel_r_radps"].to_numpy(float)
-    v_i, w_i = r * (wl + wr) / 2, r * (wr - wl) / tr  # what the firmware reports
+    v_i, w_i = r * (wl + wr) / 2, r * (wr - wl) / tr
     xt, yt, tht = (log[c].to_numpy(float) for c in ("x_true_m", "y_true_m", "theta_true_rad"))
     msgs: dict[str, list[tuple[int, Any]]] = {
         "/RosAria/cmd_vel": [], "/RosAria/pose": [], "/imu/data": [], "/ssmr/desired": [],

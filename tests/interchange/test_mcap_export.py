@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from ssmr_cli.config.interchange import ImportConfig
@@ -120,15 +121,25 @@ def test_export_of_a_run_of_an_unknown_robot(smc_ss_run: Path, tmp_path: Path) -
     assert not (tmp_path / "bag").exists()
 
 
-def test_wheel_odometry_is_the_no_slip_velocity(exported: Path, smc_ss_run: Path,
-                                                tmp_path: Path) -> None:
-    """Without the JointState topic the import falls back to /RosAria/pose's (v, w): Eq. 9
-    inverts Eqs. 11 and 15, so the wheel speeds come back."""
+def test_wheel_odometry_is_what_rosaria_publishes(exported: Path, smc_ss_run: Path,
+                                                  tmp_path: Path) -> None:
+    """/RosAria/pose carries ARIA's getVel() and getRotVel(): (R + L)/2 and (R - L)/2 times
+    DiffConvFactor (1 / 0.294 m on the p3at), not Eq. 15 with the physical track. Without the
+    JointState topic the import inverts that, so the wheel speeds come back."""
+    log = pd.read_csv(smc_ss_run / "log.csv")
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with AnyReader([exported], default_typestore=ts) as reader:
+        conns = [c for c in reader.connections if c.topic == "/RosAria/pose"]
+        odo = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(conns)]
+    k = int(np.argmax(np.abs(log["wheel_r_radps"] - log["wheel_l_radps"])))
+    v_l, v_r = (0.111 * log[c].iloc[k] for c in ("wheel_l_radps", "wheel_r_radps"))
+    assert abs(v_r - v_l) > 0.05
+    np.testing.assert_allclose(odo[k].twist.twist.angular.z, (v_r - v_l) / 2 / 0.294, rtol=1e-3)
     cfg = ImportConfig(bag=str(exported), out=str(tmp_path / "odo"),
                        topics={"wheel_speeds": None})  # type: ignore[arg-type]
     back = pd.read_csv(import_bag(cfg) / "log.csv")
-    log = pd.read_csv(smc_ss_run / "log.csv")
     np.testing.assert_allclose(back["wheel_l_radps"], log["wheel_l_radps"], atol=1e-9)
+    np.testing.assert_allclose(back["wheel_r_radps"], log["wheel_r_radps"], atol=1e-9)
     assert not math.isnan(back["wheel_r_radps"].iloc[-1])
 
 
