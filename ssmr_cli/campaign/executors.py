@@ -348,7 +348,8 @@ class PoolExecutor:
         if method == "forkserver":  # imported once, in the server every worker forks from
             ctx.set_forkserver_preload(["ssmr_cli.campaign.executors",
                                         "ssmr_cli.robot.sim_backend",
-                                        "ssmr_cli.estimation.oracle"])
+                                        "ssmr_cli.estimation.oracle",
+                                        "ssmr_cli.campaign.worker_preload"])
         t0 = time.monotonic()
         counts = {"done": 0, "failed": 0}
         stopped = ctx.Event()
