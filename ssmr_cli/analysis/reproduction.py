@@ -200,8 +200,12 @@ def estimator_rows(estimators: pd.DataFrame, paper: dict[str, float] | None) -> 
         for column, label, higher_better in ESTIMATOR_METRICS:
             ours = float(row[column])
             printed = (paper or {}).get(column, math.nan)
-            better = "" if math.isnan(printed) else (
-                "ours" if (ours > printed) == higher_better and ours != printed else "paper")
+            if math.isnan(printed):
+                better = ""
+            elif ours == printed:
+                better = "equal"
+            else:
+                better = "ours" if (ours > printed) == higher_better else "paper"
             rows.append({"estimator": row["estimator"], "metric": label, "paper": printed,
                          "ours": round(ours, 2), "better": better})
     return pd.DataFrame(rows)

@@ -10,6 +10,7 @@ either the complete file or none, never a half-written one, and the failure is o
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 from collections.abc import Iterator
@@ -77,8 +78,8 @@ def atomic_folder(path: Path | str) -> Iterator[Path]:
     tmp = _temp_name(target)
     try:
         yield tmp
-        if target.exists():
-            raise FileExistsError(target)
+        if target.exists():  # appeared meanwhile: never replaced
+            raise FileExistsError(errno.EEXIST, "it exists (never overwritten)", str(target))
         os.replace(tmp, target)
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -99,3 +99,5 @@ def test_estimator_rows_set_ours_beside_the_printed_values() -> None:
     # lower is better for MAE and SMAPE, higher for F1 and accuracy
     assert list(rows["better"]) == ["ours", "paper", "ours", "ours", "paper", "paper"]
     assert set(estimator_rows(ours, None)["better"]) == {""}
+    tie = estimator_rows(ours, {**paper, "slip_mae_pct": 4.0}).set_index("metric")
+    assert tie.loc["slip MAE (pp)", "better"] == "equal"
