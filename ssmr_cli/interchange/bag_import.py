@@ -64,7 +64,6 @@ from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.warthog import (  # the DRIVE importer's resampling rules
     body_from_world,
     check_overwritable,
-    quat_to_euler,
     window_mean,
     window_slope,
     write_run_folder,
@@ -72,6 +71,7 @@ from ssmr_cli.interchange.warthog import (  # the DRIVE importer's resampling ru
 from ssmr_cli.links.ubx.geodesy import LocalEnu
 from ssmr_cli.model.geometry import PROFILES, RobotProfile
 from ssmr_cli.model.kinematics import slip_labels, wheel_speeds, wrap_angles
+from ssmr_cli.model.orientation import xyzw_to_euler
 from ssmr_cli.runs.schema import BASE_COLUMNS, TRUTH_COLUMNS
 
 FloatArray = npt.NDArray[np.float64]
@@ -407,7 +407,7 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
     cmd = _held(grid, data.roles["command"])
     imu = data.roles["imu"]
     rates = _cycle_mean(grid, imu, slice(4, 10))
-    iroll, ipitch, iyaw = quat_to_euler(*(_held(grid, imu)[:, j] for j in range(4)))
+    iroll, ipitch, iyaw = xyzw_to_euler(_held(grid, imu)[:, :4])
     wheels = data.roles["wheel_speeds"]
     wl = _interp(grid_s, rel(wheels), wheels.values[:, 0])
     wr = _interp(grid_s, rel(wheels), wheels.values[:, 1])
@@ -423,7 +423,7 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
         x = _interp(grid_s, tg, east) - lever * np.cos(yaw_g)
         y = _interp(grid_s, tg, north) - lever * np.sin(yaw_g)
     else:
-        groll, gpitch, gyaw = quat_to_euler(*(gt.values[:, j] for j in range(2, 6)))
+        groll, gpitch, gyaw = xyzw_to_euler(gt.values[:, 2:6])
         x = _interp(grid_s, tg, gt.values[:, 0])
         y = _interp(grid_s, tg, gt.values[:, 1])
         roll_g, pitch_g = _interp(grid_s, tg, groll), _interp(grid_s, tg, gpitch)
@@ -443,7 +443,7 @@ def resample_bag(data: BagData, cfg: ImportConfig, profile: RobotProfile) -> pd.
     desired = data.roles.get("desired")
     if desired is not None:
         td = rel(desired)
-        _, _, dyaw = quat_to_euler(*(desired.values[:, j] for j in range(2, 6)))
+        _, _, dyaw = xyzw_to_euler(desired.values[:, 2:6])
         xd = _interp(grid_s, td, desired.values[:, 0])
         yd = _interp(grid_s, td, desired.values[:, 1])
         thd = _interp(grid_s, td, np.unwrap(dyaw))  # continuous, as drives log it

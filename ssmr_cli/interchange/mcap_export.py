@@ -37,9 +37,9 @@ from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.bag_import import COLUMN_TOPIC_COLUMNS
 from ssmr_cli.model.geometry import PROFILES, RobotProfile
 from ssmr_cli.model.kinematics import no_slip_velocity
+from ssmr_cli.model.orientation import euler_to_quaternion
 from ssmr_cli.runs.atomic import atomic_folder
 from ssmr_cli.runs.reader import load_run
-from ssmr_cli.sim.servers.xsens_server import euler_to_quaternion
 
 #: rosbag2 metadata version written (Jazzy's; rosbags reads 1-9)
 BAG_VERSION: Literal[9] = 9

@@ -55,6 +55,7 @@ from ssmr_cli import __version__
 from ssmr_cli.errors import DataError
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.model.kinematics import slip_labels
+from ssmr_cli.model.orientation import xyzw_to_euler
 from ssmr_cli.runs.atomic import atomic_path, write_text
 from ssmr_cli.runs.schema import BASE_COLUMNS, LOG_FILE, META_FILE
 
@@ -67,17 +68,6 @@ DRIVE_COLUMNS: tuple[str, ...] = (
     "icp_quat_w", "imu_x", "imu_y", "imu_z",
     "imu_acceleration_x", "imu_acceleration_y", "imu_acceleration_z",
 )
-
-
-def quat_to_euler(qx: FloatArray, qy: FloatArray, qz: FloatArray,
-                  qw: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Roll, pitch, yaw (Z-Y'-X'', rad) of unit quaternions (x, y, z, w)."""
-    n = np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
-    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
-    roll = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-    pitch = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0))
-    yaw = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-    return roll, pitch, yaw
 
 
 def body_from_world(roll: FloatArray, pitch: FloatArray, yaw: FloatArray,
@@ -184,8 +174,8 @@ def resample_drive(
     new_index[first_pose] = True
     icp = np.flatnonzero(new_index & has_pose)
     ti = t[icp]
-    roll, pitch, yaw = quat_to_euler(*(raw[f"icp_quat_{a}"].to_numpy(float)[icp]
-                                       for a in "xyzw"))
+    roll, pitch, yaw = xyzw_to_euler(
+        np.column_stack([raw[f"icp_quat_{a}"].to_numpy(float)[icp] for a in "xyzw"]))
     pos = np.column_stack([_interp(grid, ti, raw[f"icp_pos_{a}"].to_numpy(float)[icp])
                            for a in "xyz"])
     roll_g = _interp(grid, ti, roll)

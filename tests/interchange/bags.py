@@ -25,7 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from ssmr_cli.links.ubx.geodesy import LocalEnu
 from ssmr_cli.model.geometry import PIONEER_3AT
-from ssmr_cli.sim.servers.xsens_server import euler_to_quaternion
+from ssmr_cli.model.orientation import euler_to_quaternion
 
 Storage = Literal["ros1", "sqlite3", "mcap"]
 T0_NS = 1_700_000_000_000_000_000  # a wall-clock start, as a real recording has

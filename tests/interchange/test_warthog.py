@@ -14,7 +14,6 @@ from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.warthog import (
     import_drive_csv,
     pose_placeholder,
-    quat_to_euler,
     refresh_points,
     resample_drive,
 )
@@ -67,11 +66,6 @@ def test_refresh_points_of_a_repeating_signal() -> None:
     v = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 2, 2], dtype=float)
     # changes at rows 0, 8, 10; while constant a point every 0.2 s (rows 4)
     np.testing.assert_array_equal(refresh_points(t, v, 0.2), [0, 4, 8, 10])
-
-
-def test_quaternion_to_euler() -> None:
-    r, p, y = quat_to_euler(*(np.array([v]) for v in (0.0, 0.0, math.sin(0.4), math.cos(0.4))))
-    np.testing.assert_allclose([r[0], p[0], y[0]], [0.0, 0.0, 0.8], atol=1e-12)
 
 
 def test_import_writes_a_run_folder_the_reader_loads(tmp_path: Path) -> None:

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from ssmr_cli.errors import HandshakeError, SensorTimeoutError
-from ssmr_cli.links.xbus.client import XsensClient, imu_sample, quaternion_to_euler
+from ssmr_cli.links.xbus.client import XsensClient, imu_sample
 from ssmr_cli.links.xbus.codec import Mid, MtData2, rover_output_configuration
+from ssmr_cli.model.orientation import quaternion_to_euler
 
 from .fakes import FakeXsens, eventually, serve
 
@@ -113,7 +114,7 @@ def test_quaternion_to_euler_inverts_the_zyx_composition() -> None:
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     q = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
          cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)  # fmt: skip
-    np.testing.assert_allclose(quaternion_to_euler(q), (roll, pitch, yaw), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(quaternion_to_euler(*q), (roll, pitch, yaw), rtol=0, atol=1e-12)
 
 
 def test_incomplete_mtdata2_gives_no_sample() -> None:

@@ -45,13 +45,14 @@ from ssmr_cli.links.xbus.codec import (
     rover_output_configuration,
 )
 from ssmr_cli.model.geometry import PIONEER_3AT
+from ssmr_cli.model.orientation import euler_to_quaternion
 from ssmr_cli.robot.sim_backend import SimRobot
 from ssmr_cli.sim.servers.arcos_server import ArcosServer
 from ssmr_cli.sim.servers.clock import RealTimeClock
 from ssmr_cli.sim.servers.host import SimHost
 from ssmr_cli.sim.servers.ublox_server import UbloxServer
 from ssmr_cli.sim.servers.world import SimWorld
-from ssmr_cli.sim.servers.xsens_server import XsensServer, euler_to_quaternion
+from ssmr_cli.sim.servers.xsens_server import XsensServer
 
 from ..e2e.simproc import SimProcess
 

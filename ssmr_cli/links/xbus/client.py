@@ -20,16 +20,8 @@ from ssmr_cli.links.xbus.codec import (
     error_code,
     rover_output_configuration,
 )
+from ssmr_cli.model.orientation import quaternion_to_euler
 from ssmr_cli.types import ImuSample
-
-
-def quaternion_to_euler(q: tuple[float, ...]) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) in rad, Z-Y'-X'' order, of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def imu_sample(data: MtData2, t_s: float) -> ImuSample | None:
@@ -40,7 +32,7 @@ def imu_sample(data: MtData2, t_s: float) -> ImuSample | None:
     if euler is not None:
         roll, pitch, yaw = (math.radians(a) for a in euler)
     elif (q := data.quaternion) is not None:
-        roll, pitch, yaw = quaternion_to_euler(q)
+        roll, pitch, yaw = (float(a) for a in quaternion_to_euler(*q))
     else:
         return None
     if gyro is None or acc is None:

@@ -36,6 +36,7 @@ from ssmr_cli.links.xbus.codec import (
     Xdi,
     rover_output_configuration,
 )
+from ssmr_cli.model.orientation import euler_to_quaternion
 from ssmr_cli.sim.sensors import GRAVITY_MPS2
 from ssmr_cli.sim.servers.framed import answer_frames
 from ssmr_cli.types import ImuSample
@@ -45,19 +46,6 @@ DEVICE_ID = 0x03300001
 SAMPLE_RATE_HZ = 100
 _ORIENTATION = (Xdi.EULER_ANGLES, Xdi.QUATERNION)
 _KNOWN = {x.value for x in Xdi}
-
-
-def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(w, x, y, z) rotating sensor to local frame for Z-Y'-X'' Euler angles in rad."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
 
 
 def free_acceleration(s: ImuSample) -> tuple[float, float, float]:
