@@ -34,6 +34,11 @@ With `cross_validation: leave-one-run-out` it trains one model pair per run inst
 tested on the run it left out, and writes the metrics per fold and their mean and spread \
 (no checkpoint). `baselines:` adds constants, ridge and boosted trees on the same windows.
 
+With `seeds: [0, 1, 2]` it trains one model pair per training seed on the same windows: the \
+checkpoint and metrics CSV are the first seed's, and a per-seed metrics CSV and a summary \
+(mean and sample standard deviation over the seeds of every metric) go beside them \
+(<metrics>-seeds.csv, <metrics>-seeds-summary.csv).
+
 Paths in the config are relative to it; --checkpoint and --metrics-csv to the working \
 directory.
 
@@ -89,18 +94,19 @@ def register(app: typer.Typer) -> None:
                 with Progress(TextColumn("{task.description}"), BarColumn(),
                               MofNCompleteColumn(), TextColumn("{task.fields[loss]}"),
                               TimeElapsedColumn()) as bar:
-                    tasks: dict[str, TaskID] = {}
+                    tasks: dict[tuple[str, int | None], TaskID] = {}
 
                     def on_progress(ev: ProgressEvent) -> None:
-                        if ev.model not in tasks:
-                            tasks[ev.model] = bar.add_task(
-                                f"{ev.model} epoch 1/{ev.epochs}", total=ev.batches, loss="")
-                        task = tasks[ev.model]
+                        name = ev.model if ev.seed is None else f"{ev.model} seed {ev.seed}"
+                        if (ev.model, ev.seed) not in tasks:
+                            tasks[ev.model, ev.seed] = bar.add_task(
+                                f"{name} epoch 1/{ev.epochs}", total=ev.batches, loss="")
+                        task = tasks[ev.model, ev.seed]
                         loss = f"train {ev.train_loss:.4f}"
                         if ev.val_loss is not None:
                             loss += f" val {ev.val_loss:.4f}"
                         bar.update(task, completed=ev.batch, loss=loss,
-                                   description=f"{ev.model} epoch {ev.epoch}/{ev.epochs}")
+                                   description=f"{name} epoch {ev.epoch}/{ev.epochs}")
 
                     result = run_training(cfg, on_progress)
             for name, rep in result.reports.items():
@@ -111,6 +117,10 @@ def register(app: typer.Typer) -> None:
             if result.summary is not None:
                 typer.echo(_summary_text(result.summary))
                 typer.echo(f"summary over the test runs: {result.summary_path}")
+            if result.seeds_summary is not None:
+                typer.echo(_seeds_text(result.seeds_summary))
+                typer.echo(f"metrics per seed: {result.seeds_path}")
+                typer.echo(f"spread over the seeds: {result.seeds_summary_path}")
             typer.echo(f"checkpoint: {result.checkpoint_path} "
                        f"(sha256 {result.checkpoint.file_sha256})")
             typer.echo(f"metrics: {result.metrics_path}")
@@ -128,3 +138,14 @@ def _summary_text(summary: pd.DataFrame) -> str:
                         "mae_below_train_mean", "f1_pct_mean", "accuracy_pct_mean")
             if c in summary.columns]
     return str(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+
+
+def _seeds_text(summary: pd.DataFrame) -> str:
+    """The networks' test metrics over the training seeds, mean ± sd."""
+    rows = summary[(summary["split"] == "test") & (summary["predictor"] == "network")]
+    if rows.empty:
+        rows = summary[summary["predictor"] == "network"]
+    cols = ["split", "model", "run", "seeds", "mae_mean", "mae_std", "mae_unit", "f1_pct_mean",
+            "accuracy_pct_mean"]
+    return "over the training seeds:\n" + str(
+        rows[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))

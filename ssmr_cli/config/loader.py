@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, PrivateAttr, ValidationError
 
-from ssmr_cli.config.paths import BASE_KEY
+from ssmr_cli.config.paths import BASE_KEY, portable_paths
 from ssmr_cli.errors import ConfigError
 
 
@@ -21,6 +21,19 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(
         extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False
     )
+    #: the folder of the YAML file the model was read from (None: built in Python); set by
+    #: :func:`validate`, used by :func:`portable_dump`
+    _config_dir: Path | None = PrivateAttr(None)
+
+
+def portable_dump(model: BaseModel) -> dict[str, Any]:
+    """``model`` as JSON-ready data to record beside results (a checkpoint's training
+    config), with no path of this machine: every absolute path is written relative to the
+    folder of the config file it was read from (as the file gives it), or, for a model built
+    in Python, to the working directory (:func:`ssmr_cli.config.paths.portable_paths`)."""
+    base = getattr(model, "_config_dir", None)
+    return portable_paths(model.model_dump(mode="json"), base if base is not None
+                          else Path.cwd())
 
 
 M = TypeVar("M", bound=BaseModel)
@@ -93,11 +106,14 @@ def validate(model: type[M], data: dict[str, Any], source: str,
     in it (:data:`ssmr_cli.config.paths.ConfigPath` fields) are taken from."""
     context = {BASE_KEY: config_dir} if config_dir is not None else None
     try:
-        return model.model_validate(data, context=context)
+        out = model.model_validate(data, context=context)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(source, exc)) from None
     except RecursionError:
         raise ConfigError(f"{source}: a value is nested too deeply") from None
+    if isinstance(out, StrictModel):
+        out._config_dir = config_dir
+    return out
 
 
 def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None,

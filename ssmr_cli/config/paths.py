@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import AfterValidator, ValidationInfo
 
@@ -32,6 +32,23 @@ def resolve_path(base: Path | str | None, path: str | Path) -> Path:
     if not p.is_absolute():
         p = (Path(base).expanduser() if base is not None else Path.cwd()).absolute() / p
     return Path(os.path.normpath(p))  # "configs/campaign/../../runs" reads "runs"
+
+
+def portable_paths(data: Any, base: Path | str) -> Any:
+    """``data`` (nested dicts, lists and strings, e.g. a model's JSON dump) with every string
+    that is an absolute path rewritten relative to ``base`` (``../../runs/x`` from
+    ``configs/train``), so that what is recorded from a config names no folder of this
+    machine; other values unchanged."""
+    if isinstance(data, dict):
+        return {k: portable_paths(v, base) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [portable_paths(v, base) for v in data]
+    if isinstance(data, str) and os.path.isabs(data):
+        try:
+            return Path(os.path.relpath(data, Path(base).absolute())).as_posix()
+        except ValueError:  # another drive (Windows): no relative form
+            return data
+    return data
 
 
 def cli_path(path: Path | str | None) -> str | None:

@@ -4,7 +4,7 @@ go, and the training settings. Paths are relative to the config file (``ConfigPa
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -60,20 +60,36 @@ class OutputConfig(StrictModel):
     """Where results go. ``checkpoint`` is required except in cross-validation, which trains
     one model per fold and keeps none. ``summary_csv`` (mean and spread of every metric over
     the folds, or over the test runs when there are several): default beside ``metrics_csv``,
-    ``<name>-summary.csv``."""
+    ``<name>-summary.csv``. With several training ``seeds``: ``seeds_csv`` (every seed's
+    metrics, column ``seed``; default ``<name>-seeds.csv``) and ``seeds_summary_csv`` (mean
+    and sample standard deviation of every metric over the seeds; default
+    ``<name>-seeds-summary.csv``)."""
 
     checkpoint: ConfigPath | None = None
     metrics_csv: ConfigPath
     summary_csv: ConfigPath | None = None
+    seeds_csv: ConfigPath | None = None
+    seeds_summary_csv: ConfigPath | None = None
     #: replace existing output files (otherwise one is an error before training)
     overwrite: bool = False
 
+    def _beside_metrics(self, given: str | None, suffix: str) -> Path:
+        if given is not None:
+            return Path(given)
+        m = Path(self.metrics_csv)
+        return m.with_name(f"{m.stem}-{suffix}{m.suffix or '.csv'}")
+
     @property
     def summary_path(self) -> Path:
-        if self.summary_csv is not None:
-            return Path(self.summary_csv)
-        m = Path(self.metrics_csv)
-        return m.with_name(f"{m.stem}-summary{m.suffix or '.csv'}")
+        return self._beside_metrics(self.summary_csv, "summary")
+
+    @property
+    def seeds_path(self) -> Path:
+        return self._beside_metrics(self.seeds_csv, "seeds")
+
+    @property
+    def seeds_summary_path(self) -> Path:
+        return self._beside_metrics(self.seeds_summary_csv, "seeds-summary")
 
 
 #: The predictors the metrics compare with the networks (``baselines``): ``constants`` are the
@@ -114,7 +130,15 @@ class TrainConfig(StrictModel):
     #: pad each run's start with rest rows (the robot stood still before t = 0), so the
     #: models see, and the online estimator can answer, the first windows of a run
     pad_start: bool = False
+    #: the training seed: the networks' initial weights, the batch order, the sample of
+    #: training windows (max_train_windows) and the boosted trees (data.split.seed, which
+    #: runs test, is separate)
     seed: int = 0
+    #: several training seeds (e.g. [0, 1, 2]): one model pair per seed on the same data; the
+    #: checkpoint, metrics_csv and summary_csv are the first seed's (exactly what ``seed:``
+    #: with that seed gives), out.seeds_csv and out.seeds_summary_csv every seed's metrics and
+    #: their mean and spread. Empty: one training, with ``seed``.
+    seeds: list[Annotated[int, Field(ge=0)]] = Field(default_factory=list)
     threads: int = Field(1, ge=1, le=256)
 
     @model_validator(mode="after")
@@ -130,11 +154,25 @@ class TrainConfig(StrictModel):
             raise ValueError("period_s: period_s * rate_hz must be a whole number of samples >= 1")
         if self.cross_validation == "none" and self.out.checkpoint is None:
             raise ValueError("out.checkpoint: required (only cross-validation keeps no model)")
+        if self.seeds:
+            if len(set(self.seeds)) != len(self.seeds):
+                raise ValueError(f"seeds: each seed once, got {self.seeds}")
+            if "seed" in self.model_fields_set and self.seed != self.seeds[0]:
+                raise ValueError(f"seed: {self.seed} is not seeds[0] ({self.seeds[0]}), the "
+                                 "seed of the checkpoint; give seeds alone")
+            if self.cross_validation != "none":
+                raise ValueError("seeds: not with cross_validation (train each seed's folds "
+                                 "with its own config)")
         if self.cross_validation != "none" and (self.data.val or self.data.test
                                                 or self.data.split):
             raise ValueError("cross_validation: the folds come from data.train alone; "
                              "remove data.val, data.test and data.split")
         return self
+
+    @property
+    def training_seeds(self) -> list[int]:
+        """The seeds to train with, the checkpoint's first."""
+        return list(self.seeds) or [self.seed]
 
     @property
     def period_samples(self) -> int:

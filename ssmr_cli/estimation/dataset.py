@@ -8,6 +8,7 @@ runs and never crosses a train/validation cut.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -95,9 +96,12 @@ def rows_from_log(
 
 def load_run_rows(
     folder: Path, profile: RobotProfile, rate_hz: float, min_wheel_speed_mps: float,
-    max_abs_slip: float, slip_min_speed_mps: float = 0.0,
+    max_abs_slip: float, slip_min_speed_mps: float = 0.0, name: str | None = None,
 ) -> RunRows:
-    """Read a run folder's log (only the columns training needs) into :class:`RunRows`.
+    """Read a run folder's log (only the columns training needs) into :class:`RunRows`,
+    named ``name`` (default: the folder's name; training passes
+    :func:`~ssmr_cli.runs.reader.run_labels`, which checkpoints and metrics record, so they
+    hold no path of this machine; errors name the whole folder).
 
     Time, commands and wheel speeds must have a value in every row; IMU fields may be empty
     (a cycle without an IMU sample, e.g. the first one of a simulated run): such rows have no
@@ -110,8 +114,9 @@ def load_run_rows(
             f"models are being trained for robot {profile.name!r} (the training config's "
             "robot): its wheel radius and track would give wrong labels"
         )
-    return rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
+    rows = rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
                          max_abs_slip, slip_min_speed_mps)
+    return dataclasses.replace(rows, name=Path(folder).name if name is None else name)
 
 
 def pad_start(rows: RunRows, window: int, rate_hz: float) -> RunRows:

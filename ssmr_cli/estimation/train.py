@@ -16,6 +16,7 @@ From Python, with a list of run folders::
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import math
 import random
@@ -31,7 +32,7 @@ import pandas as pd
 import torch
 from torch import nn
 
-from ssmr_cli.config.loader import load_config
+from ssmr_cli.config.loader import load_config, portable_dump
 from ssmr_cli.config.train import (
     DataConfig,
     TrainConfig,
@@ -58,7 +59,7 @@ from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
 from ssmr_cli.estimation.metrics import skid_metrics, slip_metrics
 from ssmr_cli.estimation.networks import SkidNet, SlipNet, trainable_parameters
 from ssmr_cli.runs.atomic import atomic_path
-from ssmr_cli.runs.reader import find_runs
+from ssmr_cli.runs.reader import find_runs, run_labels
 from ssmr_cli.runs.schema import LOG_FILE
 
 # ----------------------------------------------------------------------------- configuration
@@ -111,7 +112,8 @@ def _remove_empty(folders: list[Path]) -> None:
 
 @dataclass(frozen=True)
 class ProgressEvent:
-    """Reported after each batch (``val_loss`` None) and after each epoch."""
+    """Reported after each batch (``val_loss`` None) and after each epoch; ``seed``: the
+    training seed, when the config trains with several (``seeds``)."""
 
     model: str
     epoch: int
@@ -120,6 +122,7 @@ class ProgressEvent:
     batches: int
     train_loss: float
     val_loss: float | None = None
+    seed: int | None = None
 
 
 ProgressFn = Callable[[ProgressEvent], None]
@@ -147,6 +150,11 @@ class TrainResult:
     windows: dict[str, dict[str, int]]
     summary: pd.DataFrame | None = None
     summary_path: Path | None = None
+    #: with several training seeds: every seed's metrics (column ``seed``) and their spread
+    seeds_metrics: pd.DataFrame | None = None
+    seeds_summary: pd.DataFrame | None = None
+    seeds_path: Path | None = None
+    seeds_summary_path: Path | None = None
 
 
 @dataclass
@@ -203,11 +211,12 @@ def data_sha256(folders: list[Path]) -> str:
     return h.hexdigest()
 
 
-def _load(folders: list[Path], cfg: TrainConfig) -> list[RunRows]:
+def _load(folders: list[Path], cfg: TrainConfig, labels: dict[Path, str]) -> list[RunRows]:
+    """The runs' rows, each named by its label in ``labels`` (:func:`run_labels`)."""
     rows = []
     for f in folders:
         r = load_run_rows(f, cfg.profile, cfg.rate_hz, cfg.min_wheel_speed_mps, cfg.max_abs_slip,
-                          cfg.slip_min_speed_mps)
+                          cfg.slip_min_speed_mps, labels[f])
         if len(r) < cfg.window + 1:
             raise DataError(
                 f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "
@@ -331,10 +340,10 @@ def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.n
                 threshold: float) -> list[dict[str, Any]]:
     """Rows for every predictor's ``estimates`` of one split's windows: all windows, and each
     run's on its own when the split has several runs. The test-mean constant is each group's
-    own mean. Runs are named by their folder's name."""
+    own mean. Runs are named by their labels (:func:`run_labels`)."""
     names = np.asarray(ws.run)
     groups = [("all", np.ones(len(ws), dtype=bool))] if len(set(ws.run)) != 1 else []
-    groups += [(Path(r).name, names == r) for r in dict.fromkeys(ws.run)]
+    groups += [(r, names == r) for r in dict.fromkeys(ws.run)]
     if len(set(ws.run)) > 1 and split == "val":
         groups = groups[:1]
     out = []
@@ -426,7 +435,7 @@ def train_estimators(
         period_samples=stride, data_sha256=data_hash,
         extra={
             "pad_start": cfg.pad_start,
-            "train_config": cfg.model_dump(mode="json"),
+            "train_config": portable_dump(cfg),
             "windows": counts,
             "runs": {"train": [r.name for r in train_rows], "val": [r.name for r in val_rows],
                      "test": [r.name for r in test_rows]},
@@ -452,15 +461,40 @@ def summarise(metrics: pd.DataFrame, over: str = "run") -> pd.DataFrame:
     out = []
     for (model, predictor), g in test.groupby(["model", "predictor"], sort=False):
         row: dict[str, Any] = {"model": model, "predictor": predictor, over + "s": len(g),
-                               "mae_unit": g["mae_unit"].iloc[0]}
-        for col in ("mae", "smape_pct", "f1_pct", "accuracy_pct"):
-            row[f"{col}_mean"] = float(g[col].mean())
-            row[f"{col}_std"] = float(g[col].std(ddof=1)) if len(g) > 1 else math.nan
+                               "mae_unit": g["mae_unit"].iloc[0], **_mean_and_sd(g)}
         ref = test[(test["model"] == model) & (test["predictor"] == "train-mean")]
         if len(ref) == len(g):
             below = g["mae"].to_numpy() < ref.set_index("run").loc[g["run"], "mae"].to_numpy()
             row["mae_below_train_mean"] = int(below.sum())
         out.append(row)
+    return pd.DataFrame(out)
+
+
+#: the metrics CSV's columns that :func:`summarise` and :func:`summarise_seeds` spread
+METRIC_COLUMNS: tuple[str, ...] = ("mae", "smape_pct", "f1_pct", "accuracy_pct")
+
+
+def _mean_and_sd(group: pd.DataFrame) -> dict[str, float]:
+    """``<metric>_mean`` and ``<metric>_std`` (sample standard deviation, ddof 1; NaN for
+    one row) of every metric column over the group's rows."""
+    out: dict[str, float] = {}
+    for col in METRIC_COLUMNS:
+        out[f"{col}_mean"] = float(group[col].mean())
+        out[f"{col}_std"] = float(group[col].std(ddof=1)) if len(group) > 1 else math.nan
+    return out
+
+
+def summarise_seeds(per_seed: pd.DataFrame) -> pd.DataFrame:
+    """Mean and spread over the training seeds: one row per (split, model, predictor, run)
+    of the per-seed metrics (column ``seed``) with ``seeds`` (how many), ``n_windows`` (the
+    same for every seed: the validation and test windows do not depend on it), ``mae_unit``
+    and ``<metric>_mean``, ``<metric>_std`` (sample standard deviation, ddof 1)."""
+    out = []
+    keys = ["split", "model", "predictor", "run"]
+    for key, g in per_seed.groupby(keys, sort=False):
+        out.append({**dict(zip(keys, key, strict=True)), "seeds": int(g["seed"].nunique()),
+                    "n_windows": int(g["n_windows"].iloc[0]),
+                    "mae_unit": g["mae_unit"].iloc[0], **_mean_and_sd(g)})
     return pd.DataFrame(out)
 
 
@@ -480,6 +514,9 @@ def _check_outputs(cfg: TrainConfig) -> tuple[dict[str, Path], list[Path]]:
     """The output paths by field, checked (:func:`_check_output`), and the folders made."""
     paths = {"out.metrics_csv": Path(cfg.out.metrics_csv),
              "out.summary_csv": cfg.out.summary_path}
+    if cfg.seeds:
+        paths["out.seeds_csv"] = cfg.out.seeds_path
+        paths["out.seeds_summary_csv"] = cfg.out.seeds_summary_path
     if cfg.cross_validation == "none" and cfg.out.checkpoint is not None:
         paths["out.checkpoint"] = Path(cfg.out.checkpoint)
     seen: dict[Path, str] = {}
@@ -525,7 +562,7 @@ def _cross_validate(cfg: TrainConfig, paths: dict[str, Path],
     if len(runs) < 2:
         raise ConfigError(f"cross_validation: leave-one-run-out needs at least 2 runs in "
                           f"data.train, got {len(runs)}")
-    rows = _load(runs, cfg)
+    rows = _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
     frames = []
     for k, held_out in enumerate(rows):
         pieces = [split_run_rows(r, cfg.data.val_tail_fraction)
@@ -533,7 +570,7 @@ def _cross_validate(cfg: TrainConfig, paths: dict[str, Path],
         _, metrics, _, _ = train_estimators(
             cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
             data_sha256([f for j, f in enumerate(runs) if j != k]), progress)
-        frames.append(metrics.assign(fold=Path(held_out.name).name))
+        frames.append(metrics.assign(fold=held_out.name))
     metrics = pd.concat(frames, ignore_index=True)
     summary = summarise(metrics, "fold")
     _write_together([(metrics, paths["out.metrics_csv"]), (summary, paths["out.summary_csv"])])
@@ -543,7 +580,12 @@ def _cross_validate(cfg: TrainConfig, paths: dict[str, Path],
 
 def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainResult:
     """Load and split the runs, train, write the checkpoint and the metrics CSV (and, with
-    several test runs, the summary CSV over them). The run folders must exist:
+    several test runs, the summary CSV over them). With several ``seeds``, train once per
+    seed on the same windows: the checkpoint and those CSVs are the first seed's, and the
+    per-seed metrics and their spread (:func:`summarise_seeds`) go to ``out.seeds_csv`` and
+    ``out.seeds_summary_csv``. Runs are recorded by their labels (:func:`run_labels`) and the
+    config with paths relative to its file (:func:`portable_dump`): nothing written names a
+    folder of this machine. The run folders must exist:
     ``data.imports`` is the caller's to run first (``ssmr train`` does, with
     :func:`ssmr_cli.interchange.warthog.run_imports`). Cross-validation configs go to
     :func:`run_cross_validation`."""
@@ -557,22 +599,43 @@ def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainR
 def _train(cfg: TrainConfig, paths: dict[str, Path], progress: ProgressFn | None) -> TrainResult:
     ckpt_path, metrics_path = paths["out.checkpoint"], paths["out.metrics_csv"]
     train_f, val_f, test_f = assign_runs(cfg.data)
-    train_rows = _load(train_f, cfg)
+    every = train_f + val_f + test_f
+    labels = dict(zip(every, run_labels(every), strict=True))
+    train_rows = _load(train_f, cfg, labels)
     if val_f:
-        val_rows = _load(val_f, cfg)
+        val_rows = _load(val_f, cfg, labels)
     else:
         pieces = [split_run_rows(r, cfg.data.val_tail_fraction) for r in train_rows]
         train_rows = [p[0] for p in pieces]
         val_rows = [p[1] for p in pieces]
-    test_rows = _load(test_f, cfg) if test_f else []
-    ckpt, metrics, reports, counts = train_estimators(
-        cfg, train_rows, val_rows, test_rows, data_sha256(train_f + val_f), progress
-    )
+    test_rows = _load(test_f, cfg, labels) if test_f else []
+    data_hash = data_sha256(train_f + val_f)
+    trained = []
+    for seed in cfg.training_seeds:
+        tagged = progress
+        if progress is not None and cfg.seeds:
+            def tagged(ev: ProgressEvent, seed: int = seed,
+                       report: ProgressFn = progress) -> None:
+                report(dataclasses.replace(ev, seed=seed))
+        trained.append(train_estimators(cfg.model_copy(update={"seed": seed}), train_rows,
+                                        val_rows, test_rows, data_hash, tagged))
+    ckpt, metrics, reports, counts = trained[0]
     frames = [(metrics, metrics_path)]
     summary = summarise(metrics) if len(test_rows) > 1 else None
     if summary is not None:
         frames.append((summary, paths["out.summary_csv"]))
+    per_seed = seeds_summary = None
+    if cfg.seeds:
+        per_seed = pd.concat([t[1].assign(seed=s) for s, t in zip(cfg.seeds, trained,
+                                                                     strict=True)],
+                             ignore_index=True)
+        per_seed = per_seed[["seed", *(c for c in per_seed.columns if c != "seed")]]
+        seeds_summary = summarise_seeds(per_seed)
+        frames += [(per_seed, paths["out.seeds_csv"]),
+                   (seeds_summary, paths["out.seeds_summary_csv"])]
     _write_together(frames, (ckpt, ckpt_path))
     ckpt.path = ckpt_path
     return TrainResult(ckpt, ckpt_path, metrics_path, metrics, reports, counts, summary,
-                       paths["out.summary_csv"] if summary is not None else None)
+                       paths["out.summary_csv"] if summary is not None else None,
+                       per_seed, seeds_summary, paths.get("out.seeds_csv"),
+                       paths.get("out.seeds_summary_csv"))

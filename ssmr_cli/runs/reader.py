@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import glob
+import os
 from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -303,6 +304,26 @@ def find_runs(patterns: Iterable[str | Path], base: Path | str | None = None) ->
                 seen.add(key)
                 found.append(match)
     return found
+
+
+def run_labels(folders: Sequence[Path]) -> list[str]:
+    """A short label for each run folder, to record in results instead of a path of this
+    machine: the folder's name, or, for folders whose names collide, as many of the last
+    parts of their paths as tell them apart (``a/straight-1``, ``b/straight-1``). Folders
+    given twice (the same resolved path) get the same label."""
+    parts = [Path(os.path.normpath(f.absolute())).parts for f in folders]
+    labels = [p[-1] if p else "" for p in parts]
+    depth = 1
+    while True:
+        owners: dict[str, set[tuple[str, ...]]] = {}
+        for label, p in zip(labels, parts, strict=True):
+            owners.setdefault(label, set()).add(p)
+        clash = {label for label, ps in owners.items() if len(ps) > 1}
+        if not clash or depth >= max(len(p) for p in parts):
+            return labels
+        depth += 1
+        labels = ["/".join(p[-depth:]) if label in clash else label
+                  for label, p in zip(labels, parts, strict=True)]
 
 
 def load_runs(

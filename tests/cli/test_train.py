@@ -35,6 +35,17 @@ def test_train_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
     assert "checkpoint:" in res.output and "test  slip" in res.output
 
 
+def test_train_with_several_seeds_prints_and_writes_their_spread(tmp_path: Path) -> None:
+    for i in range(2):
+        write_run(tmp_path / f"run-{i}", synth_log(150, seed=i))
+    res = runner.invoke(app, ["train", str(_config(tmp_path, seeds=[0, 1])), "-q"])
+    assert res.exit_code == 0, res.output
+    assert "over the training seeds:" in res.output
+    assert f"spread over the seeds: {tmp_path / 'out' / 'm-seeds-summary.csv'}" in res.output
+    head = (tmp_path / "out" / "m-seeds-summary.csv").read_text().splitlines()[0]
+    assert head.startswith("split,model,predictor,run,seeds,n_windows,mae_unit,mae_mean,mae_std")
+
+
 def test_unknown_key_is_exit_2_naming_the_field(tmp_path: Path) -> None:
     res = runner.invoke(app, ["train", str(_config(tmp_path, epochz=3))])
     assert res.exit_code == 2

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+import yaml
 from pydantic import ValidationError
 
 from ssmr_cli.config.train import DataConfig, OutputConfig, SplitConfig, TrainConfig
@@ -121,7 +122,7 @@ def test_run_training_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
     ck = load_checkpoint(tmp_path / "m.pt")
     assert ck.window == 20 and ck.rate_hz == 10.0 and ck.period_samples == 2
     assert len(ck.data_sha256) == 64
-    assert ck.extra["runs"]["test"] == [str(tmp_path / "run-2")]
+    assert ck.extra["runs"]["test"] == ["run-2"]  # the folder's name, not this machine's path
     assert ck.extra["windows"]["slip"]["train"] == 64
     m = pd.read_csv(tmp_path / "m.csv")
     assert list(m["split"]) == ["val", "val", "test", "test"]
@@ -323,3 +324,103 @@ def test_train_numbers_are_bounded(field: str, value: float, match: str) -> None
     with pytest.raises(ValidationError, match=rf"{field}\n.*{match}"):
         TrainConfig(data=data, out=OutputConfig(checkpoint="a.pt", metrics_csv="a.csv"),
                     **{field: value})
+
+
+def _strings(obj: object) -> list[str]:
+    """Every string (keys too) inside nested dicts, lists and tuples."""
+    if isinstance(obj, dict):
+        return [x for k, v in obj.items() for x in (*_strings(k), *_strings(v))]
+    if isinstance(obj, list | tuple):
+        return [x for v in obj for x in _strings(v)]
+    return [obj] if isinstance(obj, str) else []
+
+
+def _tiny_config(tmp_path: Path, **extra: object) -> Path:
+    """Four runs under tmp_path/data/runs, a config in tmp_path/configs that names them and
+    its outputs relative to itself: two grass runs train (their tails validate), two test."""
+    for i, name in enumerate(["grass-a", "grass-b", "test-a", "test-b"]):
+        write_run(tmp_path / "data" / "runs" / name, synth_log(150, seed=i))
+    cfg = {"data": {"train": ["../data/runs/grass-*"], "test": ["../data/runs/test-*"]},
+           "window": 20, "epochs": 1, "max_train_windows": 64, "baselines": ["constants"],
+           "out": {"checkpoint": "../models/m.pt", "metrics_csv": "../models/m.csv"}, **extra}
+    path = tmp_path / "configs" / "train.yaml"
+    path.parent.mkdir(parents=True)
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    return path
+
+
+def test_nothing_written_names_a_path_of_this_machine(tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    # trained from another working directory: the recorded paths follow the config file
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    result = run_training(load_train_config(_tiny_config(tmp_path, seeds=[0, 1])))
+    payload = torch.load(tmp_path / "models" / "m.pt", weights_only=True)
+    strings = _strings(payload)
+    machine = {str(tmp_path), str(tmp_path.resolve()), str(Path.home())}
+    assert not [s for s in strings if any(m in s for m in machine)]
+    assert not [s for s in strings if Path(s).is_absolute()]
+    extra = payload["extra"]
+    assert extra["runs"] == {"train": ["grass-a[head]", "grass-b[head]"],
+                             "val": ["grass-a[tail]", "grass-b[tail]"],
+                             "test": ["test-a", "test-b"]}
+    recorded = extra["train_config"]  # as the config file gives them
+    assert recorded["data"]["train"] == ["../data/runs/grass-*"]
+    assert recorded["out"]["checkpoint"] == "../models/m.pt"
+    csvs = sorted((tmp_path / "models").glob("*.csv"))
+    assert [p.name for p in csvs] == ["m-seeds-summary.csv", "m-seeds.csv", "m-summary.csv",
+                                      "m.csv"]
+    for csv in csvs:
+        text = csv.read_text(encoding="utf-8")
+        assert not any(m in text for m in machine), csv.name
+    assert set(result.metrics["run"]) == {"all", "test-a", "test-b"}
+
+
+def test_several_seeds_give_per_seed_metrics_and_their_spread(tmp_path: Path) -> None:
+    cfg = load_train_config(_tiny_config(tmp_path, seeds=[3, 4]))
+    result = run_training(cfg)
+    per_seed, spread = result.seeds_metrics, result.seeds_summary
+    assert per_seed is not None and spread is not None
+    assert list(per_seed.columns[:2]) == ["seed", "split"]
+    assert sorted(set(per_seed["seed"])) == [3, 4]
+    on_disk = pd.read_csv(tmp_path / "models" / "m-seeds-summary.csv")
+    assert len(on_disk) == len(spread) == len(per_seed) // 2
+    # mean and sample standard deviation (ddof 1) of each metric over the two seeds
+    key = ["split", "model", "predictor", "run"]
+    net = per_seed[(per_seed["predictor"] == "network") & (per_seed["run"] == "test-a")]
+    for model, g in net.groupby("model"):
+        row = spread.set_index(key).loc[("test", model, "network", "test-a")]
+        a, b = g.sort_values("seed")["mae"]
+        assert row["seeds"] == 2
+        np.testing.assert_allclose(row["mae_mean"], (a + b) / 2, rtol=1e-12)
+        np.testing.assert_allclose(row["mae_std"], abs(a - b) / math.sqrt(2), rtol=1e-12)
+        assert a != b  # the seeds train different networks
+    # the checkpoint and metrics CSV are the first seed's: what seed: 3 alone gives
+    single = run_training(load_train_config(
+        tmp_path / "configs" / "train.yaml",
+        {"seeds": [], "seed": 3, "out.checkpoint": str(tmp_path / "one.pt"),
+         "out.metrics_csv": str(tmp_path / "one.csv")}))
+    pd.testing.assert_frame_equal(result.metrics, single.metrics)
+    for k, v in single.checkpoint.slip.state_dict().items():
+        torch.testing.assert_close(result.checkpoint.slip.state_dict()[k], v)
+    assert result.checkpoint.extra["train_config"]["seed"] == 3
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "models" / "m.csv"),
+                                  pd.read_csv(tmp_path / "one.csv"))
+    assert single.seeds_summary is None and not (tmp_path / "one-seeds.csv").exists()
+
+
+@pytest.mark.parametrize(("extra", "match"), [
+    ({"seeds": [0, 0]}, r"seeds: each seed once"),
+    ({"seeds": [1, 2], "seed": 0}, r"seed: 0 is not seeds\[0\] \(1\)"),
+    ({"seeds": [-1]}, r"seeds\[0\]: Input should be greater than or equal to 0"),
+])
+def test_bad_seeds_name_the_field(tmp_path: Path, extra: dict[str, object], match: str) -> None:
+    with pytest.raises(ConfigError, match=r"train\.yaml: " + match):
+        load_train_config(_tiny_config(tmp_path, **extra))
+
+
+def test_seeds_are_not_for_cross_validation() -> None:
+    with pytest.raises(ValueError, match="seeds: not with cross_validation"):
+        TrainConfig(data=DataConfig(train=["x"]), out=OutputConfig(metrics_csv="m.csv"),
+                    cross_validation="leave-one-run-out", seeds=[0, 1])

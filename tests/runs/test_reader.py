@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from ssmr_cli.errors import DataError
-from ssmr_cli.runs.reader import find_runs, is_run_folder, load_run, load_runs, read_log
+from ssmr_cli.runs.reader import (
+    find_runs,
+    is_run_folder,
+    load_run,
+    load_runs,
+    read_log,
+    run_labels,
+)
 from ssmr_cli.runs.schema import BASE_COLUMNS, TRACKING_COLUMNS
 
 META = "name: r1\nmanoeuvre: straight\ncontroller: smc-ss\ntrial: 2\nended: completed\n"
@@ -180,3 +187,11 @@ def test_text_in_an_optional_numeric_column_is_an_error_not_a_nan(tmp_path: Path
         load_run(folder, required=TRACKING_COLUMNS)
     run = load_run(folder, required=TRACKING_COLUMNS, columns=("dis_m",))  # not read: fine
     assert "gyro_z_radps" not in run.log.columns
+
+
+def test_run_labels_are_names_made_unique_by_as_few_parents_as_needed(tmp_path: Path) -> None:
+    a, b, c = tmp_path / "a" / "x" / "run-1", tmp_path / "b" / "x" / "run-1", tmp_path / "run-2"
+    assert run_labels([a, c]) == ["run-1", "run-2"]
+    assert run_labels([a, b, c]) == ["a/x/run-1", "b/x/run-1", "run-2"]
+    assert run_labels([a, a / ".." / "run-1"]) == ["run-1", "run-1"]  # one folder, one label
+    assert run_labels([]) == []
