@@ -14,12 +14,16 @@ META_FILE = "run.yaml"
 _TRUTH = {"truth": True}
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class LogRecord:
     """One control cycle, one row of ``log.csv``: a field per column, in column order (the
     field names are the column names, SI units in them). None (or NaN) is an empty cell. The
     truth fields are set for simulated runs only; :class:`ssmr_cli.runs.writer.RunWriter`
-    rejects a record whose shape does not match its log's columns."""
+    rejects a record whose shape does not match its log's columns.
+
+    Not frozen: a frozen dataclass's ``__init__`` sets each field through
+    ``object.__setattr__``, ~8 us for these 41 fields, a tenth of a simulated cycle (a plain
+    one takes ~1.5 us). The drive loop makes one per cycle and hands it to the writer."""
 
     t_s: float
     # pose used by the controller (from the run's pose source)

@@ -1,7 +1,14 @@
-"""Run folders: created exclusively (a run never overwrites another), log written row by row
-and flushed, run.yaml written at the start and replaced atomically at the end.
+"""Run folders: created exclusively (a run never overwrites another), log written row by row,
+run.yaml written at the start and replaced atomically at the end.
 
-A full disk: a row that cannot be written whole is cut off again (the log ends with its last
+Rows reach the file in whole rows, at the latest ``flush_interval_s`` (20 ms) of wall-clock
+time after they were written: a row that comes at least that long after the last flush (every
+row of a robot's 100 ms cycle, of a real-time simulation) is flushed at once, a simulation
+running faster than real time flushes its rows in blocks (formatted together by the compiled
+formatter of :mod:`ssmr_cli.runs.rowformat`: CPython's ``repr`` of each float, byte for byte).
+:meth:`RunWriter.close` flushes the rest, on every exit path of a drive (Ctrl-C included).
+
+A full disk: rows that cannot be written whole are cut off again (the log ends with its last
 complete row) and the write fails with an :class:`~ssmr_cli.errors.OutputError`; a reserve
 file (``.reserve``, 64 KiB, made at the start) is deleted before the final run.yaml is
 written, so the run's end state can still be recorded rather than left at ``running``."""
@@ -15,13 +22,17 @@ import math
 import operator
 import os
 import re
+import time
+import typing
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, BinaryIO
 
+import numpy as np
 import yaml
 
 from ssmr_cli.errors import ConfigError, DataError, OutputError
+from ssmr_cli.runs import rowformat
 from ssmr_cli.runs.atomic import write_text
 from ssmr_cli.runs.schema import END_STATES, LOG_FILE, META_FILE, TRUTH_COLUMNS, LogRecord
 
@@ -30,6 +41,10 @@ _SAFE_DUMPER: type[yaml.SafeDumper] = getattr(yaml, "CSafeDumper", yaml.SafeDump
 #: space kept back at the start of a run for its final run.yaml, bytes
 RESERVE_BYTES = 64 * 1024
 RESERVE_FILE = ".reserve"
+#: longest wall-clock time a written row waits before it is flushed to the file, s
+FLUSH_INTERVAL_S = 0.02
+#: rows formatted and written together at most
+BLOCK_ROWS = 256
 
 
 def now_iso() -> str:
@@ -94,10 +109,22 @@ def format_row(values: list[Any]) -> str:
     return buf.getvalue()
 
 
-class RunWriter:
-    """Writes ``log.csv`` incrementally and keeps ``run.yaml`` up to date."""
+def _column_kinds(columns: tuple[str, ...]) -> dict[str, tuple[type, ...]]:
+    """Each LogRecord column's value types besides None, from the schema's annotations
+    (``float``, ``bool``, ``float | None``, ...)."""
+    hints = typing.get_type_hints(LogRecord)
+    return {c: tuple(t for t in typing.get_args(hints[c]) or (hints[c],) if t is not type(None))
+            for c in columns}
 
-    def __init__(self, path: Path, columns: tuple[str, ...], meta: dict[str, Any]) -> None:
+
+class RunWriter:
+    """Writes ``log.csv`` incrementally and keeps ``run.yaml`` up to date (see the module
+    docstring for when a row reaches the file)."""
+
+    def __init__(
+        self, path: Path, columns: tuple[str, ...], meta: dict[str, Any],
+        flush_interval_s: float = FLUSH_INTERVAL_S,
+    ) -> None:
         self.path = path
         self.columns = columns
         unknown = [c for c in columns if c not in LogRecord.__dataclass_fields__]
@@ -106,19 +133,34 @@ class RunWriter:
         self._with_truth = any(c in TRUTH_COLUMNS for c in columns)
         #: a record's values in column order, in one C-level call (not one getattr per column)
         self._values = operator.attrgetter(*columns)
+        self._truth = operator.attrgetter(*TRUTH_COLUMNS)
+        self.flush_interval_s = flush_interval_s
+        # the compiled formatter's block: one float row per written row (None: NaN), the
+        # schema's bool columns written 1/0; a row whose value types differ from the column
+        # kinds (an int, a string, a numpy scalar) takes the per-value path of format_row
+        kinds = _column_kinds(columns)
+        self._kinds = np.array([rowformat.BOOL if kinds[c] == (bool,) else rowformat.FLOAT
+                                for c in columns], np.uint8)
+        self._allowed = [frozenset((*kinds[c], type(None))) for c in columns]
+        self._fast: dict[tuple[type, ...], bool] = {}
+        self._block = np.empty((BLOCK_ROWS, len(columns)))
+        self._out = np.empty(BLOCK_ROWS * (len(columns) * rowformat.CELL_BYTES + 1), np.uint8)
+        self._pending = 0
+        rowformat.warm_up()
         self.meta = dict(meta)
         self.meta.setdefault("start_time", now_iso())
         self.meta["ended"] = "running"
         self.rows = 0
-        self._fh: TextIO | None = None
+        self._fh: BinaryIO | None = None
         self._reserve = path / RESERVE_FILE
         try:
             self._write_meta()
             with open(self._reserve, "wb") as fh:
                 fh.write(bytes(RESERVE_BYTES))
-            self._fh = open(path / LOG_FILE, "w", newline="", encoding="utf-8")  # noqa: SIM115
-            self._csv = csv.writer(self._fh, lineterminator="\n")
-            self._csv.writerow(columns)
+            self._fh = open(path / LOG_FILE, "wb")  # noqa: SIM115
+            header = io.StringIO()
+            csv.writer(header, lineterminator="\n").writerow(columns)
+            self._fh.write(header.getvalue().encode("utf-8"))
             self._fh.flush()
         except OSError as exc:
             if self._fh is not None:
@@ -126,6 +168,7 @@ class RunWriter:
                     self._fh.close()
             raise OutputError(f"{path}: cannot start the run: {exc.strerror or exc}") from None
         self._good_bytes = self._fh.tell()
+        self._flushed_at = time.monotonic()
 
     def write(self, record: LogRecord) -> None:
         """Append one cycle's record; a record of another shape than this log's columns (a
@@ -134,33 +177,70 @@ class RunWriter:
         if not isinstance(record, LogRecord):
             raise ValueError(f"{self.path / LOG_FILE}: expected a LogRecord, got "
                              f"{type(record).__name__}")
-        if record.has_truth != self._with_truth:
+        if (None not in self._truth(record)) != self._with_truth:  # = record.has_truth
             raise ValueError(
                 f"{self.path / LOG_FILE}: the log has {len(self.columns)} columns "
                 f"({'with' if self._with_truth else 'without'} the truth columns) but the "
                 f"record {'lacks' if self._with_truth else 'has'} the truth values"
             )
         values = self._values(record)
-        self.write_row(list(values) if len(self.columns) > 1 else [values])
+        self._append(values if len(self.columns) > 1 else (values,))
 
     def write_row(self, values: list[Any]) -> None:
         """Append one row of values in column order (:meth:`write` builds them from a
-        record) and flush it; a row of another length than the header is a ValueError, a
-        row that cannot be written whole is cut off again and raises OutputError."""
-        assert self._fh is not None, "writer is closed"
+        record); a row of another length than the header is a ValueError, rows that cannot
+        be written whole are cut off again and raise OutputError."""
         if len(values) != len(self.columns):
             raise ValueError(f"{self.path / LOG_FILE}: a row of {len(values)} values for "
                              f"{len(self.columns)} columns")
+        self._append(tuple(values))
+
+    def _append(self, values: tuple[Any, ...]) -> None:
+        if self._fh is None:
+            raise OutputError(f"{self.path / LOG_FILE}: the log is closed (an earlier write "
+                              "failed, or the run ended)")
+        sig = tuple(map(type, values))
+        fast = self._fast.get(sig)
+        if fast is None:  # a new combination of value types: do they fit the column kinds?
+            fast = self._fast[sig] = all(t in a for t, a in zip(sig, self._allowed, strict=True))
+        if fast:
+            self._block[self._pending] = values
+            self._pending += 1
+            if (self._pending == BLOCK_ROWS
+                    or time.monotonic() - self._flushed_at >= self.flush_interval_s):
+                self.flush()
+        else:
+            self.flush()
+            self._emit(format_row(list(values)).encode("utf-8"), 1)
+
+    @property
+    def pending(self) -> int:
+        """Rows written but not yet in the file (:meth:`flush`, :meth:`close`)."""
+        return self._pending
+
+    def flush(self) -> None:
+        """Format the rows written since the last flush and put them in the file; rows that
+        cannot be written whole are cut off again and raise OutputError."""
+        n = self._pending
+        if n:
+            self._pending = 0
+            size = rowformat.format_rows(self._block, n, self._kinds, self._out)
+            self._emit(self._out[:size].data, n)
+
+    def _emit(self, data: Any, n_rows: int) -> None:
+        assert self._fh is not None, "writer is closed"
         try:
-            self._fh.write(format_row(values))
+            self._fh.write(data)
             self._fh.flush()
         except OSError as exc:
             self._cut_back()
+            first = self.rows + 1
+            which = f"row {first}" if n_rows == 1 else f"rows {first}-{first + n_rows - 1}"
             raise OutputError(
-                f"{self.path / LOG_FILE}: cannot write row {self.rows + 1}: "
-                f"{exc.strerror or exc}") from None
+                f"{self.path / LOG_FILE}: cannot write {which}: {exc.strerror or exc}") from None
         self._good_bytes = self._fh.tell()
-        self.rows += 1
+        self.rows += n_rows
+        self._flushed_at = time.monotonic()
 
     def _cut_back(self) -> None:
         """After a failed write: drop the buffered rest, cut the file after the last whole row."""
@@ -186,6 +266,11 @@ class RunWriter:
         with contextlib.suppress(OSError):  # the reserve's space is for this run.yaml
             self._reserve.unlink()
         log_error = ""
+        if self._fh is not None:
+            try:
+                self.flush()
+            except OutputError as exc:
+                log_error = f"; {exc}"
         if self._fh is not None:
             try:
                 self._fh.flush()

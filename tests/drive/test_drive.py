@@ -307,7 +307,7 @@ def test_a_full_disk_is_a_run_error_not_a_traceback(tmp_path: Path,
     real_close = RunWriter.close
 
     def full(self: RunWriter, *a: Any, **k: Any) -> None:
-        if self.rows:  # the closing flush of a run that wrote rows
+        if self.rows or self.pending:  # the closing flush of a run that wrote rows
             raise OSError(28, "No space left on device")
         real_close(self, *a, **k)
 

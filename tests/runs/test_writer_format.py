@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -45,12 +46,35 @@ def test_rows_with_other_values_take_the_per_value_path(odd: Any) -> None:
     assert format_row([odd]) == per_value([odd])
 
 
+def _lines(tmp_path: Path) -> list[str]:
+    return (tmp_path / "log.csv").read_text(encoding="utf-8").splitlines()[1:]
+
+
 def test_each_row_is_on_disk_when_write_row_returns(tmp_path: Path) -> None:
     columns = log_columns(with_truth=False)
-    w = RunWriter(tmp_path, columns, {"name": "r"})
+    w = RunWriter(tmp_path, columns, {"name": "r"}, flush_interval_s=0.0)
     n = len(columns)
     w.write_row([0.1, math.nan, True] + [None] * (n - 3))
     w.write_row([0.2, -1.5e-7, False] + [2.5] * (n - 3))
-    text = (tmp_path / "log.csv").read_text(encoding="utf-8")  # before close: flushed
-    assert text.splitlines()[1:] == ["0.1,,1" + "," * (n - 3), "0.2,-1.5e-07,0" + ",2.5" * (n - 3)]
+    assert _lines(tmp_path) == ["0.1,,1" + "," * (n - 3), "0.2,-1.5e-07,0" + ",2.5" * (n - 3)]
     w.close("completed", 0)
+
+
+def test_quick_rows_are_flushed_in_blocks_within_the_interval(tmp_path: Path) -> None:
+    columns = log_columns(with_truth=False)
+    n = len(columns)
+    skipped = columns.index("comp_skipped")
+    w = RunWriter(tmp_path, columns, {"name": "r"}, flush_interval_s=0.2)
+    rows = []
+    for k in range(5):
+        row: list[Any] = [0.1 * k] + [None] * (n - 1)
+        row[skipped] = k % 2 == 0
+        w.write_row(row)
+        rows.append(per_value(row).rstrip("\n"))
+    assert _lines(tmp_path) == []  # written within 0.2 s of the header: not yet flushed
+    time.sleep(0.25)
+    w.write_row([9.5] + [None] * (n - 1))  # the interval has passed: all six go out
+    assert _lines(tmp_path) == [*rows, "9.5" + "," * (n - 1)]
+    w.write_row([1.5] + [None] * (n - 1))
+    w.close("completed", 0)  # close flushes the rest
+    assert _lines(tmp_path)[-1] == "1.5" + "," * (n - 1) and w.rows == 7
