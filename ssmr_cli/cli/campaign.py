@@ -119,12 +119,15 @@ def _run(config: Path, output: Path | None, workers: int | None,
     from ssmr_cli.campaign.runner import run_campaign
     from ssmr_cli.config.campaign import CampaignConfig
     from ssmr_cli.config.loader import load_config
+    from ssmr_cli.drive.loop import warm_up as warm_up_drive
     from ssmr_cli.sim.physics_kernels import compile_if_uncached
 
     cfg = load_config(config, CampaignConfig)
     announce_compile(cfg.uses_checkpoint())  # the first SMC-SS drive compiles the engine
-    # the simulator's kernels: compiled here on first use (said so), loaded by the workers
+    # the simulator's and the drive's kernels: compiled here on first use (said so), loaded
+    # by the workers
     compile_if_uncached(lambda msg: print(msg, file=sys.stderr, flush=True))
+    warm_up_drive(lambda msg: print(msg, file=sys.stderr, flush=True))
     base = config.absolute().parent
     if output is not None:  # an option: from the working directory
         cfg.output_dir = str(cli_path(output))

@@ -95,8 +95,10 @@ def drive_command(
 
             compile_if_uncached(lambda msg: print(msg, file=sys.stderr, flush=True))
         from ssmr_cli.drive.loop import Progress as ProgressFn
-        from ssmr_cli.drive.loop import RunResult
+        from ssmr_cli.drive.loop import RunResult, warm_up
         from ssmr_cli.drive.loop import drive as run_drive
+
+        warm_up(lambda msg: print(msg, file=sys.stderr, flush=True))  # says so if it compiles
 
         def drive(cfg: DriveConfig, progress: ProgressFn | None = None) -> RunResult:
             """The drive; a setup error about a config field (the estimator's checkpoint,

@@ -47,7 +47,13 @@ in tests/control/test_smc.py):
 from __future__ import annotations
 
 import math
+import os
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
+
+import numba as nb
+from numba.extending import register_jitable
 
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
 from ssmr_cli.model.kinematics import wrap_angle
@@ -93,10 +99,12 @@ class SmcOutput:
     s2: float
 
 
+@register_jitable
 def _sat(x: float) -> float:
     return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
 
 
+@register_jitable
 def clip(x: float, limit: float) -> float:
     """``x`` limited to [-limit, limit] (the saturation of Sec. VI and the command limits)."""
     return limit if x > limit else (-limit if x < -limit else x)
@@ -126,74 +134,130 @@ def smc_step(
 
     ``vy_mps``: the measured lateral velocity of the regulated point (None: -x0_hat w);
     ``x0_ref_m`` / ``x0_robot_m`` override the gains' x0 of the reference's virtual robot and of
-    the robot's regulated point (see ssmr_cli.control.tracking)."""
+    the robot's regulated point (see ssmr_cli.control.tracking).
+
+    The law itself is :func:`smc_law` on floats, run compiled (numba, the same arithmetic in
+    the same order: tests/control/test_smc.py checks it bit for bit against the Python
+    function)."""
     g = gains
     p = params
+    state = (
+        x_m, y_m, theta_rad, v_mps, w_radps, x_d_m, y_d_m,
+        wrap_angle(theta_d_rad - theta_rad), v_d_mps, w_d_radps, dv_d_mps2, dw_d_radps2,
+        -g.x0_hat_m * w_radps if vy_mps is None else vy_mps,
+        g.x0_ref_m if x0_ref_m is None else x0_ref_m,
+        g.x0_robot_m if x0_robot_m is None else x0_robot_m,
+    )  # fmt: skip
+    consts = (
+        g.lambda1, g.lambda2, g.k1, g.k2, g.gamma1, g.gamma2, g.x0_min_m, g.x0_hat_m,
+        g.delta_m, g.band, g.lambda3, g.v_eps_mps, g.authority_per_s, g.v_max_mps,
+        g.w_max_radps, p.c1, p.c2, p.c3, p.c4, p.c5, p.c6,
+    )  # fmt: skip
+    return SmcOutput(*_smc_law_compiled(state, consts))
+
+
+def smc_law(
+    state: tuple[float, ...], consts: tuple[float, ...]
+) -> tuple[float, float, float, float, float, float, float]:
+    """The law of :func:`smc_step` on plain floats (the readable reference; the drive runs it
+    compiled). ``state``: x, y, theta, v, w, x_d, y_d, eps3 (wrapped), v_d, w_d, dv_d, dw_d,
+    the lateral velocity v_y, the reference's x0 and the robot's; ``consts``: the gains in
+    :class:`SmcGains` order (lambda1 ... w_max) and c1..c6. Returns (v_r, w_r, eps1, eps2,
+    eps3, s1, s2)."""
+    (x_m, y_m, theta_rad, v_mps, w_radps, x_d_m, y_d_m, e3, v_d_mps, w_d_radps, dv_d_mps2,
+     dw_d_radps2, vy, x0, x0_rob) = state  # fmt: skip
+    (lambda1, lambda2, k1, k2, gamma1, gamma2, x0_min_m, x0_hat_m, delta_m, band, lambda3,
+     v_eps_mps, authority_per_s, v_max_mps, w_max_radps, c1, c2, c3, c4, c5, c6) = consts
     cth, sth = math.cos(theta_rad), math.sin(theta_rad)
     ex, ey = x_d_m - x_m, y_d_m - y_m
-    e3 = wrap_angle(theta_d_rad - theta_rad)
     # Eq. 24
     e1 = cth * ex + sth * ey
     e2 = -sth * ex + cth * ey
-    c3, s3 = math.cos(e3), math.sin(e3)
-    # the virtual robot's x0: the reference-side terms of Eq. 26
-    x0 = g.x0_ref_m if x0_ref_m is None else x0_ref_m
-    x0_rob = g.x0_robot_m if x0_robot_m is None else x0_robot_m
-    d = g.x0_hat_m - e1
+    c3e, s3 = math.cos(e3), math.sin(e3)
+    # x0 is the virtual robot's (the reference-side terms of Eq. 26), x0_rob the robot's
+    d = x0_hat_m - e1
     # Eq. 26; with a measured lateral velocity, Eq. 25 with it (= Eq. 26 with the robot's
     # actual x0 = -v_y / w in place of the nominal x0_hat).
-    vy = -g.x0_hat_m * w_radps if vy_mps is None else vy_mps
-    de1 = w_radps * e2 + v_d_mps * c3 + w_d_radps * x0 * s3 - v_mps
-    de2 = -e1 * w_radps - vy + v_d_mps * s3 - w_d_radps * x0 * c3
+    de1 = w_radps * e2 + v_d_mps * c3e + w_d_radps * x0 * s3 - v_mps
+    de2 = -e1 * w_radps - vy + v_d_mps * s3 - w_d_radps * x0 * c3e
     # Eq. 27
-    s1 = g.lambda1 * e1 + de1
-    s2 = g.lambda2 * e2 + de2
+    s1 = lambda1 * e1 + de1
+    s2 = lambda2 * e2 + de2
     # Eq. 30 drift with the nominal parameters
-    f_v = (p.c3 / p.c1) * w_radps * w_radps - (p.c4 / p.c1) * v_mps
-    f_w = -(p.c5 / p.c2) * v_mps * w_radps - (p.c6 / p.c2) * w_radps
+    f_v = (c3 / c1) * w_radps * w_radps - (c4 / c1) * v_mps
+    f_w = -(c5 / c2) * v_mps * w_radps - (c6 / c2) * w_radps
     dw_err = w_d_radps - w_radps
     # Eq. 33 (h1) and Eq. 34 split as h2 = a2 + d (f_w + lambda2 w)
-    common1 = v_d_mps * (-dw_err * s3 + g.lambda1 * c3) + dv_d_mps2 * c3 + dw_d_radps2 * x0 * s3
-    common1 += w_d_radps * (x0 * dw_err * c3 + g.lambda1 * x0 * s3)
-    h1 = f_w * e2 + w_radps * (de2 + g.lambda1 * e2) - g.lambda1 * v_mps - f_v + common1
+    common1 = v_d_mps * (-dw_err * s3 + lambda1 * c3e) + dv_d_mps2 * c3e + dw_d_radps2 * x0 * s3
+    common1 += w_d_radps * (x0 * dw_err * c3e + lambda1 * x0 * s3)
+    h1 = f_w * e2 + w_radps * (de2 + lambda1 * e2) - lambda1 * v_mps - f_v + common1
     a2 = (
         -w_radps * de1
         + dv_d_mps2 * s3
-        + dw_err * v_d_mps * c3
-        - dw_d_radps2 * x0 * c3
+        + dw_err * v_d_mps * c3e
+        - dw_d_radps2 * x0 * c3e
         + dw_err * w_d_radps * x0 * s3
-        + g.lambda2 * (v_d_mps * s3 - w_d_radps * x0 * c3)
+        + lambda2 * (v_d_mps * s3 - w_d_radps * x0 * c3e)
     )
     # Eq. 37 with the singularity removed (module docstring): rho -> 0 where the s2 manifold
     # loses its direct authority (d -> 0); there the equivalent control is the one that keeps
     # the robot on the desired trajectory (w = w_d_radps), c2 (dw_d_radps2 - f_w(w_d_radps)).
     dd = d * d
-    rho = dd / (dd + g.delta_m * g.delta_m)
-    inv_d = d / (dd + g.delta_m * g.delta_m)
-    f_wd = -(p.c5 / p.c2) * v_d_mps * w_d_radps - (p.c6 / p.c2) * w_d_radps
-    w_hat = rho * -p.c2 * (f_w + g.lambda2 * w_radps) - p.c2 * a2 * inv_d
-    w_hat += (1.0 - rho) * p.c2 * (dw_d_radps2 - f_wd + g.lambda3 * dw_err)
+    rho = dd / (dd + delta_m * delta_m)
+    inv_d = d / (dd + delta_m * delta_m)
+    f_wd = -(c5 / c2) * v_d_mps * w_d_radps - (c6 / c2) * w_d_radps
+    w_hat = rho * -c2 * (f_w + lambda2 * w_radps) - c2 * a2 * inv_d
+    w_hat += (1.0 - rho) * c2 * (dw_d_radps2 - f_wd + lambda3 * dw_err)
     # Uncertainty bounds of h1, h2 over the band: only the Eq. 30 drift terms depend on c.
-    b = g.band
+    b = band
     r_lo, r_hi = (1 - b) / (1 + b), (1 + b) / (1 - b)
     span = r_hi - r_lo
-    fv_bar = 0.5 * span * (abs(p.c3 / p.c1) * w_radps * w_radps + abs(p.c4 / p.c1 * v_mps))
-    fw_bar = 0.5 * span * (abs(p.c5 / p.c2 * v_mps * w_radps) + abs(p.c6 / p.c2 * w_radps))
+    fv_bar = 0.5 * span * (abs(c3 / c1) * w_radps * w_radps + abs(c4 / c1 * v_mps))
+    fw_bar = 0.5 * span * (abs(c5 / c2 * v_mps * w_radps) + abs(c6 / c2 * w_radps))
     h1_bar = fw_bar * abs(e2) + fv_bar
     h2_bar = fw_bar * abs(d)
-    c1_bar = p.c1 * (1 + b)
-    c2_bar = p.c2 * (1 + b)
+    c1_bar = c1 * (1 + b)
+    c2_bar = c2 * (1 + b)
     # Eq. 43; the direction of the correction follows the sign of the authority of w on s2:
     # -d/c2 directly and v_d_mps cos(eps3) through the heading (reversing flips it).
-    auth = v_d_mps * c3 - (x0_rob - e1) * g.authority_per_s
-    direction = auth / math.sqrt(auth * auth + g.v_eps_mps * g.v_eps_mps)
-    w_bar = c2_bar * (h2_bar + g.k2) / (abs(g.x0_min_m) + abs(e1)) * _sat(s2 / g.gamma2) * direction
-    w_r = clip(w_hat + w_bar, g.w_max_radps)
+    auth = v_d_mps * c3e - (x0_rob - e1) * authority_per_s
+    direction = auth / math.sqrt(auth * auth + v_eps_mps * v_eps_mps)
+    w_bar = c2_bar * (h2_bar + k2) / (abs(x0_min_m) + abs(e1)) * _sat(s2 / gamma2) * direction
+    w_r = clip(w_hat + w_bar, w_max_radps)
     # Eq. 38 with the final w_r, and Eq. 44
-    v_hat = p.c1 * (h1 + e2 * w_r / p.c2)
-    v_bar = c1_bar * (h1_bar + g.k1) * _sat(s1 / g.gamma1)
-    v_r = clip(v_hat + v_bar, g.v_max_mps)
-    return SmcOutput(v_r, w_r, e1, e2, e3, s1, s2)
+    v_hat = c1 * (h1 + e2 * w_r / c2)
+    v_bar = c1_bar * (h1_bar + k1) * _sat(s1 / gamma1)
+    v_r = clip(v_hat + v_bar, v_max_mps)
+    return v_r, w_r, e1, e2, e3, s1, s2
+
+
+#: no fastmath (IEEE arithmetic in the Python function's order, bit for bit), no
+#: ZeroDivisionError checks (the denominators are bounded away from zero)
+_smc_law_compiled = nb.njit(cache=True, nogil=True, error_model="numpy")(smc_law)
+
+
+def is_cached() -> bool:
+    """Whether numba's on-disk cache holds the compiled law (best effort: numba has no public
+    API for it; a False only means the caller announces a compile)."""
+    try:
+        index = _smc_law_compiled._cache._cache_file._index_path  # type: ignore[attr-defined]
+    except AttributeError:
+        return False
+    return bool(os.path.exists(index))
+
+
+def warm_up(notify: Callable[[str], None] | None = None) -> float:
+    """Compile (first use after install, a few seconds) or load (numba's cache) the compiled
+    law, once per process; the drive calls it before the first cycle. ``notify`` is told
+    first when a compile is due. Returns the seconds (0.0 when already done)."""
+    if _smc_law_compiled.signatures:
+        return 0.0
+    if notify is not None and not is_cached():
+        notify("compiling the SMC law (first use after install, a few seconds; cached "
+               "afterwards)")
+    t0 = time.perf_counter()
+    _smc_law_compiled((0.0,) * 15, (1.0,) * 21)
+    return time.perf_counter() - t0
 
 
 #: The shipped constants: converge to < 1 cm on every manoeuvre at the 100 ms cycle (module doc).

@@ -19,6 +19,7 @@ from typing import Any
 
 from ssmr_cli import __version__
 from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.control import smc
 from ssmr_cli.control.compensation import CompensationSettings, compensate
 from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
@@ -36,6 +37,7 @@ from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.model.trajectory import DesiredTrajectory
 from ssmr_cli.robot.base import Robot
+from ssmr_cli.runs import rowformat
 from ssmr_cli.runs.schema import LogRecord, log_columns
 from ssmr_cli.runs.writer import RunWriter, create_run_dir
 from ssmr_cli.types import Observation
@@ -107,6 +109,14 @@ def _ignore_exit_signals() -> None:
     if _in_main_thread():
         for s in (signal.SIGINT, *_EXIT_SIGNALS):
             signal.signal(s, signal.SIG_IGN)
+
+
+def warm_up(notify: Callable[[str], None] | None = None) -> float:
+    """Compile (first use after install; ``notify`` is told first) or load from numba's cache
+    the drive's own compiled parts, the SMC law and the log's row formatter, once per process
+    and before a drive's first cycle (the simulator's kernels: ssmr_cli.sim.physics_kernels).
+    Returns the seconds it took."""
+    return smc.warm_up(notify) + rowformat.warm_up(notify)
 
 
 def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
@@ -217,6 +227,7 @@ def drive(
         (ie.e_x_m, ie.e_y_m, ie.e_theta_rad),
         x0_m=profile.x0_m,  # the ideal virtual robot is this robot (ssmr_cli.control.tracking)
     )
+    warm_up()  # before the robot is opened: no compile between its first cycles
     robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
     sim = robot.simulation
     simulated = sim is not None

@@ -155,3 +155,24 @@ def test_table2_constants_limit_cycle_at_the_sip_cycle_and_shipped_ones_converge
     straight = Manoeuvre("straight", 0.3)
     assert _closed_loop_unicycle(PAPER_GAINS, straight, 45.0) > 0.02
     assert _closed_loop_unicycle(DEFAULT_GAINS, straight, 45.0) < 0.001
+
+
+def test_the_compiled_law_is_the_python_law_bit_for_bit() -> None:
+    """smc_step runs smc_law compiled (numba, no fastmath): the same floats, every output,
+    over random states and both gain sets (incl. the saturated and the singular d ~ 0 case)."""
+    from ssmr_cli.control.smc import _smc_law_compiled, smc_law
+
+    def bits(out: tuple[float, ...]) -> list[str]:
+        return [v.hex() for v in out]
+
+    rng = np.random.default_rng(15)
+    p = NOMINAL
+    for g in (DEFAULT_GAINS, PAPER_GAINS):
+        consts = (g.lambda1, g.lambda2, g.k1, g.k2, g.gamma1, g.gamma2, g.x0_min_m,
+                  g.x0_hat_m, g.delta_m, g.band, g.lambda3, g.v_eps_mps, g.authority_per_s,
+                  g.v_max_mps, g.w_max_radps, p.c1, p.c2, p.c3, p.c4, p.c5, p.c6)
+        for i in range(3000):
+            state = tuple(float(v) for v in rng.standard_normal(15) * 10.0 ** (i % 4 - 2))
+            assert bits(_smc_law_compiled(state, consts)) == bits(smc_law(state, consts)), state
+        state = (0.0,) * 15  # e1 = 0: d = 0, the regularised singularity
+        assert bits(_smc_law_compiled(state, consts)) == bits(smc_law(state, consts))
