@@ -47,14 +47,14 @@ in tests/control/test_smc.py):
 from __future__ import annotations
 
 import math
-import os
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba as nb
 from numba.extending import register_jitable
 
+from ssmr_cli import jit
+from ssmr_cli.jit import JIT
 from ssmr_cli.model.dynamics import NOMINAL, DynamicParams
 from ssmr_cli.model.kinematics import wrap_angle
 
@@ -231,33 +231,14 @@ def smc_law(
     return v_r, w_r, e1, e2, e3, s1, s2
 
 
-#: no fastmath (IEEE arithmetic in the Python function's order, bit for bit), no
-#: ZeroDivisionError checks (the denominators are bounded away from zero)
-_smc_law_compiled = nb.njit(cache=True, nogil=True, error_model="numpy")(smc_law)
-
-
-def is_cached() -> bool:
-    """Whether numba's on-disk cache holds the compiled law (best effort: numba has no public
-    API for it; a False only means the caller announces a compile)."""
-    try:
-        index = _smc_law_compiled._cache._cache_file._index_path  # type: ignore[attr-defined]
-    except AttributeError:
-        return False
-    return bool(os.path.exists(index))
+_smc_law_compiled = nb.njit(**JIT)(smc_law)
 
 
 def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install, a few seconds) or load (numba's cache) the compiled
-    law, once per process; the drive calls it before the first cycle. ``notify`` is told
-    first when a compile is due. Returns the seconds (0.0 when already done)."""
-    if _smc_law_compiled.signatures:
-        return 0.0
-    if notify is not None and not is_cached():
-        notify("compiling the SMC law (first use after install, a few seconds; cached "
-               "afterwards)")
-    t0 = time.perf_counter()
-    _smc_law_compiled((0.0,) * 15, (1.0,) * 21)
-    return time.perf_counter() - t0
+    """Compile (first use after install) or load (numba's cache) the compiled law, once per
+    process; the drive calls it before the first cycle. Returns the seconds."""
+    return jit.warm_up(_smc_law_compiled, lambda: _smc_law_compiled((0.0,) * 15, (1.0,) * 21),
+                       "the SMC law", notify)
 
 
 #: The shipped constants: converge to < 1 cm on every manoeuvre at the 100 ms cycle (module doc).

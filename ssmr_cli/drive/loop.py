@@ -33,6 +33,7 @@ from ssmr_cli.errors import (
     SsmrError,
 )
 from ssmr_cli.estimation.base import SlipSkidEstimator
+from ssmr_cli.model import trajectory
 from ssmr_cli.model.dynamics import NOMINAL
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.model.trajectory import DesiredTrajectory
@@ -113,10 +114,10 @@ def _ignore_exit_signals() -> None:
 
 def warm_up(notify: Callable[[str], None] | None = None) -> float:
     """Compile (first use after install; ``notify`` is told first) or load from numba's cache
-    the drive's own compiled parts, the SMC law and the log's row formatter, once per process
-    and before a drive's first cycle (the simulator's kernels: ssmr_cli.sim.physics_kernels).
-    Returns the seconds it took."""
-    return smc.warm_up(notify) + rowformat.warm_up(notify)
+    the drive's own compiled parts, the reference's grid integration, the SMC law and the
+    log's row formatter, once per process and before a drive's first cycle (the simulator's
+    kernels: ssmr_cli.sim.physics_kernels). Returns the seconds it took."""
+    return trajectory.warm_up(notify) + smc.warm_up(notify) + rowformat.warm_up(notify)
 
 
 def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
@@ -211,6 +212,7 @@ def drive(
     """Run one drive; returns where the run folder is and how it ended. ``staging``: make
     the run folder there instead of in ``output_dir`` (a campaign renames it into
     ``output_dir`` once it has ended); run.yaml records ``output_dir`` either way."""
+    warm_up()  # before the robot is opened: no compile between its first cycles
     profile = PROFILES[cfg.robot.profile]
     gains = cfg.controller.gains.build(
         cfg.controller.limits.v_max_mps, cfg.controller.limits.w_max_radps, profile.x0_m
@@ -227,7 +229,6 @@ def drive(
         (ie.e_x_m, ie.e_y_m, ie.e_theta_rad),
         x0_m=profile.x0_m,  # the ideal virtual robot is this robot (ssmr_cli.control.tracking)
     )
-    warm_up()  # before the robot is opened: no compile between its first cycles
     robot = open_robot(cfg.robot, seed=cfg.seed, realtime=cfg.realtime)
     sim = robot.simulation
     simulated = sim is not None

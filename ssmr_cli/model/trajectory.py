@@ -13,10 +13,15 @@ interpolated (cubic Hermite) with the analytic velocities.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
+import numba as nb
 import numpy as np
+
+from ssmr_cli import jit
+from ssmr_cli.jit import JIT
 
 ManoeuvreKind = Literal["straight", "circular", "bow"]
 
@@ -92,25 +97,14 @@ class DesiredTrajectory:
         # theta(t) is analytic for this family; x, y are integrals of v(t) cos/sin theta(t):
         # cumulative trapezoid on a 1 ms grid with the Euler-Maclaurin end correction
         # -h^2/12 (f'(t) - f'(0)) from the analytic derivative, so the error is O(h^4).
+        # integrate_grid (numpy, the reference) runs as _grid_compiled: one pass instead of
+        # ~30 array passes, the same floats (tests/model/test_trajectory.py)
         h = self._step
         n = math.ceil(self.duration_s / h) + 2
-        t = np.arange(n) * h
         m = self.manoeuvre
-        # sin(f t) and cos(f t) once each (the grid's transcendentals are most of its cost):
-        # the same values _theta and velocity() compute (f != 0 here: not constant)
-        s_ft, c_ft = np.sin(m.freq_radps * t), np.cos(m.freq_radps * t)
-        th = self.start[2] + m.w0_radps * t + m.wa_radps / m.freq_radps * s_ft
-        v = m.v0_mps + m.va_mps * s_ft
-        # columns: x, y, theta and the node rates x', y' used by the interpolation
         out = np.empty((n, 5))
-        dv = m.va_mps * m.freq_radps * c_ft
-        w = m.w0_radps + m.wa_radps * c_ft
-        c, s = np.cos(th), np.sin(th)
-        out[:, 0] = self.start[0] + _cumulative(v * c, dv * c - v * w * s, h)
-        out[:, 1] = self.start[1] + _cumulative(v * s, dv * s + v * w * c, h)
-        out[:, 2] = th
-        out[:, 3] = v * c
-        out[:, 4] = v * s
+        _grid_compiled(n, h, *self.start, m.v0_mps, m.w0_radps, m.va_mps, m.wa_radps,
+                       m.freq_radps, out)
         return out
 
     def at(self, t: float) -> ReferencePoint:
@@ -155,3 +149,74 @@ def _cumulative(f: np.ndarray, df: np.ndarray, h: float) -> np.ndarray:
     out[0] = 0.0
     np.cumsum(0.5 * h * (f[1:] + f[:-1]), out=out[1:])
     return out - h * h / 12.0 * (df - df[0])
+
+
+def integrate_grid(
+    n: int, h: float, x0: float, y0: float, th0: float, v0: float, w0: float, va: float,
+    wa: float, f: float,
+) -> np.ndarray:
+    """The reference's table on the grid t_i = i h (numpy): columns x, y, theta and the node
+    rates x', y' of the unicycle behind the reference point, from (x0, y0, th0) at t = 0
+    (:meth:`DesiredTrajectory._integrate`; :func:`_grid` is its one-pass form)."""
+    t = np.arange(n) * h
+    # sin(f t) and cos(f t) once each (the grid's transcendentals are most of its cost):
+    # the same values _theta and velocity() compute (f != 0 here: not constant)
+    s_ft, c_ft = np.sin(f * t), np.cos(f * t)
+    th = th0 + w0 * t + wa / f * s_ft
+    v = v0 + va * s_ft
+    out = np.empty((n, 5))
+    dv = va * f * c_ft
+    w = w0 + wa * c_ft
+    c, s = np.cos(th), np.sin(th)
+    out[:, 0] = x0 + _cumulative(v * c, dv * c - v * w * s, h)
+    out[:, 1] = y0 + _cumulative(v * s, dv * s + v * w * c, h)
+    out[:, 2] = th
+    out[:, 3] = v * c
+    out[:, 4] = v * s
+    return out
+
+
+def _grid(
+    n: int, h: float, x0: float, y0: float, th0: float, v0: float, w0: float, va: float,
+    wa: float, f: float, out: np.ndarray,
+) -> None:
+    """:func:`integrate_grid` into ``out`` in one pass, each value by the same operations in
+    the same order (a cumulative sum is sequential in numpy too)."""
+    half_h = 0.5 * h
+    corr = h * h / 12.0
+    wa_f, va_f = wa / f, va * f
+    sx = sy = 0.0
+    fx_prev = fy_prev = dfx0 = dfy0 = 0.0
+    for i in range(n):
+        t = i * h
+        s_ft, c_ft = math.sin(f * t), math.cos(f * t)
+        th = th0 + w0 * t + wa_f * s_ft
+        v = v0 + va * s_ft
+        dv = va_f * c_ft
+        w = w0 + wa * c_ft
+        c, s = math.cos(th), math.sin(th)
+        fx, fy = v * c, v * s
+        dfx = dv * c - v * w * s
+        dfy = dv * s + v * w * c
+        if i == 0:
+            dfx0, dfy0 = dfx, dfy
+        else:
+            sx += half_h * (fx + fx_prev)
+            sy += half_h * (fy + fy_prev)
+        out[i, 0] = x0 + (sx - corr * (dfx - dfx0))
+        out[i, 1] = y0 + (sy - corr * (dfy - dfy0))
+        out[i, 2] = th
+        out[i, 3] = fx
+        out[i, 4] = fy
+        fx_prev, fy_prev = fx, fy
+
+
+_grid_compiled = nb.njit(**JIT)(_grid)
+
+
+def warm_up(notify: Callable[[str], None] | None = None) -> float:
+    """Compile (first use after install) or load (numba's cache) the grid integration, once
+    per process; returns the seconds it took."""
+    return jit.warm_up(_grid_compiled,
+                       lambda: _grid_compiled(2, 1.0, *(0.0,) * 7, 1.0, np.empty((2, 5))),
+                       "the reference trajectory's integration", notify)

@@ -23,14 +23,14 @@ Python's integers, as Ryu's own table generator does.
 
 from __future__ import annotations
 
-import os
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numba as nb
 import numpy as np
 import numpy.typing as npt
+
+from ssmr_cli import jit
 
 #: column kinds of :func:`format_rows`
 FLOAT, BOOL = 0, 1
@@ -62,7 +62,7 @@ def _tables() -> tuple[np.ndarray, np.ndarray]:
 
 _INV, _FWD = _tables()
 
-_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
+_JIT: dict[str, Any] = {**jit.JIT, "boundscheck": False}
 _U0, _U1, _U2, _U4, _U5, _U10, _U100 = (np.uint64(v) for v in (0, 1, 2, 4, 5, 10, 100))
 _M32, _S32, _U64 = np.uint64(0xFFFFFFFF), np.uint64(32), np.uint64(64)
 _MBITS = 52
@@ -294,29 +294,11 @@ def format_rows(
     return p
 
 
-_WARM: list[bool] = []
-
-
-def is_cached() -> bool:
-    """Whether numba's on-disk cache holds :func:`format_rows` (best effort: numba has no
-    public API for it; a False only means the caller announces a compile)."""
-    try:
-        index = format_rows._cache._cache_file._index_path
-    except AttributeError:
-        return False
-    return bool(os.path.exists(index))
-
-
 def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install: a few seconds) or load (numba's cache, well under a
-    second) :func:`format_rows`, once per process; returns the seconds it took (0.0 when
-    already done). ``notify`` is told first when a compile is due."""
-    if _WARM:
-        return 0.0
-    if notify is not None and not is_cached():
-        notify("compiling the log writer's row formatter (first use after install, a few "
-               "seconds; cached afterwards)")
-    t0 = time.perf_counter()
-    format_rows(np.zeros((1, 1)), 1, np.zeros(1, np.uint8), np.empty(CELL_BYTES + 1, np.uint8))
-    _WARM.append(True)
-    return time.perf_counter() - t0
+    """Compile (first use after install) or load (numba's cache) :func:`format_rows`, once per
+    process; returns the seconds it took (0.0 when already done)."""
+    return jit.warm_up(
+        format_rows,
+        lambda: format_rows(np.zeros((1, 1)), 1, np.zeros(1, np.uint8),
+                            np.empty(CELL_BYTES + 1, np.uint8)),
+        "the log writer's row formatter", notify)

@@ -75,3 +75,20 @@ def test_initial_error_and_bow_cusps_eq_60(repo: Path) -> None:
     for cusp in (31.4159, 62.8319, 94.2478):
         assert abs(traj.at(cusp).v_mps) < 1e-5
         assert traj.at(cusp - 1.0).v_mps * traj.at(cusp + 1.0).v_mps < 0  # it reverses
+
+
+@pytest.mark.parametrize("args", [
+    (110_002, 1e-3, 0.1, -0.05, 0.2, 0.0, 0.0, 0.2, 0.2, 0.1),  # the bow with an initial error
+    (60_002, 1e-3, 0.0, 0.0, 0.0, 0.3, 0.0, 0.05, 0.1, 0.5),
+    (20_002, 2.5e-3, -1.0, 2.0, -3.0, -0.2, 0.3, 0.4, -0.7, 2.3),
+])
+def test_the_compiled_grid_is_the_numpy_grid_bit_for_bit(args: tuple[float, ...]) -> None:
+    """DesiredTrajectory integrates its grid in one compiled pass (_grid); integrate_grid is
+    the numpy reference it replaces: the same table, every bit."""
+    from ssmr_cli.model.trajectory import _grid_compiled, integrate_grid
+
+    n = int(args[0])
+    want = integrate_grid(n, *args[1:])
+    got = np.empty((n, 5))
+    _grid_compiled(n, *args[1:], got)
+    np.testing.assert_array_equal(got.view(np.uint64), want.view(np.uint64))
