@@ -127,11 +127,15 @@ class SimModelBase(ABC):
         """Read the encoders once (each read draws encoder noise) and let the firmware
         integrate its odometry and report (:meth:`Firmware.report`)."""
         wl, wr = self.wheel_speeds()
-        left, right = (float(d) for d in self.wheel_travel)  # a state-array view when compiled
-        return self.firmware.report(wl, wr, (left, right))
+        return self.firmware.report(wl, wr, self._travel_m())
+
+    def _travel_m(self) -> tuple[float, float]:
+        """The encoders' rolled distances (left, right, m) as floats."""
+        left, right = self.wheel_travel
+        return float(left), float(right)
 
     def _encoder(self, wl_radps: float, wr_radps: float) -> tuple[float, float]:
         """Encoder speed readings: noise on motion only, exactly 0 at rest."""
-        n = self._noise
-        nl, nr = self._enc_noise * n(), self._enc_noise * n()
+        a, b = self._noise.pair()
+        nl, nr = self._enc_noise * a, self._enc_noise * b
         return encoder_speed(wl_radps, nl), encoder_speed(wr_radps, nr)

@@ -125,6 +125,10 @@ class _Compiled(SimModelBase):
     def _step(self) -> None:
         self.advance(self.dt_s)
 
+    def _travel_m(self) -> tuple[float, float]:
+        left, right = self._st[self._ODOM + 3:self._ODOM + 5].tolist()
+        return left, right
+
     def drain_imu(self) -> list[ImuSample]:
         rows = self._imu_buf[:self._imu_n].tolist()
         self._imu_n = 0
@@ -212,9 +216,8 @@ class CompiledPhysicsSim(_Compiled, PhysicsSim):
 
     def actual_slip(self) -> tuple[float, float]:
         prof = self.profile
-        wl, wr = self._st[K.WL:K.WR + 1].tolist()
+        u, v, r, wl, wr = self._st[K.U:K.WR + 1].tolist()
         v_ix, w_i = no_slip_velocity(wl, wr, prof.wheel_radius_m, prof.track_m)
-        u, v, r = self._st[K.U:K.R + 1].tolist()
         return vehicle_slip(v_ix, u), undesired_skid(w_i, v + r * self._ref_m, prof.x0_m)
 
 
@@ -262,6 +265,10 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
         if sl.dt != self.dt_s:
             raise AssertionError("the slip process must tick with the model")
         self._init_compiled()
+
+    def truth(self) -> TruthState:
+        x, y, theta, _, _, v_x, v_y, w = self._st[K.VXX:K.VW + 1].tolist()
+        return TruthState(x, y, theta, v_x, v_y, w)
 
     def _kernel(self, n: int) -> tuple[int, int]:
         nz, sn = self._noise, self.slip.noise

@@ -63,6 +63,14 @@ class NoiseSource:
         self.pos += 1
         return float(self.stream[self.pos - 1])
 
+    def pair(self) -> tuple[float, float]:
+        """The next two values (two calls' worth, in one read)."""
+        if self.pos + 2 > len(self.stream):
+            self.reserve(2)
+        a, b = self.stream[self.pos:self.pos + 2].tolist()
+        self.pos += 2
+        return a, b
+
 
 def specific_force(
     ax_body: float, ay_body: float, roll: float, pitch: float
