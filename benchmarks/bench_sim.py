@@ -7,7 +7,9 @@ Prints the machine, the load (``os.getloadavg``: the numbers are only as good as
 is quiet), then:
 
 - the kernels' compile time on first use (a fresh numba cache directory, in a subprocess) and
-  the time to load them from the cache (another subprocess, the normal cache);
+  the time to load them from the cache (another subprocess, the normal cache): the
+  simulator's (``ssmr_cli.sim.physics_kernels``) and the drive's own (``drive.loop.warm_up``:
+  the reference's grid, the SMC law, the log's row formatter), each with numba's start-up;
 - the real-time factor (simulated seconds per wall-clock second) of the 110 s bow drive, in
   this process, ``ssmr_cli.drive.loop.drive`` with its log and run.yaml written, for SMC on
   ``sim://grass`` (the physics model), SMC on ``sim://grass?model=vehicle``, and SMC-SS with
@@ -42,17 +44,24 @@ CASES = {
         "robot.url": "sim://grass", "controller.kind": "smc-ss",
         "controller.estimator.kind": "learned"},
 }
-_WARM = ("import time; t0 = time.perf_counter(); "
-         "from ssmr_cli.sim import physics_kernels as K; cached = K.is_cached(); K.warm_up(); "
-         "print(time.perf_counter() - t0, cached)")
+_WARM = {
+    "simulator kernels": (
+        "import time; t0 = time.perf_counter(); "
+        "from ssmr_cli.sim import physics_kernels as K; cached = K.is_cached(); K.warm_up(); "
+        "print(time.perf_counter() - t0, cached)"),
+    "drive kernels (grid, SMC law, row formatter)": (
+        "import time; t0 = time.perf_counter(); "
+        "from ssmr_cli.drive import loop; said = []; loop.warm_up(said.append); "
+        "print(time.perf_counter() - t0, not said)"),
+}
 
 
-def compile_times() -> tuple[float, float]:
-    """(seconds to compile the kernels with an empty cache, seconds to load them cached),
-    each in a fresh interpreter, the import of the kernel module included."""
+def compile_times(code: str) -> tuple[float, float]:
+    """(seconds to compile the kernels ``code`` warms up with an empty cache, seconds to load
+    them cached), each in a fresh interpreter, the import of the modules included."""
 
     def run(env: dict[str, str]) -> tuple[float, bool]:
-        out = subprocess.run([sys.executable, "-c", _WARM], env=env, check=True,
+        out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
                              capture_output=True, text=True).stdout.split()
         return float(out[0]), out[1] == "True"
 
@@ -64,10 +73,13 @@ def compile_times() -> tuple[float, float]:
     return first, run_cached
 
 
-def factors(overrides: dict[str, object], repeats: int) -> tuple[list[float], list[float]]:
+def factors(
+    overrides: dict[str, object], repeats: int
+) -> tuple[list[float], list[float], list[float]]:
     """Real-time factors of ``repeats`` bow drives: by wall-clock time and by this process's
-    CPU time (``time.process_time``: what the drive would take on a core of its own)."""
-    out, cpu = [], []
+    CPU time (``time.process_time``: what the drive would take on a core of its own), and the
+    CPU time per control cycle (us, the drive's set-up included)."""
+    out, cpu, per_cycle = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats + 1):
             cfg = load_config(BOW, DriveConfig, {**overrides, "output_dir": tmp, "name": f"b{i}"})
@@ -79,7 +91,8 @@ def factors(overrides: dict[str, object], repeats: int) -> tuple[list[float], li
             if i:
                 out.append(cfg.manoeuvre.duration_s / dt)
                 cpu.append(cfg.manoeuvre.duration_s / dc)
-    return out, cpu
+                per_cycle.append(1e6 * dc / res.rows)
+    return out, cpu, per_cycle
 
 
 def main() -> None:
@@ -90,13 +103,14 @@ def main() -> None:
     print(machine_line())
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     if not a.skip_compile:
-        first, cached = compile_times()
-        print(f"simulator kernels: compile on first use {first:.1f} s, "
-              f"from the cache {cached:.2f} s")
+        for what, code in _WARM.items():
+            first, cached = compile_times(code)
+            print(f"{what}: compile on first use {first:.1f} s, from the cache {cached:.2f} s")
     for name, overrides in CASES.items():
-        f, c = factors(overrides, a.repeats)
+        f, c, us = factors(overrides, a.repeats)
         print(f"bow 110 s, {name}: best {max(f):.0f}x, median {statistics.median(f):.0f}x "
-              f"real time ({len(f)} runs); by CPU time best {max(c):.0f}x")
+              f"real time ({len(f)} runs); by CPU time best {max(c):.0f}x, median "
+              f"{statistics.median(c):.0f}x ({min(us):.0f} us of CPU a cycle)")
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
