@@ -19,7 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from ssmr_cli.model.kinematics import no_slip_velocity, undesired_skid, vehicle_slip, wrap_angle
+from ssmr_cli.model.kinematics import (
+    no_slip_velocity,
+    undesired_skid,
+    vehicle_slip,
+    wrap_angle,
+)
+from ssmr_cli.model.kinematics import wheel_speeds as wheel_speeds_of
 from ssmr_cli.sim import physics_kernels as K
 from ssmr_cli.sim.base import SimModelBase
 from ssmr_cli.sim.physics import PhysicsSim
@@ -269,6 +275,15 @@ class CompiledVehicleSim(_Compiled, VehicleLevelSim):
     def truth(self) -> TruthState:
         x, y, theta, _, _, v_x, v_y, w = self._st[K.VXX:K.VW + 1].tolist()
         return TruthState(x, y, theta, v_x, v_y, w)
+
+    def wheel_speeds(self) -> tuple[float, float]:
+        prof = self.profile
+        v_i, w_i = self._st[K.VVI:K.VWI + 1].tolist()
+        return self._encoder(*wheel_speeds_of(v_i, w_i, prof.wheel_radius_m, prof.track_m))
+
+    def actual_slip(self) -> tuple[float, float]:
+        s_v, sigma_v = self._st[K.VSV:K.VSIG + 1].tolist()
+        return s_v, sigma_v
 
     def _kernel(self, n: int) -> tuple[int, int]:
         nz, sn = self._noise, self.slip.noise
