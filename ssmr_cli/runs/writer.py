@@ -222,24 +222,32 @@ class RunWriter:
         """Format the rows written since the last flush and put them in the file; rows that
         cannot be written whole are cut off again and raise OutputError."""
         n = self._pending
-        if n:
-            self._pending = 0
+        if n and self._fh is not None:
             size = rowformat.format_rows(self._block, n, self._kinds, self._out)
             self._emit(self._out[:size].data, n)
 
     def _emit(self, data: Any, n_rows: int) -> None:
-        assert self._fh is not None, "writer is closed"
+        """Append ``data`` (``n_rows`` whole rows; the block's pending rows, or none) and
+        count them. A Ctrl-C that cut an earlier call after it began writing left the file
+        longer than the rows counted (partly or wholly written, not counted, still pending):
+        that tail is cut off first and written again, so no row is lost or doubled."""
+        fh = self._fh
+        assert fh is not None, "writer is closed"
         try:
-            self._fh.write(data)
-            self._fh.flush()
+            if fh.tell() != self._good_bytes:
+                fh.truncate(self._good_bytes)
+                fh.seek(self._good_bytes)
+            fh.write(data)
+            fh.flush()
         except OSError as exc:
             self._cut_back()
+            self._pending = 0
             first = self.rows + 1
             which = f"row {first}" if n_rows == 1 else f"rows {first}-{first + n_rows - 1}"
             raise OutputError(
                 f"{self.path / LOG_FILE}: cannot write {which}: {exc.strerror or exc}") from None
-        self._good_bytes = self._fh.tell()
-        self.rows += n_rows
+        # one assignment (no signal is handled between its stores): written means counted
+        self._good_bytes, self.rows, self._pending = fh.tell(), self.rows + n_rows, 0
         self._flushed_at = time.monotonic()
 
     def _cut_back(self) -> None:
@@ -273,6 +281,8 @@ class RunWriter:
                 log_error = f"; {exc}"
         if self._fh is not None:
             try:
+                if self._fh.tell() != self._good_bytes:  # a row cut by Ctrl-C, not counted
+                    self._fh.truncate(self._good_bytes)
                 self._fh.flush()
                 os.fsync(self._fh.fileno())
                 self._fh.close()

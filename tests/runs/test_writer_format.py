@@ -78,3 +78,43 @@ def test_quick_rows_are_flushed_in_blocks_within_the_interval(tmp_path: Path) ->
     w.write_row([1.5] + [None] * (n - 1))
     w.close("completed", 0)  # close flushes the rest
     assert _lines(tmp_path)[-1] == "1.5" + "," * (n - 1) and w.rows == 7
+
+
+@pytest.mark.parametrize("cut", ["after the write", "in the write"])
+def test_a_flush_cut_by_ctrl_c_loses_and_doubles_no_row(tmp_path: Path, cut: str,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ctrl-C arrives while a block of rows is being written (after the bytes went out, or
+    half-way through them): close() still leaves every row in the log exactly once."""
+    columns = log_columns(with_truth=False)
+    n = len(columns)
+    w = RunWriter(tmp_path, columns, {"name": "r"}, flush_interval_s=10.0)
+    rows = [[0.25 * k] + [1.5] * (n - 1) for k in range(4)]
+    for row in rows:
+        row[columns.index("comp_skipped")] = True
+    for row in rows[:3]:
+        w.write_row(row)
+    assert w.pending == 3
+    fh = w._fh
+    assert fh is not None
+    real_write = fh.write
+
+    class Raw:
+        """The file with a write that is interrupted once."""
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(fh, name)
+
+        def write(self, data: Any) -> int:
+            w._fh = fh  # once
+            if cut == "in the write":
+                real_write(bytes(data)[:len(data) // 2])
+            else:
+                real_write(data)
+            raise KeyboardInterrupt
+
+    w._fh = Raw()  # type: ignore[assignment]
+    with pytest.raises(KeyboardInterrupt):
+        w.flush()
+    w.write_row(rows[3])
+    w.close("interrupted", 130)
+    assert _lines(tmp_path) == [per_value(r).rstrip("\n") for r in rows] and w.rows == 4
