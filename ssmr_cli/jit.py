@@ -25,17 +25,22 @@ def in_disk_cache(dispatcher: Any) -> bool:
     return bool(os.path.exists(index))
 
 
-def warm_up(
-    dispatcher: Any, sample: Callable[[], object], what: str,
-    notify: Callable[[str], None] | None = None,
-) -> float:
-    """Compile or load ``dispatcher`` by calling ``sample`` (a call on scratch data), once per
-    process; ``notify`` is told first when a compile is due (``what``: what compiles).
-    Returns the seconds it took (0.0 when already done)."""
-    if dispatcher.signatures:
+#: a compiled function, a call of it on scratch data, and what it is (for the first-use notice)
+Jitted = tuple[Any, Callable[[], object], str]
+
+
+def warm_up(jitted: list[Jitted], notify: Callable[[str], None] | None = None) -> float:
+    """Compile or load each function (by its scratch call), once per process; ``notify`` is
+    told first, in one line, when some are due to compile (not in numba's disk cache).
+    Returns the seconds it took (0.0 when all were done already)."""
+    todo = [j for j in jitted if not j[0].signatures]
+    if not todo:
         return 0.0
-    if notify is not None and not in_disk_cache(dispatcher):
-        notify(f"compiling {what} (first use after install, a few seconds; cached afterwards)")
+    compiling = [what for disp, _, what in todo if not in_disk_cache(disp)]
+    if notify is not None and compiling:
+        notify(f"compiling {', '.join(compiling)} (first use after install, a few seconds; "
+               "cached afterwards)")
     t0 = time.perf_counter()
-    sample()
+    for _, sample, _ in todo:
+        sample()
     return time.perf_counter() - t0

@@ -47,7 +47,6 @@ in tests/control/test_smc.py):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba as nb
@@ -234,11 +233,9 @@ def smc_law(
 _smc_law_compiled = nb.njit(**JIT)(smc_law)
 
 
-def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install) or load (numba's cache) the compiled law, once per
-    process; the drive calls it before the first cycle. Returns the seconds."""
-    return jit.warm_up(_smc_law_compiled, lambda: _smc_law_compiled((0.0,) * 15, (1.0,) * 21),
-                       "the SMC law", notify)
+#: for ssmr_cli.jit.warm_up (the drive's warm-up before its first cycle)
+JITTED: jit.Jitted = (_smc_law_compiled, lambda: _smc_law_compiled((0.0,) * 15, (1.0,) * 21),
+                      "the SMC law")
 
 
 #: The shipped constants: converge to < 1 cm on every manoeuvre at the 100 ms cycle (module doc).

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ssmr_cli import __version__
+from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control import smc
 from ssmr_cli.control.compensation import CompensationSettings, compensate
@@ -117,7 +117,7 @@ def warm_up(notify: Callable[[str], None] | None = None) -> float:
     the drive's own compiled parts, the reference's grid integration, the SMC law and the
     log's row formatter, once per process and before a drive's first cycle (the simulator's
     kernels: ssmr_cli.sim.physics_kernels). Returns the seconds it took."""
-    return trajectory.warm_up(notify) + smc.warm_up(notify) + rowformat.warm_up(notify)
+    return jit.warm_up([trajectory.JITTED, smc.JITTED, rowformat.JITTED], notify)
 
 
 def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:

@@ -13,7 +13,6 @@ interpolated (cubic Hermite) with the analytic velocities.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -214,9 +213,7 @@ def _grid(
 _grid_compiled = nb.njit(**JIT)(_grid)
 
 
-def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install) or load (numba's cache) the grid integration, once
-    per process; returns the seconds it took."""
-    return jit.warm_up(_grid_compiled,
-                       lambda: _grid_compiled(2, 1.0, *(0.0,) * 7, 1.0, np.empty((2, 5))),
-                       "the reference trajectory's integration", notify)
+#: for ssmr_cli.jit.warm_up (the drive's warm-up before its first cycle)
+JITTED: jit.Jitted = (_grid_compiled,
+                      lambda: _grid_compiled(2, 1.0, *(0.0,) * 7, 1.0, np.empty((2, 5))),
+                      "the reference's grid")

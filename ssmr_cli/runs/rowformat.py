@@ -23,7 +23,6 @@ Python's integers, as Ryu's own table generator does.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numba as nb
@@ -294,11 +293,9 @@ def format_rows(
     return p
 
 
-def warm_up(notify: Callable[[str], None] | None = None) -> float:
-    """Compile (first use after install) or load (numba's cache) :func:`format_rows`, once per
-    process; returns the seconds it took (0.0 when already done)."""
-    return jit.warm_up(
-        format_rows,
-        lambda: format_rows(np.zeros((1, 1)), 1, np.zeros(1, np.uint8),
-                            np.empty(CELL_BYTES + 1, np.uint8)),
-        "the log writer's row formatter", notify)
+#: for ssmr_cli.jit.warm_up (the writer's and the drive's warm-up)
+JITTED: jit.Jitted = (
+    format_rows,
+    lambda: format_rows(np.zeros((1, 1)), 1, np.zeros(1, np.uint8),
+                        np.empty(CELL_BYTES + 1, np.uint8)),
+    "the log's row formatter")

@@ -31,6 +31,7 @@ from typing import Any, BinaryIO
 import numpy as np
 import yaml
 
+from ssmr_cli import jit
 from ssmr_cli.errors import ConfigError, DataError, OutputError
 from ssmr_cli.runs import rowformat
 from ssmr_cli.runs.atomic import write_text
@@ -146,7 +147,7 @@ class RunWriter:
         self._block = np.empty((BLOCK_ROWS, len(columns)))
         self._out = np.empty(BLOCK_ROWS * (len(columns) * rowformat.CELL_BYTES + 1), np.uint8)
         self._pending = 0
-        rowformat.warm_up()
+        jit.warm_up([rowformat.JITTED])
         self.meta = dict(meta)
         self.meta.setdefault("start_time", now_iso())
         self.meta["ended"] = "running"

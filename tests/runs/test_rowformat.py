@@ -62,7 +62,7 @@ def test_nan_is_an_empty_cell_and_bool_columns_are_one_or_zero() -> None:
 def test_warm_up_is_once_per_process() -> None:
     from ssmr_cli import jit
 
-    rowformat.warm_up()
+    jit.warm_up([rowformat.JITTED])
     said: list[str] = []
-    assert rowformat.warm_up(said.append) == 0.0 and said == []
+    assert jit.warm_up([rowformat.JITTED], said.append) == 0.0 and said == []
     assert jit.in_disk_cache(rowformat.format_rows)
