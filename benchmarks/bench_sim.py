@@ -15,7 +15,8 @@ is quiet), then:
   ``sim://grass`` (the physics model), SMC on ``sim://grass?model=vehicle``, and SMC-SS with
   the shipped learned estimators on ``sim://grass``: best and median of ``--repeats`` runs
   (the first run of each kind is a warm-up and not counted), and the best by the process's
-  CPU time, which a busy machine inflates less than the wall-clock time.
+  CPU time, which a busy machine inflates less than the wall-clock time;
+- the log writer's row formatting: the compiled formatter against ``repr`` of the row's list.
 """
 
 from __future__ import annotations
@@ -27,13 +28,16 @@ import subprocess
 import sys
 import tempfile
 import time
+import timeit
 from pathlib import Path
 
+import numpy as np
 from machine import machine_line
 
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.drive.loop import drive
+from ssmr_cli.runs import rowformat
 
 REPO = Path(__file__).resolve().parents[1]
 BOW = REPO / "trajectories" / "bow.yaml"
@@ -95,6 +99,20 @@ def factors(
     return out, cpu, per_cycle
 
 
+def row_format_times(rows: int = 200, columns: int = 41) -> tuple[float, float]:
+    """(us a row for the compiled row formatter, us a row for ``repr`` of the row's list: the
+    writer's former path), on random floats, best of 5."""
+    rng = np.random.default_rng(0)
+    block = rng.standard_normal((rows, columns)) * 10.0 ** rng.integers(-3, 3, (rows, columns))
+    kinds = np.zeros(columns, np.uint8)
+    out = np.empty(rows * (columns * rowformat.CELL_BYTES + 1), np.uint8)
+    lists = block.tolist()
+    compiled = min(timeit.repeat(lambda: rowformat.format_rows(block, rows, kinds, out),
+                                 number=20, repeat=5)) / 20 / rows
+    plain = min(timeit.repeat(lambda: [repr(r) for r in lists], number=20, repeat=5)) / 20 / rows
+    return 1e6 * compiled, 1e6 * plain
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
@@ -111,6 +129,9 @@ def main() -> None:
         print(f"bow 110 s, {name}: best {max(f):.0f}x, median {statistics.median(f):.0f}x "
               f"real time ({len(f)} runs); by CPU time best {max(c):.0f}x, median "
               f"{statistics.median(c):.0f}x ({min(us):.0f} us of CPU a cycle)")
+    fast, plain = row_format_times()
+    print(f"log row of 41 floats: {fast:.1f} us compiled (runs/rowformat.py), {plain:.1f} us by "
+          "repr of the list")
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
