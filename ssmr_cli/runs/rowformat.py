@@ -5,7 +5,8 @@ dtoa, mode 0) costs ~0.5 us a value: ~20 us a row, a fifth of a simulated contro
 kernel here gives the same text, byte for byte, for a whole block of rows in one call:
 
 * the digits are Ryu's (Ulf Adams, "Ryu: fast float-to-string conversion", PLDI 2018; the
-  algorithm of its reference ``d2s.c``, Apache-2.0/Boost), which yields, as dtoa's mode 0 does,
+  algorithm of its reference implementation ``ryu/d2s.c``, Copyright 2018 Ulf Adams, used here
+  under its licence, SPDX ``Apache-2.0 OR BSL-1.0``), which yields, as dtoa's mode 0 does,
   the shortest digit string that reads back to the same double, the one nearest the double
   when several are that short (ties to the even digit);
 * the layout is ``repr``'s (CPython ``PyOS_double_to_string``, format ``'r'``): positional
