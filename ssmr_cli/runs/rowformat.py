@@ -7,9 +7,9 @@ kernel here gives the same text, byte for byte, for a whole block of rows in one
 * the digits are Ryu's (Ulf Adams, "Ryu: fast float-to-string conversion", PLDI 2018; the
   algorithm of its reference implementation ``ryu/d2s.c``, Copyright 2018 Ulf Adams, used here
   under the Boost Software License 1.0 of its dual licence ``Apache-2.0 OR BSL-1.0``; the
-  notice and licence text are in docs/licences/ryu-BSL-1.0.txt), which yields, as dtoa's mode 0 does,
-  the shortest digit string that reads back to the same double, the one nearest the double
-  when several are that short (ties to the even digit);
+  notice and licence text are in docs/licences/ryu-BSL-1.0.txt), which yields, as dtoa's
+  mode 0 does, the shortest digit string that reads back to the same double, the one nearest
+  the double when several are that short (ties to the even digit);
 * the layout is ``repr``'s (CPython ``PyOS_double_to_string``, format ``'r'``): positional
   for decimal exponents -4 <= e < 16 with ``.0`` on integers, otherwise ``d.ddde+XX`` with a
   signed exponent of at least two digits; ``inf``, ``-inf``, ``-0.0`` as ``repr`` writes them.
