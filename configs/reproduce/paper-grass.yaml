@@ -17,7 +17,7 @@ stats:                       # Table 8's framing (examples/paper-tables/stats.ya
   controllers: [smc, smc-ss]
   alpha: 0.05
   posthoc: [nemenyi, conover]
-figures_trial: 1
+figures_trial: median        # the figures draw, per manoeuvre, the median trial by mean dis (tables: every trial)
 formats: [png, pdf]
 paper_table8: {far_p: 0.034, finner_p: 0.004}   # Table 8 as printed
 paper_tables9_10:                                # Tables 9-10 as printed

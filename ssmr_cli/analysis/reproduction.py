@@ -15,7 +15,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from ssmr_cli.analysis.tables import controller_title, manoeuvre_title, metric_header
+from ssmr_cli.analysis.tables import (
+    controller_title,
+    improvement_pct,
+    manoeuvre_title,
+    metric_header,
+    ordered_controllers,
+    ordered_manoeuvres,
+    spread_over_trials,
+)
+from ssmr_cli.errors import DataError
 
 #: Tables 6 and 7 are the averages and improvements of Tables 3-5 (their Average rows repeat
 #: Table 6): the side-by-side shows these two.
@@ -64,25 +73,101 @@ class Report:
         self.blocks.append(("img", path, caption))
 
 
-def side_by_side(comparison: pd.DataFrame) -> pd.DataFrame:
-    """Tables 6-7 cells of evaluate's printed_comparison.csv as rows: the paper's value, ours,
-    the difference, and whether ours is within the paper's rounding (``same``), or differs."""
+def _trial_spread(per_run: pd.DataFrame, manoeuvre: str, controller: str, metric: str,
+                  improvement: bool, baseline: str) -> float:
+    """The sample standard deviation over the trials of one Tables 6-7 cell: of the metric
+    (an average cell), or of each trial's improvement over ``baseline`` in the same trial
+    (an improvement cell: the same seed, so the same terrain); NaN below two trials."""
+    of_m = per_run[per_run["manoeuvre"] == manoeuvre]
+    if not improvement:
+        sd = spread_over_trials(of_m[of_m["controller"] == controller], [metric])
+        return float(sd[metric].iloc[0]) if len(sd) else math.nan
+    base = of_m[of_m["controller"] == baseline].set_index("trial")[metric]
+    mine = of_m[of_m["controller"] == controller].set_index("trial")[metric]
+    pct = [improvement_pct(float(base[t]), float(mine[t])) for t in mine.index
+           if t in base.index]
+    return float(pd.Series(pct, dtype=float).std(ddof=1)) if len(pct) > 1 else math.nan
+
+
+def side_by_side(comparison: pd.DataFrame, per_run: pd.DataFrame | None = None,
+                 baseline: str = "smc") -> pd.DataFrame:
+    """Tables 6-7 cells of evaluate's printed_comparison.csv as rows: the paper's value, ours
+    (the mean over the trials, as the paper's), with ``per_run`` its sample standard deviation
+    over the trials (``ours sd``; :func:`_trial_spread`), the difference, and whether ours is
+    within the paper's rounding (``same``), or differs."""
     rows = []
     for _, r in comparison.iterrows():
         if str(r["table"]) not in COMPARED_TABLES:
             continue
         ours, paper = float(r["computed"]), float(r["printed"])
-        quantity = "improvement (%)" if r["quantity"] == "improvement_pct" else "average"
+        improvement = r["quantity"] == "improvement_pct"
+        quantity = "improvement (%)" if improvement else "average"
+        sd = (_trial_spread(per_run, str(r["manoeuvre"]), str(r["controller"]),
+                            str(r["metric"]), improvement, baseline)
+              if per_run is not None else math.nan)
         rows.append({
             "table": r["table"], "manoeuvre": manoeuvre_title(str(r["manoeuvre"])),
             "controller": controller_title(str(r["controller"])),
             "metric": metric_header(str(r["metric"])).csv, "quantity": quantity,
             "paper": paper, "ours": round(ours, 2) if math.isfinite(ours) else math.nan,
+            "ours sd": round(sd, 2) if math.isfinite(sd) else math.nan,
             "ours - paper": round(ours - paper, 2) if math.isfinite(ours) else math.nan,
             "verdict": "same (within rounding)" if bool(r["consistent"]) else "differs",
         })
-    return pd.DataFrame(rows, columns=["table", "manoeuvre", "controller", "metric", "quantity",
-                                       "paper", "ours", "ours - paper", "verdict"])
+    columns = ["table", "manoeuvre", "controller", "metric", "quantity", "paper", "ours",
+               "ours sd", "ours - paper", "verdict"]
+    if per_run is None:
+        columns.remove("ours sd")
+    return pd.DataFrame(rows, columns=columns)
+
+
+#: how :func:`figure_trials` picks the trial of a manoeuvre's figures
+FIGURE_METRIC = "mean_dis_cm"
+
+
+@dataclass(frozen=True)
+class FigureTrial:
+    """The trial drawn in one manoeuvre's figures, and why (for the caption)."""
+
+    manoeuvre: str
+    trial: int
+    why: str
+
+
+def figure_trials(per_run: pd.DataFrame, choice: int | str) -> list[FigureTrial]:
+    """The trials whose runs the figures draw, per manoeuvre in paper order. ``choice``:
+    ``"median"``, the representative trial -- the one whose mean dis (``FIGURE_METRIC``),
+    averaged over the controllers, is the median of the manoeuvre's trials (with an even
+    number, the low median, as :func:`statistics.median_low`; equal scores rank by trial); a
+    number, that
+    trial (the paper draws its first experiment, Sec. VI-A); ``"all"``, every trial (the
+    paper's appendix adds the second). A fixed trial that a manoeuvre lacks is a DataError."""
+    out = []
+    for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
+        of_m = per_run[per_run["manoeuvre"] == manoeuvre]
+        trials = sorted({int(t) for t in of_m["trial"]})
+        if choice == "all":
+            out += [FigureTrial(manoeuvre, t, f"trial {t} of {len(trials)}") for t in trials]
+        elif choice == "median":
+            score = of_m.groupby("trial")[FIGURE_METRIC].mean()
+            if score.isna().all():
+                raise DataError(f"figures_trial: median: no {FIGURE_METRIC} for the "
+                                f"{manoeuvre} runs")
+            ranked = sorted((float(v), int(str(t))) for t, v in score.dropna().items())
+            best = ranked[(len(ranked) - 1) // 2][1]  # the low median
+            names = ", ".join(controller_title(c) for c in ordered_controllers(
+                of_m["controller"]))
+            out.append(FigureTrial(manoeuvre, best, (
+                f"trial {best} of {len(trials)}, the median trial by mean dis over {names} "
+                f"({float(score[best]):.2f} cm; trials {float(score.min()):.2f}-"
+                f"{float(score.max()):.2f} cm)")))
+        else:
+            if int(choice) not in trials:
+                raise DataError(f"figures_trial: the {manoeuvre} runs have no trial {choice} "
+                                f"(trials {', '.join(map(str, trials))})")
+            out.append(FigureTrial(manoeuvre, int(choice),
+                                   f"trial {choice} of {len(trials)}, fixed by figures_trial"))
+    return out
 
 
 def direction_summary(rows: pd.DataFrame) -> str:
@@ -184,11 +269,14 @@ def to_html(report: Report) -> str:
     return "\n".join(parts)
 
 
-def figure_caption(path: Path) -> str:
+def figure_caption(path: Path, notes: dict[str, str] | None = None) -> str:
     """``straight-trial1_slip_skid.png`` -> ``straight-trial1: slip skid`` (the run part of a
-    figure name has no underscore; the kind may have several)."""
+    figure name has no underscore; the kind may have several), followed by ``notes[name]``
+    (which runs the figure draws, and why) when given."""
     name, _, kind = path.stem.partition("_")
-    return f"{name}: {kind.replace('_', ' ')}" if kind else path.stem
+    caption = f"{name}: {kind.replace('_', ' ')}" if kind else path.stem
+    note = (notes or {}).get(name)
+    return f"{caption} ({note})" if note else caption
 
 
 def estimator_rows(estimators: pd.DataFrame, paper: dict[str, float] | None) -> pd.DataFrame:

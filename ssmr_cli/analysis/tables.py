@@ -172,12 +172,31 @@ def _conditions(per_run: pd.DataFrame) -> str:
 _UNITS_NOTE = "M: mean of, dis in cm, and e_theta in degree."
 
 
+def spread_over_trials(per_run: pd.DataFrame,
+                       metrics: Sequence[str] = PAPER_METRICS) -> pd.DataFrame:
+    """Sample standard deviation (ddof 1) over the trials of each metric per (manoeuvre,
+    controller), the spread of :func:`averages`; NaN with fewer than two trials, or an empty
+    value in any. Same columns and rows as :func:`averages`."""
+    rows = []
+    for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
+        of_m = per_run[per_run["manoeuvre"] == manoeuvre]
+        for controller in ordered_controllers(of_m["controller"]):
+            group = of_m[of_m["controller"] == controller]
+            sds = {m: float(group[m].std(ddof=1, skipna=False)) if len(group) > 1
+                   else math.nan for m in metrics}
+            rows.append({"manoeuvre": manoeuvre, "controller": controller,
+                         "runs": len(group), **sds})
+    return pd.DataFrame(rows, columns=["manoeuvre", "controller", "runs", *metrics])
+
+
 def trials_table(
     per_run: pd.DataFrame, manoeuvre: str, metrics: Sequence[str] = PAPER_METRICS,
-    decimals: int = 2,
+    decimals: int = 2, spread: bool = False,
 ) -> Table:
     """Tables 3-5: one row per trial and an Average row; each cell lists the controllers'
-    values in order ("SMC, SMC-SS")."""
+    values in order ("SMC, SMC-SS"). ``spread``: and an SD row after the Average (the sample
+    standard deviation over the trials, :func:`spread_over_trials`), which the paper does
+    not print."""
     of_m = per_run[per_run["manoeuvre"] == manoeuvre]
     if of_m.empty:
         raise DataError(f"no runs of manoeuvre {manoeuvre!r}")
@@ -195,12 +214,18 @@ def trials_table(
     rows.append(("Average", tuple(
         ", ".join(_fmt(to_float(avg.at[c, m]), decimals) for c in controllers) for m in metrics
     )))
+    if spread:
+        sd = spread_over_trials(of_m, metrics).set_index("controller")
+        rows.append(("SD", tuple(
+            ", ".join(_fmt(to_float(sd.at[c, m]), decimals) for c in controllers)
+            for m in metrics)))
     names = ", ".join(controller_title(c) for c in controllers)
     return Table(
         name=f"trials_{manoeuvre}",
         caption=(f"Performance of {' and '.join(controller_title(c) for c in controllers)} "
                  f"controllers tracking the {manoeuvre_title(manoeuvre).lower()} trajectory"
-                 f"{_conditions(of_m)}. {_UNITS_NOTE}"),
+                 f"{_conditions(of_m)}. {_UNITS_NOTE}"
+                 + (" SD: sample standard deviation over the trials." if spread else "")),
         stub=Header("Trial", "Trial", "Trial"),
         columns=tuple(metric_header(m) for m in metrics),
         rows=tuple(rows),
@@ -304,18 +329,19 @@ def estimator_table(
 def paper_tables(
     per_run: pd.DataFrame, estimators: pd.DataFrame | None = None,
     baseline: str | None = "smc", decimals: int = 2,
-    estimator_labels: Mapping[str, str] | None = None,
+    estimator_labels: Mapping[str, str] | None = None, spread: bool = False,
 ) -> list[Table]:
     """Every table the data support: Tables 3-5 per manoeuvre (if any of their metrics has a
-    value), Tables 6-7 per controller (improvements over ``baseline`` if it has runs), and
-    Tables 9-10 from evaluate's pooled ``estimators`` summary (if estimates were logged)."""
+    value; ``spread``: with the SD row over the trials), Tables 6-7 per controller
+    (improvements over ``baseline`` if it has runs), and Tables 9-10 from evaluate's pooled
+    ``estimators`` summary (if estimates were logged)."""
     controllers = ordered_controllers(per_run["controller"])
     base = baseline if baseline in controllers else None
     tables = []
     for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
         of_m = per_run.loc[per_run["manoeuvre"] == manoeuvre, list(PAPER_METRICS)]
         if of_m.notna().to_numpy().any():
-            tables.append(trials_table(per_run, manoeuvre, decimals=decimals))
+            tables.append(trials_table(per_run, manoeuvre, decimals=decimals, spread=spread))
     tables += [averages_table(per_run, c, base, decimals=decimals) for c in controllers]
     if estimators is not None:
         for quantity in ESTIMATOR_TABLE_COLUMNS:

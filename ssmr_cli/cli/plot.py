@@ -42,6 +42,7 @@ Example config:
     evaluation: ../runs/evaluate-grass
     baseline: smc                   # must have runs; null: no (%)
     estimator_labels: {learned: CNN-LSTM}
+    spread: true                    # an SD row (over the trials) in Tables 3-5
 
 Examples:
 
@@ -111,7 +112,7 @@ def run_plot(cfg: PlotConfig, config: Path, output: Path | None) -> list[Path]:
                                        "baseline" in cfg.tables.model_fields_set,
                                        per_run["controller"])
         tables = paper_tables(per_run, summary, cfg.tables.baseline, cfg.tables.decimals,
-                              cfg.tables.estimator_labels)
+                              cfg.tables.estimator_labels, cfg.tables.spread)
     figures = []
     for spec, runs, name in zip(cfg.figures, run_sets, names, strict=True):
         figures += run_figures(runs, spec.kinds, name)

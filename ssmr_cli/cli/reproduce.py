@@ -39,7 +39,8 @@ Example config (paths relative to it; the default output is runs/reproduce-<conf
   printed: ../../examples/paper-tables/printed.csv   # the paper's printed cells
   evaluate: {baseline: smc}                   # ssmr evaluate keys, but runs/printed/output
   stats: {metrics: [mean_dis_cm, rms_dis_cm], blocks: manoeuvre, controllers: [smc, smc-ss]}
-  figures_trial: 1                            # the trial drawn in the figures
+  figures_trial: median     # the figures' trial per manoeuvre: median (the representative
+                            # one), a number (1: the paper's first), or all; tables: every trial
   paper_table8: {far_p: 0.034, finner_p: 0.004}
   paper_tables9_10: {slip_mae_pct: 7.06, slip_smape_pct: 15.74, slip_f1_pct: 87.01,
                      skid_mae_mmps: 12.35, skid_smape_pct: 26.43, skid_acc_pct: 97.73}
@@ -95,28 +96,48 @@ def reproduce(cfg: ReproduceConfig, config: Path, output: Path | None) -> Path:
                                   "metrics_csv": [str(evaluation / "per_run.csv")]},
                     where + "stats")
     stats = run_stats(scfg, config, folder / "stats")
-    figures = _plot_config(cfg, result, evaluation)
+    figures, notes = _plot_config(cfg, result, evaluation)
     written = run_plot(figures, config, folder / "plot")
-    _write_report(cfg, config, folder, evaluation, stats, written, scfg.alpha)
+    _write_report(cfg, config, folder, evaluation, stats, written, scfg.alpha, notes)
     return folder
 
 
-def _plot_config(cfg: ReproduceConfig, result: CampaignResult, evaluation: Path) -> PlotConfig:
-    """One figure set per manoeuvre (its ``figures_trial`` runs, every controller), the
-    estimator figures of that trial's learned SMC-SS runs, and the tables."""
-    chosen = [(it, path) for it, path in _run_paths(result) if it.trial == cfg.figures_trial]
-    if not chosen:
-        raise DataError(f"figures_trial: the campaign has no trial {cfg.figures_trial}")
-    manoeuvres = list(dict.fromkeys(it.manoeuvre for it, _ in chosen))
-    figures = [FigureSet(name=f"{m}-trial{cfg.figures_trial}",
-                         runs=[str(path) for it, path in chosen if it.manoeuvre == m])
-               for m in manoeuvres]
-    learned = [str(path) for it, path in chosen
-               if it.controller == "smc-ss" and _estimator(path) == "learned"]
-    estimator = [EstimatorFigureSet(runs=learned)] if learned else []
+def _plot_config(cfg: ReproduceConfig, result: CampaignResult,
+                 evaluation: Path) -> tuple[PlotConfig, dict[str, str]]:
+    """One figure set per manoeuvre and figure trial (:func:`figure_trials`: every
+    controller's run of that trial), the estimator figures of those trials' learned SMC-SS
+    runs, and the tables (Tables 3-5 with the SD row over the trials); and per figure set,
+    the note its captions carry (which trial and runs, and why)."""
+    import pandas as pd
+
+    from ssmr_cli.analysis.reproduction import figure_trials
+
+    runs = _run_paths(result)
+    chosen = figure_trials(pd.read_csv(evaluation / "per_run.csv"), cfg.figures_trial)
+    figures, notes = [], {}
+    picked: dict[int, list[tuple[ItemKey, Path]]] = {}
+    for ft in chosen:
+        these = [(it, path) for it, path in runs
+                 if it.manoeuvre == ft.manoeuvre and it.trial == ft.trial]
+        if not these:  # evaluate saw the trial, so the campaign made it
+            raise DataError(f"figures_trial: no {ft.manoeuvre} runs of trial {ft.trial}")
+        name = f"{ft.manoeuvre}-trial{ft.trial}"
+        figures.append(FigureSet(name=name, runs=[str(path) for _, path in these]))
+        notes[name] = (f"{ft.why}; seed {these[0][0].seed}; runs "
+                       + ", ".join(path.name for _, path in these))
+        picked.setdefault(ft.trial if cfg.figures_trial == "all" else 0, []).extend(these)
+    estimator = []
+    for trial, these in picked.items():
+        learned = [path for it, path in these
+                   if it.controller == "smc-ss" and _estimator(path) == "learned"]
+        if not learned:
+            continue
+        name = f"estimator-trial{trial}" if trial else "estimator"
+        estimator.append(EstimatorFigureSet(name=name, runs=[str(p) for p in learned]))
+        notes[name] = "end to end: " + ", ".join(p.name for p in learned)
     return PlotConfig(formats=cfg.formats, figures=figures, estimator_figures=estimator,
-                      tables=TablesConfig(evaluation=str(evaluation),
-                                          estimator_labels={"learned": "CNN-LSTM"}))
+                      tables=TablesConfig(evaluation=str(evaluation), spread=True,
+                                          estimator_labels={"learned": "CNN-LSTM"})), notes
 
 
 def _run_paths(result: CampaignResult) -> list[tuple[ItemKey, Path]]:
@@ -132,7 +153,8 @@ def _estimator(run: Path) -> Any:
 
 
 def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: Path,
-                  stats: Path, written: list[Path], alpha: float) -> None:
+                  stats: Path, written: list[Path], alpha: float,
+                  notes: dict[str, str]) -> None:
     import pandas as pd
 
     from ssmr_cli import __version__
@@ -148,13 +170,21 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
         to_html,
         to_markdown,
     )
+    from ssmr_cli.analysis.tables import manoeuvre_title, ordered_manoeuvres
+    from ssmr_cli.config.paths import portable_paths
 
     report = Report(f"Reproduction: {config.name}")
     per_run = pd.read_csv(evaluation / "per_run.csv")
     terrains = ", ".join(sorted(per_run["terrain"].astype(str).unique()))
     machine = machine_line().removeprefix("machine: ")
+    campaign = portable_paths(cfg.campaign, config.absolute().parent)
+    trials = int(per_run.groupby(["manoeuvre", "controller"]).size().max())
     report.p(f"ssmr {__version__}, {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC, on "
-             f"{machine}. {len(per_run)} runs on {terrains}; campaign {cfg.campaign}. "
+             f"{machine}. {len(per_run)} runs on {terrains} (up to {trials} trials per "
+             f"manoeuvre and controller); campaign {campaign} (relative to {config.name}). "
+             "Every table uses every trial: means over the trials as the paper's, with the "
+             "sample standard deviation over them beside ('ours sd', the SD rows); the "
+             "figures draw the trials their captions name. "
              "The paper's values come from a real Pioneer 3-AT; ours "
              "from the simulator, so equal numbers are not expected: the verdicts say where "
              "the two differ by more than the paper's rounding.")
@@ -164,7 +194,8 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
     report.h(2, "Tables 6-7: tracking averages and SMC-SS improvements")
     comparison = evaluation / "printed_comparison.csv"
     if comparison.is_file():
-        rows = side_by_side(pd.read_csv(comparison))
+        rows = side_by_side(pd.read_csv(comparison), per_run,
+                            str(cfg.evaluate.get("baseline", "smc")))
         differ = int((rows["verdict"] == "differs").sum())
         report.p(f"{differ} of {len(rows)} printed cells differ from ours by more than "
                  f"rounding. {direction_summary(rows)}")
@@ -172,6 +203,13 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
     else:
         report.p("No printed values given (printed:): our averages only.")
         report.table(pd.read_csv(evaluation / "averages.csv").round(2))
+    report.h(2, "Tables 3-5: every trial")
+    for manoeuvre in ordered_manoeuvres(per_run["manoeuvre"]):
+        trials_csv = folder / "plot" / "tables" / f"trials_{manoeuvre}.csv"
+        if trials_csv.is_file():
+            report.p(f"{manoeuvre_title(manoeuvre)} (SD: the sample standard deviation "
+                     "over the trials):")
+            report.table(pd.read_csv(trials_csv, dtype=str))
     report.h(2, "Table 8: Friedman aligned ranks and Finner")
     framing = (stats / "framing.txt").read_text(encoding="utf-8").strip()
     t8 = cfg.paper_table8
@@ -190,7 +228,7 @@ def _write_report(cfg: ReproduceConfig, config: Path, folder: Path, evaluation: 
         report.table(per_manoeuvre.round(3))
     report.h(2, "Figures (Figs. 4-17)")
     for png in pngs(written):
-        report.img(png, figure_caption(png))
+        report.img(png, figure_caption(png, notes))
     (folder / "report.md").write_text(to_markdown(report, folder), encoding="utf-8")
     (folder / "report.html").write_text(to_html(report), encoding="utf-8")
 

@@ -44,6 +44,9 @@ class TablesConfig(StrictModel):
     baseline: str | None = "smc"
     decimals: int = Field(2, ge=0, le=6)
     estimator_labels: dict[str, str] = Field(default_factory=dict)
+    #: Tables 3-5 with an SD row (sample standard deviation over the trials) after the
+    #: Average, which the paper does not print
+    spread: bool = False
 
 
 class PlotConfig(StrictModel):

@@ -3,7 +3,7 @@ and a report setting the results beside a paper's printed values."""
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator
 
@@ -59,8 +59,11 @@ class ReproduceConfig(StrictModel):
     average_decimals: int = Field(2, ge=0, le=10)
     evaluate: dict[str, Any] = Field(default_factory=dict)
     stats: dict[str, Any] = Field(default_factory=dict)
-    #: the trial (position among the campaign's seeds, from 1) drawn in the figures
-    figures_trial: int = Field(1, ge=1)
+    #: the trial(s) the figures draw (a trial: a position among the campaign's seeds, from
+    #: 1): ``median`` (default), per manoeuvre the representative trial, whose mean dis over
+    #: the controllers is the median of the trials'; a number, that trial (1: the paper's
+    #: "first experiment"); ``all``, every trial. The tables always use every trial.
+    figures_trial: Annotated[int, Field(ge=1)] | Literal["median", "all"] = "median"
     formats: list[Format] = Field(default_factory=_png_pdf, min_length=1)
     paper_table8: PaperTable8 | None = Field(default_factory=PaperTable8)
     paper_tables9_10: PaperTables910 | None = Field(default_factory=PaperTables910)

@@ -52,16 +52,33 @@ def test_reproduce_writes_one_folder_with_the_report(tmp_path: Path,
     per_run = pd.read_csv(out / "evaluate" / "per_run.csv")
     assert sorted(per_run["controller"].unique()) == ["smc", "smc-ss"]
     assert (out / "stats" / "table8.csv").is_file()
-    assert (out / "plot" / "bow-trial1_trajectory.png").is_file()
+    # the figures draw each manoeuvre's median trial (of 2: the low median, the lower mean
+    # dis over SMC and SMC-SS), their captions name the trial, seed and runs
+    mean = per_run.groupby(["manoeuvre", "trial"])["mean_dis_cm"].mean()
+    bow = 1 if mean["bow", 1] <= mean["bow", 2] else 2
+    assert mean["bow", 1] != mean["bow", 2]
+    assert (out / "plot" / f"bow-trial{bow}_trajectory.png").is_file()
+    assert not (out / "plot" / f"bow-trial{3 - bow}_trajectory.png").exists()
     assert (out / "plot" / "estimator_slip.png").is_file()
     report = (out / "report.md").read_text()
-    # our Tables 6-7 beside the paper's printed cells, with a verdict each
-    assert "| table | manoeuvre | controller | metric | quantity | paper | ours |" in report
+    # our Tables 6-7 beside the paper's printed cells, with the spread over the trials and a
+    # verdict each
+    assert ("| table | manoeuvre | controller | metric | quantity | paper | ours | ours sd |"
+            in report)
     assert "| Table 6 | Straight-line | SMC | M dis (cm) | average | 15.55 |" in report
     assert "printed cells differ from ours by more than rounding" in report
     assert "| FAR test p | 0.034 |" in report and "| Finner post hoc p | 0.004 |" in report
-    assert "![bow-trial1: trajectory](plot/bow-trial1_trajectory.png)" in report
-    assert "![bow-trial1: slip skid](plot/bow-trial1_slip_skid.png)" in report
+    # Tables 3-5: every trial, the average and the SD over the trials
+    assert "## Tables 3-5: every trial" in report
+    assert "| Trial | SMC, SMC-SS: M dis (cm) |" in report and "| SD |" in report
+    seed = bow - 1
+    assert (f"![bow-trial{bow}: trajectory (trial {bow} of 2, the median trial by mean dis "
+            f"over SMC, SMC-SS") in report
+    assert (f"; seed {seed}; runs bow-smc-asphalt-s{seed}-t{bow}, "
+            f"bow-smc-ss-learned-asphalt-s{seed}-t{bow})") in report
+    assert f"](plot/bow-trial{bow}_slip_skid.png)" in report
+    assert "![estimator: slip (end to end: " in report
+    assert str(tmp_path) not in report  # the campaign is named relative to the config
     # Tables 9-10 beside the printed values
     assert "| estimator | metric | paper | ours | better |" in report
     assert "| learned | slip MAE (pp) | 7.06 |" in report
