@@ -10,7 +10,10 @@ After (from the repository root)::
 run ``python benchmarks/warthog_table.py`` to print one Markdown table per model (slip, skid):
 one row per predictor, one column per evaluation, each cell the mean ± sample standard
 deviation over the folds (or test runs) and, for the MAE, on how many of them the predictor
-is below the training-mean constant.
+is below the training-mean constant. Then, from ``warthog-metrics-seeds-summary.csv``
+(``configs/train/warthog.yaml`` trains with ``seeds: [0, 1, 2]``), the shipped model's test
+metrics as mean ± sample standard deviation over the training seeds, per test run and over
+both (``all``).
 """
 
 from __future__ import annotations
@@ -69,6 +72,33 @@ def main() -> None:
                 count = "folds" if "folds" in frame.columns else "runs"
                 cells.append(cell(row, metric, count if metric == "mae" else None))
             print(f"| {NAMES[p]} | " + " | ".join(cells) + " |")
+    seeds_table(args.models / "warthog-metrics-seeds-summary.csv")
+
+
+#: (model, metric column, heading) of the seeds table
+SEED_COLUMNS = (("slip", "mae", "slip MAE (pp)"), ("slip", "f1_pct", "slip F1 (%)"),
+                ("skid", "mae", "skid MAE (mm/s)"), ("skid", "accuracy_pct", "skid direction (%)"))
+
+
+def seeds_table(path: Path) -> None:
+    """The shipped grass -> asphalt model's test metrics over its training seeds."""
+    if not path.is_file():
+        print(f"\n(missing {path}: run configs/train/warthog.yaml first)")
+        return
+    frame = pd.read_csv(path)
+    test = frame[(frame["split"] == "test") & (frame["predictor"].isin(["network", "gbm-l1"]))]
+    seeds = int(test["seeds"].max())
+    print(f"\ntrain grass, test asphalt: mean ± sd over {seeds} training seeds")
+    print("| predictor | test run | " + " | ".join(h for _, _, h in SEED_COLUMNS) + " |")
+    print("|---|---|" + "---|" * len(SEED_COLUMNS))
+    for predictor in ("network", "gbm-l1"):
+        of_p = test[test["predictor"] == predictor]
+        for run in dict.fromkeys(of_p["run"]):
+            cells = []
+            for model, metric, _ in SEED_COLUMNS:
+                row = of_p[(of_p["model"] == model) & (of_p["run"] == run)].iloc[0]
+                cells.append(f"{row[f'{metric}_mean']:.2f} ± {row[f'{metric}_std']:.2f}")
+            print(f"| {NAMES[predictor]} | {run} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,10 @@
 # each on its own (metrics per run and a summary with the spread), with the constant, ridge and
 # boosted-tree baselines on the same windows. Paths here are relative to this file:
 #   ssmr train configs/train/warthog.yaml
-#   cp runs/models/warthog.pt runs/models/warthog-metrics.csv ssmr_cli/estimation/checkpoints/
+#   cp runs/models/warthog.pt runs/models/warthog-metrics.csv \
+#      runs/models/warthog-metrics-seeds-summary.csv ssmr_cli/estimation/checkpoints/
+# Three training seeds (seeds:): the checkpoint is seed 0's; the spread over the three goes to
+# warthog-metrics-seeds.csv and warthog-metrics-seeds-summary.csv.
 robot: warthog                  # profile in ssmr_cli/model/geometry.py (r 0.3 m, track 1.08 m)
 data:
   imports:                      # DRIVE CSVs resampled to 10 Hz run folders first
@@ -42,7 +45,7 @@ baselines: [constants, ridge, gbm-l1]
 max_train_windows: 6000
 slip_batch_size: 64             # Table 1
 skid_batch_size: 128            # Table 1
-seed: 0
+seeds: [0, 1, 2]                # training seeds (the checkpoint is seed 0's)
 threads: 1
 out:
   checkpoint: ../../runs/models/warthog.pt

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation.checkpoint import Checkpoint
@@ -165,7 +166,7 @@ def test_shipped_warthog_checkpoint_comes_from_its_config(repo: Path, tmp_path: 
     cfg = load_train_config(path)
     ck = load_checkpoint(SHIPPED_CHECKPOINTS / "warthog.pt")
     shipped = ck.extra["train_config"]
-    for key in ("window", "rate_hz", "loss", "epochs", "patience", "seed", "baselines",
+    for key in ("window", "rate_hz", "loss", "epochs", "patience", "seed", "seeds", "baselines",
                 "max_train_windows", "slip_min_speed_mps", "learning_rate"):
         assert shipped[key] == getattr(cfg, key), key
     folders = []
@@ -179,3 +180,37 @@ def test_shipped_warthog_checkpoint_comes_from_its_config(repo: Path, tmp_path: 
     assert ck.data_sha256 == data_sha256(folders)
     est = load_learned_estimator(None, WARTHOG)  # the shipped one, for robot warthog
     assert est.describe()["checkpoint_sha256"] == ck.file_sha256
+
+
+def _absolute_paths(obj: object) -> list[str]:
+    """The strings inside nested dicts and lists that are absolute paths or name a home."""
+    if isinstance(obj, dict):
+        return [x for k, v in obj.items() for x in (*_absolute_paths(k), *_absolute_paths(v))]
+    if isinstance(obj, list | tuple):
+        return [x for v in obj for x in _absolute_paths(v)]
+    if isinstance(obj, str) and (Path(obj).is_absolute() or "/home/" in obj
+                                 or "/work/" in obj or "/tmp/" in obj):
+        return [obj]
+    return []
+
+
+def _shipped(suffix: str) -> list[object]:
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+
+    # trained before checkpoints recorded run-folder names (#18); H17 re-ships it
+    old = pytest.mark.xfail(strict=True, reason="pioneer-3at.pt predates #18's path fix")
+    return [pytest.param(p, marks=old) if p.name == "pioneer-3at.pt" else p
+            for p in sorted(SHIPPED_CHECKPOINTS.glob(f"*{suffix}"))]
+
+
+@pytest.mark.parametrize("path", _shipped(".pt"), ids=lambda p: p.name)
+def test_shipped_checkpoints_name_no_path_of_the_machine_that_trained_them(path: Path) -> None:
+    payload = torch.load(path, weights_only=True)
+    assert _absolute_paths(payload) == []
+    assert payload["extra"]["runs"]["test"]  # the runs are recorded, by name
+
+
+@pytest.mark.parametrize("path", _shipped(".csv"), ids=lambda p: p.name)
+def test_shipped_metrics_name_no_path_of_the_machine(path: Path) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert not [w for w in text.replace(",", " ").split() if w.startswith("/")], path.name
