@@ -222,7 +222,8 @@ def to_markdown(report: Report, folder: Path) -> str:
             out += ["```text", block[1], "```", ""]
         elif kind == "table":
             frame: pd.DataFrame = block[1]
-            out.append("| " + " | ".join(map(str, frame.columns)) + " |")
+            out.append("| " + " | ".join(str(c).replace("|", "\\|") for c in frame.columns)
+                       + " |")
             out.append("|" + "---|" * len(frame.columns))
             for _, row in frame.iterrows():
                 out.append("| " + " | ".join(_cell(v).replace("|", "\\|") for v in row) + " |")

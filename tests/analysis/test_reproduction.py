@@ -88,3 +88,13 @@ def test_captions_name_the_runs_and_why() -> None:
     assert figure_caption(Path("straight-trial2_errors.png"), notes) == (
         "straight-trial2: errors (trial 2 of 3, the median; seed 1; runs a, b)")
     assert figure_caption(Path("bow-trial1_slip_skid.png")) == "bow-trial1: slip skid"
+
+
+def test_markdown_tables_escape_pipes_in_headings_too(tmp_path: Path) -> None:
+    from ssmr_cli.analysis.reproduction import Report, to_markdown
+
+    report = Report("t")
+    report.table(pd.DataFrame({"M |e_theta| (deg)": ["1.00, 2.00"]}))
+    lines = to_markdown(report, tmp_path).splitlines()
+    assert lines[2] == "| M \\|e_theta\\| (deg) |"  # one column, not three
+    assert lines[4] == "| 1.00, 2.00 |"
