@@ -31,14 +31,22 @@ from ssmr_cli.analysis.metrics import (
     tracking_metrics,
 )
 from ssmr_cli.analysis.tables import averages, compare_printed, improvements, ordered_manoeuvres
+from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.errors import DataError
 from ssmr_cli.runs.reader import RunData, load_run
 from ssmr_cli.runs.schema import TRACKING_COLUMNS
 
 #: Identity of a run in the per-run table; ``run``..``trial`` are required in a metrics CSV.
 ID_COLUMNS: tuple[str, ...] = ("run", "manoeuvre", "controller", "trial", "terrain")
-#: the controller label of an SMC-SS run with the oracle estimator (the simulator's truth)
+#: the controller label of an SMC-SS run with the oracle estimator (the simulator's truth);
+#: an SMC-YD run with the oracle is ``smc-yd-oracle`` (:func:`oracle_label`)
 ORACLE_CONTROLLER = "smc-ss-oracle"
+
+
+def oracle_label(controller: str) -> str:
+    """The label of a run of ``controller`` with the oracle estimator (the simulator's truth is
+    not an estimator: such runs are never averaged with the learned ones)."""
+    return f"{controller}-oracle"
 REQUIRED_ID_COLUMNS: tuple[str, ...] = ID_COLUMNS[:4]
 #: Where the row came from: estimator kind, how the run ended, rows in the log, its length.
 INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
@@ -150,9 +158,9 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
     t = run.log["t_s"]
     estimator = _estimator_kind(run.meta)
     controller = run.controller
-    if controller == "smc-ss" and estimator == "oracle":
-        # the simulator's truth is not an estimator: never averaged with learned SMC-SS
-        controller = ORACLE_CONTROLLER
+    if uses_estimator(controller) and estimator == "oracle":
+        # the simulator's truth is not an estimator: never averaged with learned SMC-SS/-YD
+        controller = oracle_label(controller)
     controller = group_label(controller, run.meta, settings.group_by, run.folder)
     row: dict[str, Any] = {
         "run": run.name,

@@ -23,9 +23,10 @@ MANOEUVRE_ORDER: tuple[str, ...] = ("straight", "circular", "bow")
 MANOEUVRE_TITLES: dict[str, str] = {
     "straight": "Straight-line", "circular": "Circular", "bow": "Bow-shape",
 }
-CONTROLLER_ORDER: tuple[str, ...] = ("smc", "smc-ss", "smc-ss-oracle")
+CONTROLLER_ORDER: tuple[str, ...] = ("smc", "smc-ss", "smc-ss-oracle", "smc-yd", "smc-yd-oracle")
 CONTROLLER_TITLES: dict[str, str] = {"smc": "SMC", "smc-ss": "SMC-SS",
-                                     "smc-ss-oracle": "SMC-SS (oracle)"}
+                                     "smc-ss-oracle": "SMC-SS (oracle)", "smc-yd": "SMC-YD",
+                                     "smc-yd-oracle": "SMC-YD (oracle)"}
 
 #: The four metrics of Tables 3-7, in the paper's column order.
 PAPER_METRICS: tuple[str, ...] = (
@@ -44,7 +45,8 @@ def ordered_manoeuvres(values: Iterable[object]) -> list[str]:
 
 
 def ordered_controllers(values: Iterable[object]) -> list[str]:
-    """Distinct controllers: smc, smc-ss first, others sorted."""
+    """Distinct controllers: smc, smc-ss, smc-yd (and their oracle runs) first, others
+    sorted."""
     return _ordered(values, CONTROLLER_ORDER)
 
 

@@ -24,6 +24,7 @@ from ssmr_cli.config.campaign import CampaignConfig
 from ssmr_cli.config.drive import DriveConfig, SweepValue
 from ssmr_cli.config.loader import apply_overrides, read_yaml, validate
 from ssmr_cli.config.paths import resolve_path
+from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.errors import ConfigError
 
 
@@ -101,7 +102,7 @@ def sweep_label(sweep: tuple[tuple[str, SweepValue], ...]) -> list[str]:
 def run_name(item: CampaignItem, estimator: str) -> str:
     """``<manoeuvre>-<controller>[-<estimator>]-<terrain>-s<seed>-t<trial>[-<field>_<value>]``:
     the same for the same item in every campaign (no time stamp), so a rerun finds it."""
-    est = "" if item.controller == "smc" else f"-{estimator}"
+    est = f"-{estimator}" if uses_estimator(item.controller) else ""
     parts = [f"{item.manoeuvre}-{item.controller}{est}-{item.terrain}-s{item.seed}-t{item.trial}",
              *sweep_label(item.sweep)]
     return "-".join(parts)
@@ -139,7 +140,7 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem,
         if value is None:
             _set(dcfg, dotted, None)
     est = dcfg.controller.estimator
-    if item.controller == "smc-ss" and est.kind == "learned":
+    if uses_estimator(item.controller) and est.kind == "learned":
         if est.checkpoint is None:  # the shipped one, named: what the drive will load
             from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
 
@@ -181,13 +182,13 @@ def config_hash(dcfg: DriveConfig | Mapping[str, Any], checkpoint_sha256: str | 
 
 def uses_checkpoint(dcfg: DriveConfig) -> bool:
     c = dcfg.controller
-    return c.kind == "smc-ss" and c.estimator.kind == "learned"
+    return uses_estimator(c.kind) and c.estimator.kind == "learned"
 
 
 def item_key(dcfg: DriveConfig, checkpoint_sha256: str | None) -> ItemKey:
     """The key of a drive config (as the grid resolved it, or as run.yaml recorded it)."""
     c = dcfg.controller
-    estimator = "none" if c.kind == "smc" else c.estimator.kind
+    estimator = c.estimator.kind if uses_estimator(c.kind) else "none"
     return ItemKey(
         dcfg.manoeuvre.kind, c.kind, estimator, dcfg.robot.run_terrain(), dcfg.seed,
         dcfg.trial, tuple(dcfg.sweep.items()),

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.errors import SsmrError
 
 if TYPE_CHECKING:
@@ -49,8 +50,8 @@ class Group(TyperGroup):
 
 
 def uses_engine(configs: Iterable[DriveConfig]) -> bool:
-    """Whether a drive of ``configs`` runs the learned estimator (SMC-SS, learned)."""
-    return any(c.controller.kind == "smc-ss" and c.controller.estimator.kind == "learned"
+    """Whether a drive of ``configs`` runs the learned estimator (SMC-SS or SMC-YD, learned)."""
+    return any(uses_estimator(c.controller.kind) and c.controller.estimator.kind == "learned"
                for c in configs)
 
 

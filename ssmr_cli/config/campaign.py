@@ -11,6 +11,7 @@ from pydantic import AfterValidator, BaseModel, Field, field_validator
 from ssmr_cli.config.drive import DriveConfig, SweepValue
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath, resolve_path, shipped_trajectory
+from ssmr_cli.control.kinds import ControllerKind, uses_estimator
 from ssmr_cli.sim.terrain import PRESETS
 
 Manoeuvre = Literal["straight", "circular", "bow"]
@@ -111,7 +112,7 @@ class CampaignConfig(StrictModel):
         "not listed uses the shipped one",
     )
     manoeuvres: list[Manoeuvre] = Field(min_length=1)
-    controllers: list[Literal["smc", "smc-ss"]] = Field(min_length=1)
+    controllers: list[ControllerKind] = Field(min_length=1)
     estimator: Literal["oracle", "learned"] = "learned"
     checkpoint: ConfigPath | None = Field(None, description="relative to this file")
     terrains: list[Annotated[str, AfterValidator(_terrain)]] = Field(
@@ -151,7 +152,7 @@ class CampaignConfig(StrictModel):
 
     def uses_checkpoint(self) -> bool:
         """Whether any drive loads a learned estimator (and so needs its checkpoint)."""
-        return self.estimator == "learned" and "smc-ss" in self.controllers
+        return self.estimator == "learned" and any(uses_estimator(k) for k in self.controllers)
 
     def drive_config_path(self, base: Path, manoeuvre: str) -> Path:
         """The drive config of ``manoeuvre``: the one ``drive_configs`` gives, else the

@@ -10,7 +10,9 @@ from pydantic import Field, field_validator, model_validator
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.control.compensation import CompensationSettings
+from ssmr_cli.control.kinds import ControllerKind
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
+from ssmr_cli.control.yaw_drift import YawDriftSettings
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.model.geometry import PROFILES
 from ssmr_cli.model.trajectory import Manoeuvre
@@ -126,11 +128,36 @@ class EstimatorConfig(StrictModel):
     checkpoint: ConfigPath | None = None
 
 
+class YawDriftConfig(StrictModel):
+    """SMC-YD's filters (``controller.kind: smc-yd``, beyond the paper;
+    ssmr_cli.control.yaw_drift): the turn-efficiency fit rho = omega_gyro / omega_fw and the
+    drift estimate. Eq. 53's guards are ``controller.compensation``'s."""
+
+    rho_tau_s: float = Field(3.0, gt=0, le=60)
+    rho_prior_radps: float = Field(0.05, gt=0, le=1)
+    rho_min: float = Field(0.6, gt=0, le=1)
+    rho_max: float = Field(1.6, ge=1, le=5)
+    drift_tau_s: float = Field(1.0, gt=0, le=60)
+    drift_max_mps: float = Field(0.1, ge=0, le=0.5)
+
+    def build(self, comp: CompensationSettings, x0_m: float, half_track_m: float,
+              firmware_half_track_m: float) -> YawDriftSettings:
+        return YawDriftSettings(
+            x0_m, half_track_m, firmware_half_track_m, self.rho_tau_s, self.rho_prior_radps,
+            self.rho_min, self.rho_max, self.drift_tau_s, self.drift_max_mps,
+            comp.s_v_min, comp.s_v_max, comp.slip_min_speed_mps,
+        )
+
+
 class ControllerConfig(StrictModel):
-    kind: Literal["smc", "smc-ss"] = "smc"
+    """``smc`` (Section IV), ``smc-ss`` (the paper's Eqs. 53-54) or ``smc-yd`` (beyond the
+    paper: yaw-rate deficit and lateral drift compensated separately)."""
+
+    kind: ControllerKind = "smc"
     gains: GainsConfig = GainsConfig()
     limits: LimitsConfig = LimitsConfig()
     compensation: CompensationConfig = CompensationConfig()
+    yaw_drift: YawDriftConfig = YawDriftConfig()
     estimator: EstimatorConfig = EstimatorConfig()
 
 

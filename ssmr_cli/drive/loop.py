@@ -13,14 +13,15 @@ import shutil
 import signal
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
-from ssmr_cli.control import smc
+from ssmr_cli.control import smc, yaw_drift
 from ssmr_cli.control.compensation import CompensationSettings, compensate
+from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
 from ssmr_cli.drive.pose import PoseSource, make_pose_source
@@ -63,7 +64,7 @@ def run_name(cfg: DriveConfig, terrain: str, seed: int) -> str:
 
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
     c = cfg.controller
-    est = "" if c.kind == "smc" else f"-{c.estimator.kind}"
+    est = f"-{c.estimator.kind}" if uses_estimator(c.kind) else ""
     return f"{cfg.manoeuvre.kind}-{c.kind}{est}-{terrain}-s{seed}-t{cfg.trial}-{stamp}"
 
 
@@ -122,7 +123,7 @@ def warm_up(notify: Callable[[str], None] | None = None) -> float:
 
 def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
     c = cfg.controller
-    if c.kind == "smc":
+    if not uses_estimator(c.kind):
         return None
     if c.estimator.kind == "oracle":
         from ssmr_cli.estimation.oracle import OracleEstimator
@@ -152,6 +153,27 @@ class CycleSetup:
     v_cmd_max_mps: float
     w_cmd_max_radps: float
     x0_m: float
+    #: SMC-YD's settings and its filters' state (None: another controller)
+    yaw_drift: YawDriftLoop | None = None
+
+
+@dataclass
+class YawDriftLoop:
+    """SMC-YD across cycles: its settings, the robot's wheel radius and cycle, and the
+    filters' state (advanced by :func:`ssmr_cli.control.yaw_drift.observe` each cycle)."""
+
+    settings: yaw_drift.YawDriftSettings
+    wheel_radius_m: float
+    cycle_s: float
+    state: yaw_drift.YawDriftState = field(default_factory=yaw_drift.YawDriftState)
+
+    def observe(self, obs: Observation, sigma_v_hat_mps: float) -> None:
+        if obs.imu is None:  # no gyro sample this cycle: the filters hold
+            return
+        r = self.wheel_radius_m
+        self.state = yaw_drift.observe(
+            self.state, obs.imu.gyro_z_radps, r * obs.wheel_l_radps, r * obs.wheel_r_radps,
+            sigma_v_hat_mps, self.cycle_s, self.settings)
 
 
 def drive_cycle(
@@ -163,18 +185,30 @@ def drive_cycle(
     cycle's command, which the estimators take with this observation."""
     pose = c.pose_src.update(obs)
     ref = c.traj.at(t)
-    out = track_step(
-        pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps, pose.vy_mps,
-        ref, c.gains, NOMINAL, c.x0_m,
-    )  # fmt: skip
     s_hat = sig_hat = math.nan
     skipped: bool | None = None
-    v_c, w_c = out.v_r_mps, out.w_r_radps
     estimator = c.estimator
-    if estimator is not None:
-        est = estimator.update(obs, v_cmd, w_cmd)
+    # the estimate depends on the observation and the previous command only, so it is taken
+    # before the SMC step (SMC-YD gives the SMC the drift it implies)
+    est = estimator.update(obs, v_cmd, w_cmd) if estimator is not None else None
+    if est is not None:
+        s_hat, sig_hat = est.s_v, est.sigma_v_mps
+    vy = pose.vy_mps
+    yd = c.yaw_drift
+    if yd is not None:
+        yd.observe(obs, sig_hat)
+        if vy is None:  # the drift as the tracked point's lateral velocity (Eq. 25)
+            vy = -c.x0_m * pose.w_radps + yd.state.drift_mps
+    out = track_step(
+        pose.x_m, pose.y_m, pose.theta_rad, pose.v_mps, pose.w_radps, vy,
+        ref, c.gains, NOMINAL, c.x0_m,
+    )  # fmt: skip
+    v_c, w_c = out.v_r_mps, out.w_r_radps
+    if yd is not None:
+        comp = yaw_drift.command(v_c, w_c, ref.v_mps, s_hat, yd.state, yd.settings)
+        v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
+    elif estimator is not None:
         if est is not None:
-            s_hat, sig_hat = est.s_v, est.sigma_v_mps
             comp = compensate(v_c, w_c, s_hat, sig_hat, c.comp)
             v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
         else:
@@ -273,8 +307,13 @@ def drive(
     ended, code, message = "completed", 0, ""
     n_cycles = round(cfg.manoeuvre.duration_s / robot.cycle_s) + 1
     v_cmd = w_cmd = 0.0
+    yd = None
+    if cfg.controller.kind == "smc-yd":
+        yd = YawDriftLoop(cfg.controller.yaw_drift.build(
+            comp_cfg, profile.x0_m, profile.track_m / 2.0, profile.firmware_half_track_m),
+            profile.wheel_radius_m, robot.cycle_s)
     setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, v_cmd_max, w_cmd_max,
-                       profile.x0_m)
+                       profile.x0_m, yd)
     restore_signals = _exit_signals_raise()
     try:
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
