@@ -9,11 +9,11 @@ much of the paper's larger SMC errors the pose source explains.
 By Eqs. 13-16 with the ICR offset x0 of the tracked point (Eq. 14's sign as decided in the
 README), the undesired skid of a run splits exactly into three parts (m/s):
 
-    sigma_v = -x0 (omega_I - omega_fw)      calibration: the physical half-track c of Eq. 15 against
-                                            the firmware's c_fw (DiffConvFactor), (c_fw/c - 1) omega_fw
-            + -x0 (omega_fw - omega)        yaw-rate deficit: the body turns slower than the
-                                            firmware intended (what turning can cancel)
-            + -(v_y + x0 omega)             lateral drift of the tracked point (-d)
+    sigma_v = -x0 (omega_I - omega_fw)   calibration: Eq. 15's physical half-track c against
+                                         the firmware's c_fw (DiffConvFactor)
+            + -x0 (omega_fw - omega)     yaw-rate deficit: the body turns slower than the
+                                         firmware intended (what turning can cancel)
+            + -(v_y + x0 omega)          lateral drift of the tracked point (-d)
 
 with omega_I = (R - L)/(2c), omega_fw = (R - L)/(2 c_fw) from the true wheel speeds, omega and v_y
 the body's true yaw rate and lateral velocity (the log's truth columns). Eq. 54's turn

@@ -26,8 +26,8 @@ campaign.csv (one row per item). Running it again drives only what is missing or
 Example config (paths relative to the config file):
 
   manoeuvres: [straight, circular, bow]
-  controllers: [smc, smc-ss]
-  estimator: oracle          # for smc-ss: oracle | learned
+  controllers: [smc, smc-ss]  # and smc-yd
+  estimator: oracle          # for smc-ss, smc-yd: oracle | learned
   terrains: [grass]
   seeds: [0, 1, 2]           # trial = position in this list, from 1
   sweep:                     # optional: any drive-config field, every combination

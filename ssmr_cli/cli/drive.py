@@ -42,14 +42,15 @@ def drive_command(
     config: Annotated[Path, typer.Argument(
         help="Drive config (YAML), or a shipped manoeuvre by name: straight, circular, bow")],
     controller: Annotated[
-        str | None, typer.Option("--controller", "-c", help="smc | smc-ss (overrides the file)")
+        str | None,
+        typer.Option("--controller", "-c", help="smc | smc-ss | smc-yd (overrides the file)"),
     ] = None,
     robot: Annotated[
         str | None,
         typer.Option("--robot", "-r", help="Robot URL: sim://TERRAIN?seed=N, /dev/ttyUSB0, ..."),
     ] = None,
     estimator: Annotated[
-        str | None, typer.Option("--estimator", help="SMC-SS estimates: learned | oracle")
+        str | None, typer.Option("--estimator", help="SMC-SS / SMC-YD estimates: learned | oracle")
     ] = None,
     pose_source: Annotated[
         str | None, typer.Option("--pose-source", help="truth | fusion | odometry")

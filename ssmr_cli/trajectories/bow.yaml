@@ -12,7 +12,7 @@ initial_error:        # Eq. 60: e = (0.3 m, 0.1 m, 0 rad)
   e_y_m: 0.1
   e_theta_rad: 0.0
 controller:
-  kind: smc           # smc | smc-ss
+  kind: smc           # smc | smc-ss (the paper's Eqs. 53-54) | smc-yd (beyond the paper, README)
   gains:
     preset: ssmr      # ssmr (converges at the 100 ms cycle) | paper (Table 2 exactly)
   limits:             # Sec. VI: |v_r| <= 0.5 m/s, |w_r| <= 0.3 rad/s
@@ -21,7 +21,7 @@ controller:
     v_cmd_max_mps: 0.7  # after compensation (Eqs. 53-54)
     w_cmd_max_radps: 0.6
   estimator:
-    kind: learned     # used by smc-ss: learned (shipped checkpoints) | oracle (simulator truth)
+    kind: learned     # used by smc-ss, smc-yd: learned (shipped checkpoints) | oracle (simulator truth)
 robot:
   url: sim://grass    # the built-in simulated Pioneer 3-AT on grass
   profile: pioneer-3at

@@ -228,3 +228,23 @@ def test_oracle_smc_ss_is_its_own_controller(runs: list[Path]) -> None:
     assert list(report.improvements["controller"]) == ["smc-ss", "smc-ss-oracle"] * 2
     names = [t.name for t in paper_tables(report.per_run, None, "smc")]
     assert {"averages_smc-ss", "averages_smc-ss-oracle"} <= set(names)
+
+
+def test_three_controllers_and_smc_yd_oracle(tmp_path: Path) -> None:
+    """SMC, SMC-SS and SMC-YD side by side (issue 16): three controllers in the averages and
+    improvements, SMC-YD's oracle runs labelled smc-yd-oracle, in the tables' order."""
+    from ssmr_cli.analysis.evaluation import oracle_label
+    from ssmr_cli.analysis.tables import ordered_controllers
+
+    root = tmp_path / "runs"
+    runs = [write_synthetic_run(root, m, c, t, duration_s=20.0)
+            for m in ("straight", "bow") for c in ("smc", "smc-ss", "smc-yd") for t in (1, 2)]
+    for folder in runs:
+        if folder.name.endswith("smc-yd-2"):
+            _meta(folder, estimator={"kind": "oracle"})
+    report = build_report(evaluate_folders(runs, EvaluationSettings()), "smc")
+    assert ordered_controllers(report.per_run["controller"]) == [
+        "smc", "smc-ss", "smc-yd", "smc-yd-oracle"]
+    assert oracle_label("smc-yd") == "smc-yd-oracle"
+    assert report.improvements is not None
+    assert list(report.improvements["controller"]) == ["smc-ss", "smc-yd", "smc-yd-oracle"] * 2

@@ -198,3 +198,23 @@ def test_without_a_checkpoint_the_shipped_one_is_named(tmp_path: Path) -> None:
     job = plan_campaign(cfg, tmp_path)[1]
     assert job.config.controller.estimator.checkpoint == str(SHIPPED_CHECKPOINTS /
                                                              "pioneer-3at.pt")
+
+
+def test_smc_yd_is_a_grid_controller_with_its_estimator(tmp_path: Path) -> None:
+    """SMC-YD takes the estimates as SMC-SS does: its runs are named with the estimator, keyed
+    by it, and a learned one loads (and so needs) the checkpoint."""
+    cfg = load_config(_campaign(tmp_path, controllers=["smc", "smc-ss", "smc-yd"],
+                                estimator="learned", seeds=[4]), CampaignConfig)  # fmt: skip
+    assert cfg.uses_checkpoint()
+    jobs = plan_campaign(cfg, tmp_path)
+    assert [j.config.name for j in jobs] == [
+        "circular-smc-asphalt-s4-t1", "circular-smc-ss-learned-asphalt-s4-t1",
+        "circular-smc-yd-learned-asphalt-s4-t1"]
+    assert [j.key.estimator for j in jobs] == ["none", "learned", "learned"]
+    assert jobs[2].config.controller.estimator.checkpoint == str(
+        SHIPPED_CHECKPOINTS / "pioneer-3at.pt")
+    only_yd = load_config(_campaign(tmp_path, controllers=["smc", "smc-yd"], estimator="oracle"),
+                          CampaignConfig)
+    assert not only_yd.uses_checkpoint()
+    with pytest.raises(ConfigError, match="controllers"):
+        load_config(_campaign(tmp_path, controllers=["smc-zz"]), CampaignConfig)
