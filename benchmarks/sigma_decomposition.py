@@ -22,8 +22,10 @@ feedback of the yaw rate with gain c_fw/c - 1 (0.49 on the p3at), the deficit, a
 turned into a turn rate.
 
 ``--study`` reads a campaign's run folders (SMC, SMC-SS, SMC-YD; one terrain) and prints, per
-manoeuvre, how many SMC-SS runs have a sigma_v that is mostly drift (mean |drift| above the mean
-|yaw part|, calibration + deficit), and on those how often SMC-YD beats SMC-SS.
+manoeuvre, how many seeds each controller wins (the lowest mean dis, the lowest mean |e_theta|
+of the three, from the log's pose), how often each beats SMC, how many SMC-SS runs have a
+sigma_v that is mostly drift (mean |drift| above the mean |yaw part|, calibration + deficit),
+and on those how often SMC-YD beats SMC-SS.
 """
 
 from __future__ import annotations
@@ -197,6 +199,19 @@ def study(folder: Path, terrain: str, profile: RobotProfile) -> None:
                                               values=["dis", "eth", "drift_share"])
         if g.empty:
             continue
+        for metric, name in (("dis", "mean dis"), ("eth", "mean |e_theta|")):
+            print(f"{terrain} {man} {name}, median over the seeds: " + ", ".join(
+                f"{c} {g[metric][c].median():.2f}" for c in g[metric].columns))
+            best = g[metric].idxmin(axis=1).value_counts()
+            better = {c: int((g[metric][c] < g[metric]["smc"]).sum())
+                      for c in g[metric].columns if c != "smc"}
+            print(f"{terrain} {man} {name}: lowest of the three in "
+                  + ", ".join(f"{c} {int(best.get(c, 0))}" for c in g[metric].columns)
+                  + f" of {len(g)} seeds; better than SMC: "
+                  + ", ".join(f"{c} {n}/{len(g)}" for c, n in better.items()))
+        both = int(((g["dis"]["smc-yd"] < g["dis"]["smc"])
+                    & (g["eth"]["smc-yd"] < g["eth"]["smc"])).sum())
+        print(f"{terrain} {man}: SMC-YD better than SMC in both {both}/{len(g)}")
         share = g["drift_share"]["smc-ss"]
         mostly = share > 0.5
         n = int(mostly.sum())

@@ -133,7 +133,7 @@ class YawDriftConfig(StrictModel):
     ssmr_cli.control.yaw_drift): the turn-efficiency fit rho = omega_gyro / omega_fw and the
     drift estimate. Eq. 53's guards are ``controller.compensation``'s."""
 
-    rho_tau_s: float = Field(3.0, gt=0, le=60)
+    rho_tau_s: float = Field(10.0, gt=0, le=60)
     rho_prior_radps: float = Field(0.05, gt=0, le=1)
     rho_min: float = Field(0.6, gt=0, le=1)
     rho_max: float = Field(1.6, ge=1, le=5)

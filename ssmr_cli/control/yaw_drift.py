@@ -60,8 +60,9 @@ class YawDriftSettings:
     x0_m: float
     half_track_m: float
     firmware_half_track_m: float
-    #: forgetting time of the turn-efficiency fit, s
-    rho_tau_s: float = 3.0
+    #: forgetting time of the turn-efficiency fit, s (slower than the SMC's own turning
+    #: transients: 10 s beat 3 s on the development seeds 0-2 and 200-207)
+    rho_tau_s: float = 10.0
     #: prior weight of rho = 1, as the squared turn rate it equals (rad/s): below about this
     #: rate the fit stays near 1
     rho_prior_radps: float = 0.05

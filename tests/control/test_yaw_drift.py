@@ -48,7 +48,7 @@ def test_rho_stays_one_without_turning() -> None:
 @pytest.mark.parametrize("ratio", [0.7, 1.0, 1.2])
 def test_rho_converges_to_the_body_over_firmware_rate(ratio: float) -> None:
     w_fw = 0.3
-    state = _run(YawDriftState(), 300, w_fw, ratio * w_fw, _sigma(w_fw, ratio * w_fw, 0.0))
+    state = _run(YawDriftState(), 1000, w_fw, ratio * w_fw, _sigma(w_fw, ratio * w_fw, 0.0))
     # the prior weight (0.05 rad/s)^2 against (0.3 rad/s)^2 pulls it 3 % of the way to 1
     assert state.rho(CFG) == pytest.approx(ratio + (1.0 - ratio) * 0.0025 / 0.0925, abs=1e-3)
     out = command(0.2, 0.2, 0.2, math.nan, state, CFG)
@@ -56,7 +56,7 @@ def test_rho_converges_to_the_body_over_firmware_rate(ratio: float) -> None:
 
 
 def test_rho_is_clamped() -> None:
-    state = _run(YawDriftState(), 300, 0.3, 0.03, 0.0)  # the body hardly turns: rho 0.1
+    state = _run(YawDriftState(), 1000, 0.3, 0.03, 0.0)  # the body hardly turns: rho 0.1
     assert state.rho(CFG) == CFG.rho_min
 
 

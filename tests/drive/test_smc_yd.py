@@ -58,5 +58,5 @@ def test_smc_yd_run_is_its_own_controller(tmp_path: Path) -> None:
     meta = yaml.safe_load((path / "run.yaml").read_text())
     assert meta["controller"] == "smc-yd" and meta["estimator"]["kind"] == "oracle"
     assert path.name.startswith("circular-smc-yd-oracle-grass-s0-t1")
-    assert meta["config"]["controller"]["yaw_drift"]["rho_tau_s"] == 3.0
+    assert meta["config"]["controller"]["yaw_drift"]["rho_tau_s"] == 10.0
     assert log.s_v_hat.iloc[5:].notna().all() and log.comp_skipped.iloc[5:].eq(0).mean() > 0.9
