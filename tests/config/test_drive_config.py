@@ -43,7 +43,7 @@ def test_shipped_trajectories_load(name: str) -> None:
         ),
         (
             GOOD.replace("kind: smc ", "kind: pid "),
-            r"controller\.kind: Input should be 'smc' or 'smc-ss'",
+            r"controller\.kind: Input should be 'smc', 'smc-ss' or 'smc-yd'",
         ),
         (GOOD.replace("trial: 1", "trial: one"), r"trial: Input should be a valid integer"),
         (GOOD.replace("seed: 0", "seed: 0\nspeed: 3"), r"speed: unknown key"),

@@ -1,7 +1,7 @@
 # FAR + Finner (k = 3: SMC, SMC-SS, SMC-YD) on the compensation study's grass runs, SMC as the
 # control and all pairs; blocks = manoeuvre x seed (trial) x the two distance and two heading
 # metrics.
-#   ssmr stats configs/study/compensation-grass-stats.yaml   (-> runs/study-compensation-grass-stats/)
+#   ssmr stats configs/campaign/compensation-grass-stats.yaml   (-> runs/study-compensation-grass-stats/)
 output: ../../runs/study-compensation-grass-stats
 metrics_csv: [../../runs/study-compensation-grass-evaluate/per_run.csv]
 metrics: [mean_dis_cm, rms_dis_cm, mean_abs_e_theta_deg, rms_e_theta_deg]

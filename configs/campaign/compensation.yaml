@@ -5,9 +5,9 @@
 # development 0-6 and 200-207). The pose is the paper's sensor set, RTK-GPS + IMU
 # + odometry (robot.pose_source: fusion), not the simulator's truth (README, "Why SMC-SS loses
 # heading on the simulated grass").
-#   nice -n 10 ssmr campaign configs/study/compensation.yaml       (-> runs/study-compensation/)
-#   ssmr evaluate configs/study/compensation-grass-evaluate.yaml    (and -gravel-)
-#   ssmr stats configs/study/compensation-grass-stats.yaml          (and -gravel-)
+#   nice -n 10 ssmr campaign configs/campaign/compensation.yaml       (-> runs/study-compensation/)
+#   ssmr evaluate configs/campaign/compensation-grass-evaluate.yaml    (and -gravel-)
+#   ssmr stats configs/campaign/compensation-grass-stats.yaml          (and -gravel-)
 manoeuvres: [straight, circular, bow]
 controllers: [smc, smc-ss, smc-yd]
 estimator: learned

@@ -1,7 +1,7 @@
 # FAR + Finner (k = 3: SMC, SMC-SS, SMC-YD) on the compensation study's gravel runs, SMC as the
 # control and all pairs; blocks = manoeuvre x seed (trial) x the two distance and two heading
 # metrics.
-#   ssmr stats configs/study/compensation-gravel-stats.yaml   (-> runs/study-compensation-gravel-stats/)
+#   ssmr stats configs/campaign/compensation-gravel-stats.yaml   (-> runs/study-compensation-gravel-stats/)
 output: ../../runs/study-compensation-gravel-stats
 metrics_csv: [../../runs/study-compensation-gravel-evaluate/per_run.csv]
 metrics: [mean_dis_cm, rms_dis_cm, mean_abs_e_theta_deg, rms_e_theta_deg]
