@@ -130,7 +130,7 @@ def figure(path: Path, example: pd.DataFrame, profile: RobotProfile, example_log
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.9), constrained_layout=True)
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.4), constrained_layout=True)
     ax = axes[0]
     for k, style in (("sigma", "k-"), ("calibration", "C0-"), ("deficit", "C2-"),
                      ("drift", "C3-")):
@@ -140,9 +140,7 @@ def figure(path: Path, example: pd.DataFrame, profile: RobotProfile, example_log
     ax.set_xlabel("t (s)")
     ax.set_ylabel("undesired skid (cm/s)")
     ax.set_title("circle, SMC-SS (oracle), seed 0, truth pose", fontsize=9)
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, hi + 0.6 * (hi - lo))  # room for the legend above the data
-    ax.legend(fontsize=7, loc="upper left", ncol=2)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     ax = axes[1]
     corr = -example_log.sigma_v_mps / profile.x0_m
     ax.plot(example.w_fw, corr, ".", ms=2, color="0.5", label="Eq. 54's correction −σ_v/x0")
@@ -167,8 +165,9 @@ def figure(path: Path, example: pd.DataFrame, profile: RobotProfile, example_log
                    color=f"C{i}", alpha=1.0 if ctrl == "smc" else 0.45,
                    label=f"{man} {'SMC' if ctrl == 'smc' else 'SMC-SS (oracle)'}")
     ax.set_xticks(x, labels)
-    ax.set_ylabel("mean distance error, true pose (cm)")
-    ax.set_title("pose source: grass, seeds 0-2 (mean)", fontsize=9)
+    ax.set_xlabel("pose source of the controller")
+    ax.set_ylabel("mean distance error (cm)")
+    ax.set_title("grass, seeds 0–2 (mean), by pose source", fontsize=9)
     ax.legend(fontsize=6.5, ncol=2, loc="upper left")
     ax.set_ylim(0, 1.3 * float(errors.mean_dis_cm.groupby(
         [errors.manoeuvre, errors.controller, errors.pose]).mean().max()))
