@@ -134,6 +134,7 @@ class YawDriftConfig(StrictModel):
     drift estimate. Eq. 53's guards are ``controller.compensation``'s."""
 
     rho_tau_s: float = Field(10.0, gt=0, le=60)
+    rho_lowpass_s: float = Field(1.0, gt=0, le=60)
     rho_prior_radps: float = Field(0.05, gt=0, le=1)
     rho_min: float = Field(0.6, gt=0, le=1)
     rho_max: float = Field(1.6, ge=1, le=5)
@@ -143,8 +144,9 @@ class YawDriftConfig(StrictModel):
     def build(self, comp: CompensationSettings, x0_m: float, half_track_m: float,
               firmware_half_track_m: float) -> YawDriftSettings:
         return YawDriftSettings(
-            x0_m, half_track_m, firmware_half_track_m, self.rho_tau_s, self.rho_prior_radps,
-            self.rho_min, self.rho_max, self.drift_tau_s, self.drift_max_mps,
+            x0_m, half_track_m, firmware_half_track_m, self.rho_tau_s, self.rho_lowpass_s,
+            self.rho_prior_radps, self.rho_min, self.rho_max, self.drift_tau_s,
+            self.drift_max_mps,
             comp.s_v_min, comp.s_v_max, comp.slip_min_speed_mps,
         )
 

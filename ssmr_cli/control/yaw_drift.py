@@ -38,8 +38,11 @@ the simulator and of the robot alike; sigma_v_hat and s_v_hat are the same two e
 SMC-SS's (learned or oracle).
 
 The estimate of rho is an exponentially weighted least-squares fit of omega_gyro = rho omega_fw
-with a prior weight at rho = 1, so it stays at 1 while the robot hardly turns (where the ratio
-is noise), clamped to [rho_min, rho_max]. All pure functions of (state, inputs, settings).
+on the two rates low-pass filtered first (time constant ``rho_lowpass_s``: a command that
+switches sign from cycle to cycle, as the SMC's does in its boundary layer, moves the wheels
+more than the body's inertia lets it turn, which is lag, not a deficit), with a prior weight at
+rho = 1, so it stays at 1 while the robot hardly turns (where the ratio is noise), clamped to
+[rho_min, rho_max]. All pure functions of (state, inputs, settings).
 """
 
 from __future__ import annotations
@@ -63,6 +66,8 @@ class YawDriftSettings:
     #: forgetting time of the turn-efficiency fit, s (slower than the SMC's own turning
     #: transients: 10 s beat 3 s on the development seeds 0-2 and 200-207)
     rho_tau_s: float = 10.0
+    #: low-pass time constant of both rates before the fit, s
+    rho_lowpass_s: float = 1.0
     #: prior weight of rho = 1, as the squared turn rate it equals (rad/s): below about this
     #: rate the fit stays near 1
     rho_prior_radps: float = 0.05
@@ -79,12 +84,15 @@ class YawDriftSettings:
 
 @dataclass(frozen=True, slots=True)
 class YawDriftState:
-    """The filters' state: the weighted sums of the rho fit (rad^2/s^2) and the drift
-    estimate d_hat (m/s)."""
+    """The filters' state: the weighted sums of the rho fit (rad^2/s^2), the drift estimate
+    d_hat (m/s) and the low-passed rates the fit uses."""
 
     s_fg: float = 0.0
     s_ff: float = 0.0
     drift_mps: float = 0.0
+    #: the low-passed firmware and gyro rates, rad/s
+    lp_fw_radps: float = 0.0
+    lp_gyro_radps: float = 0.0
 
     def rho(self, cfg: YawDriftSettings) -> float:
         """The body's turn efficiency relative to the firmware, omega_gyro / omega_fw."""
@@ -111,16 +119,19 @@ def observe(
     dv = wheel_r_mps - wheel_l_mps
     w_fw = dv / (2.0 * cfg.firmware_half_track_m)  # the rotation the firmware intended
     w_i = dv / (2.0 * cfg.half_track_m)  # Eq. 15, as the sigma_v labels use it
+    lp = math.exp(-dt_s / cfg.rho_lowpass_s)
+    f = lp * state.lp_fw_radps + (1.0 - lp) * w_fw
+    g = lp * state.lp_gyro_radps + (1.0 - lp) * gyro_z_radps
     a = math.exp(-dt_s / cfg.rho_tau_s)
-    s_fg = a * state.s_fg + (1.0 - a) * w_fw * gyro_z_radps
-    s_ff = a * state.s_ff + (1.0 - a) * w_fw * w_fw
+    s_fg = a * state.s_fg + (1.0 - a) * f * g
+    s_ff = a * state.s_ff + (1.0 - a) * f * f
     drift = state.drift_mps
     if math.isfinite(sigma_v_hat_mps):
         d = -cfg.x0_m * (w_i - gyro_z_radps) - sigma_v_hat_mps
         d = min(max(d, -cfg.drift_max_mps), cfg.drift_max_mps)
         b = math.exp(-dt_s / cfg.drift_tau_s)
         drift = b * drift + (1.0 - b) * d
-    return YawDriftState(s_fg, s_ff, drift)
+    return YawDriftState(s_fg, s_ff, drift, f, g)
 
 
 def command(

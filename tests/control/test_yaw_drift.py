@@ -121,3 +121,17 @@ def test_config_builds_the_settings_and_rejects_bad_values() -> None:
         YawDriftConfig(rho_tau_s=0.0)
     with pytest.raises(ValueError, match="kind"):
         ControllerConfig(kind="smc-xx")  # type: ignore[arg-type]
+
+
+def test_a_chattering_command_is_lag_not_a_deficit() -> None:
+    """The SMC's turn command switching sign every cycle: the body (a first-order lag of
+    0.15 s behind the wheels here) turns less than the wheels intend, yet nothing is lost over
+    time; rho, fitted on the low-passed rates, stays near 1 (without the low-pass it falls to
+    its 0.6 clamp)."""
+    state, gyro, left_right = YawDriftState(), 0.0, (_wheels(0.3), _wheels(-0.3))
+    for k in range(600):
+        left, right = left_right[k % 2]
+        w_fw = (right - left) / (2.0 * P.firmware_half_track_m)
+        gyro += (DT / 0.15) * (w_fw - gyro) * 0.9
+        state = observe(state, gyro, left, right, math.nan, DT, CFG)
+    assert state.rho(CFG) == pytest.approx(1.0, abs=0.05)
