@@ -27,11 +27,14 @@ gyro-measured yaw part is removed,
 
     d_hat = -x0 (omega_I - omega_gyro) - sigma_v_hat,
 
-low-pass filtered, and gives it to the SMC as the lateral velocity of the tracked point
-(Eq. 25's v_y), whose equivalent control then turns the robot to the heading that cancels it (a
-crab-angle feed-forward inside the SMC, with the SMC's own feedback on top); (3) compensates the
-slip by Eq. 53 as SMC-SS does. With a pose source that measures v_y itself the drift is already
-in the SMC's input and (2) adds nothing.
+low-pass filtered, and gives the SMC the tracked point's lateral velocity
+v_y = -x0 omega + d_hat (Eq. 25's v_y: the rotation about the ICR, by the pose source's yaw
+rate, the gyro's with the fusion pose, plus the drift), whose equivalent control then turns the
+robot to the heading that cancels the drift (a crab-angle feed-forward inside the SMC, with the
+SMC's own feedback on top); (3) compensates the slip on the reference speed only,
+v_c = v_r + v_d s_v / (1 - s_v) (Eq. 53 applied to the feed-forward part, so the SMC's own
+correction of an error is not amplified). With a pose source that measures v_y itself (the
+simulator's truth) the SMC takes that, and (2) adds nothing.
 
 The gyro (``Observation.imu.gyro_z_radps``) and the wheel speeds are on the Observation stream of
 the simulator and of the robot alike; sigma_v_hat and s_v_hat are the same two estimators as
