@@ -123,6 +123,7 @@ def drive_config(cfg: CampaignConfig, base: Path, item: CampaignItem,
         "controller.estimator.kind": cfg.estimator,
         # absolute: the drive would take a relative path from the working directory
         "controller.estimator.checkpoint": str(ckpt) if ckpt is not None else None,
+        "controller.estimator.fallback": cfg.fallback,
         "robot.url": url,
         "robot.pose_source": cfg.pose_source,
         "seed": item.seed,

@@ -115,6 +115,9 @@ class CampaignConfig(StrictModel):
     controllers: list[ControllerKind] = Field(min_length=1)
     estimator: Literal["oracle", "learned"] = "learned"
     checkpoint: ConfigPath | None = Field(None, description="relative to this file")
+    #: controller.estimator.fallback of every drive (SMC-SS's fallback toward SMC when the
+    #: estimator's OOD score is high; false: the paper's law); unset: the drive config's
+    fallback: bool | None = None
     terrains: list[Annotated[str, AfterValidator(_terrain)]] = Field(
         default_factory=lambda: ["grass"], min_length=1
     )

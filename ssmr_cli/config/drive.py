@@ -9,7 +9,7 @@ from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath
-from ssmr_cli.control.compensation import CompensationSettings
+from ssmr_cli.control.compensation import CompensationSettings, Fallback
 from ssmr_cli.control.kinds import ControllerKind
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
 from ssmr_cli.control.yaw_drift import YawDriftSettings
@@ -122,10 +122,28 @@ class CompensationConfig(StrictModel):
 class EstimatorConfig(StrictModel):
     """Where SMC-SS gets s_v and sigma_v: the simulator's truth (``oracle``) or the learned
     models (``learned``, with a checkpoint; default: the one shipped for the simulated
-    Pioneer on grass)."""
+    Pioneer, trained on all five terrains)."""
 
     kind: Literal["oracle", "learned"] = "learned"
     checkpoint: ConfigPath | None = None
+    #: beyond the paper: fade the compensation toward plain SMC as the learned estimator's
+    #: out-of-distribution score (log column ood_score) rises through fallback_band; false:
+    #: the paper's law exactly (reproduction)
+    fallback: bool = True
+    #: (full compensation up to, plain SMC from) the score; 1 is the median score of the
+    #: checkpoint's validation windows
+    fallback_band: tuple[float, float] = (1.3, 2.0)
+
+    @field_validator("fallback_band")
+    @classmethod
+    def _band(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if not (0.0 < v[0] < v[1] <= 1000.0):
+            raise ValueError("expected [FROM, TO] with 0 < FROM < TO <= 1000, e.g. [1.3, 2.0]")
+        return v
+
+    def build_fallback(self) -> Fallback | None:
+        """The fallback SMC-SS applies (None: the paper's law)."""
+        return Fallback(*self.fallback_band) if self.fallback else None
 
 
 class YawDriftConfig(StrictModel):

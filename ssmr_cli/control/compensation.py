@@ -9,6 +9,9 @@ Guards: s_v is clamped to [s_min, s_max] with s_max < 1 (so 1 / (1 - s_v) stays 
 a commanded speed of ``slip_min_speed_mps`` the slip is not compensated (the slip ratio is
 undefined as the speed goes to zero, as when the bow's reference turns on the spot); a
 non-finite estimate means no compensation for that step (reported as ``skipped``).
+
+Beyond the paper, :func:`trust_weight` fades the compensation out toward plain SMC when the
+estimator says its window is unlike its training data (``controller.estimator.fallback``).
 """
 
 from __future__ import annotations
@@ -26,6 +29,26 @@ class CompensationSettings:
     #: below this commanded speed the slip ratio is not compensated: Eq. 10 is undefined as
     #: v_Ix -> 0 (turning on the spot) and the estimators have no labels there
     slip_min_speed_mps: float = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Fallback:
+    """SMC-SS's fallback toward plain SMC when the estimate is not trusted (beyond the paper):
+    the estimates are scaled by a trust weight of the estimator's out-of-distribution score,
+    1 up to ``trusted_to`` and falling linearly to 0 (plain SMC: Eqs. 53-54 with s_v = 0 and
+    sigma_v = 0 leave the SMC output unchanged) at ``smc_from``."""
+
+    trusted_to: float = 1.3
+    smc_from: float = 2.0
+
+
+def trust_weight(ood_score: float, fallback: Fallback | None) -> float:
+    """The estimates' weight in [0, 1]: 1 without a fallback (the paper's law) or without a
+    score (NaN: an estimator with no such signal, the oracle)."""
+    if fallback is None or not math.isfinite(ood_score):
+        return 1.0
+    span = fallback.smc_from - fallback.trusted_to
+    return min(max((fallback.smc_from - ood_score) / span, 0.0), 1.0)
 
 
 @dataclass(frozen=True, slots=True)

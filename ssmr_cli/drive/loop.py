@@ -20,7 +20,12 @@ from typing import Any
 from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control import smc, yaw_drift
-from ssmr_cli.control.compensation import CompensationSettings, compensate
+from ssmr_cli.control.compensation import (
+    CompensationSettings,
+    Fallback,
+    compensate,
+    trust_weight,
+)
 from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
@@ -136,9 +141,15 @@ def make_estimator(cfg: DriveConfig, robot: Robot) -> SlipSkidEstimator | None:
     ckpt = c.estimator.checkpoint
     path = str(Path(ckpt).expanduser().absolute()) if ckpt else None
     try:
-        return load_learned_estimator(path, robot.profile, cycle_s=robot.cycle_s)
+        est = load_learned_estimator(path, robot.profile, cycle_s=robot.cycle_s)
     except ModelError as exc:
         raise ModelError(f"controller.estimator.checkpoint: {exc}") from None
+    if c.estimator.fallback and est.ckpt.confidence is None:
+        raise ModelError(
+            f"controller.estimator.fallback: the checkpoint {est.ckpt.path} has no confidence "
+            "fit (trained before ssmr stored one): retrain it with `ssmr train`, or set "
+            "controller.estimator.fallback: false (the paper's law, no fallback)")
+    return est
 
 
 @dataclass(frozen=True)
@@ -150,6 +161,8 @@ class CycleSetup:
     gains: SmcGains
     estimator: SlipSkidEstimator | None
     comp: CompensationSettings
+    #: SMC-SS's fallback toward plain SMC (None: the paper's law)
+    fallback: Fallback | None
     v_cmd_max_mps: float
     w_cmd_max_radps: float
     x0_m: float
@@ -185,14 +198,14 @@ def drive_cycle(
     cycle's command, which the estimators take with this observation."""
     pose = c.pose_src.update(obs)
     ref = c.traj.at(t)
-    s_hat = sig_hat = math.nan
+    s_hat = sig_hat = ood = math.nan
     skipped: bool | None = None
     estimator = c.estimator
     # the estimate depends on the observation and the previous command only, so it is taken
     # before the SMC step (SMC-YD gives the SMC the drift it implies)
     est = estimator.update(obs, v_cmd, w_cmd) if estimator is not None else None
     if est is not None:
-        s_hat, sig_hat = est.s_v, est.sigma_v_mps
+        s_hat, sig_hat, ood = est.s_v, est.sigma_v_mps, est.ood_score
     vy = pose.vy_mps
     yd = c.yaw_drift
     if yd is not None:
@@ -209,7 +222,8 @@ def drive_cycle(
         v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
     elif estimator is not None:
         if est is not None:
-            comp = compensate(v_c, w_c, s_hat, sig_hat, c.comp)
+            k = trust_weight(ood, c.fallback)  # 1: Eqs. 53-54 as printed; 0: plain SMC
+            comp = compensate(v_c, w_c, k * s_hat, k * sig_hat, c.comp)
             v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
         else:
             skipped = True
@@ -229,7 +243,7 @@ def drive_cycle(
         ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
         ex, ey, out.eps3_rad, math.hypot(ex, ey),
         out.v_r_mps, out.w_r_radps, v_cmd, w_cmd,
-        s_hat, sig_hat, skipped,
+        s_hat, sig_hat, skipped, ood,
         s_v, sigma_v,
         obs.wheel_l_radps, obs.wheel_r_radps,
         *((imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
@@ -312,8 +326,9 @@ def drive(
         yd = YawDriftLoop(cfg.controller.yaw_drift.build(
             comp_cfg, profile.x0_m, profile.track_m / 2.0, profile.firmware_half_track_m),
             profile.wheel_radius_m, robot.cycle_s)
-    setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, v_cmd_max, w_cmd_max,
-                       profile.x0_m, yd)
+    fallback = cfg.controller.estimator.build_fallback()
+    setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, fallback, v_cmd_max,
+                       w_cmd_max, profile.x0_m, yd)
     restore_signals = _exit_signals_raise()
     try:
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:

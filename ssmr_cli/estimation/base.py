@@ -11,10 +11,14 @@ from ssmr_cli.types import Observation
 
 @dataclass(frozen=True, slots=True)
 class Estimate:
-    """Vehicle slip ratio s_v (dimensionless, Eq. 10) and undesired skid sigma_v (m/s, Eq. 13)."""
+    """Vehicle slip ratio s_v (dimensionless, Eq. 10) and undesired skid sigma_v (m/s, Eq. 13);
+    ``ood_score``: how far the window is from the training data
+    (:mod:`ssmr_cli.estimation.confidence`; about 1 or less in distribution), NaN when the
+    estimator has no such signal (the oracle, a checkpoint without a confidence fit)."""
 
     s_v: float
     sigma_v_mps: float
+    ood_score: float = math.nan
 
     @property
     def finite(self) -> bool:

@@ -4,7 +4,9 @@ One ``.pt`` file (``torch.save`` of plain containers and tensors, loaded with
 ``weights_only=True``) holding, per model, the architecture, the feature names, the scaler and
 the weights; and, shared, the sample rate, window length, estimator period, the robot geometry
 the labels were computed with, the package version, the SHA-256 of the training data and the
-training configuration and metrics.
+training configuration and metrics; and the out-of-distribution score's reference windows
+and threshold, calibrated on the validation windows (``confidence``,
+:mod:`~ssmr_cli.estimation.confidence`; absent in checkpoints trained before it existed).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import torch
 
 from ssmr_cli import __version__
 from ssmr_cli.errors import ModelError
+from ssmr_cli.estimation.confidence import WindowDensity
 from ssmr_cli.estimation.dataset import Scaler
 from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
 from ssmr_cli.estimation.networks import SkidNet, SlipNet
@@ -60,6 +63,8 @@ class Checkpoint:
     slip_features: tuple[str, ...] = SLIP_FEATURES
     skid_features: tuple[str, ...] = SKID_FEATURES
     extra: dict[str, Any] = field(default_factory=dict)
+    #: the OOD score's fit (None: a checkpoint without one; SMC-SS's fallback needs it)
+    confidence: WindowDensity | None = None
     path: Path | None = None
     file_sha256: str | None = None
 
@@ -78,6 +83,7 @@ class Checkpoint:
             "skid": {"arch": self.skid.arch.as_dict(), "features": list(self.skid_features),
                      "scaler": self.skid_scaler.as_dict(), "state_dict": self.skid.state_dict()},
             "extra": self.extra,
+            **({"confidence": self.confidence.as_dict()} if self.confidence else {}),
         }
 
     def save(self, path: Path | str) -> str:
@@ -211,6 +217,9 @@ def load_checkpoint(path: Path | str) -> Checkpoint:
         raise ModelError(f"{p}: weights do not fit the architecture: {exc}") from None
     slip.eval()
     skid.eval()
+    conf = payload.get("confidence")
+    confidence = (WindowDensity.from_dict(conf, skid_arch.n_features, str(p))
+                  if conf is not None else None)
     return Checkpoint(
         slip=slip,
         skid=skid,
@@ -225,6 +234,7 @@ def load_checkpoint(path: Path | str) -> Checkpoint:
         slip_features=tuple(slip_d.get("features", ())),
         skid_features=tuple(skid_d.get("features", ())),
         extra=dict(extra),
+        confidence=confidence,
         path=p,
         file_sha256=hashlib.sha256(data).hexdigest(),
     )

@@ -18,6 +18,7 @@ the window.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
@@ -28,6 +29,7 @@ import torch
 from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation.base import Estimate
 from ssmr_cli.estimation.checkpoint import Checkpoint, check_compatible, load_checkpoint
+from ssmr_cli.estimation.confidence import KIND, SMOOTHING_S, ScoreSmoother
 from ssmr_cli.estimation.dataset import GAP_FACTOR
 from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows, rest_row
 from ssmr_cli.model.geometry import RobotProfile
@@ -127,6 +129,9 @@ class LearnedEstimator:
         self._prev_yaw: float | None = None
         self._last: Estimate | None = None
         self.resets = 0
+        #: the last ``window`` feature rows (the OOD score's window), oldest first
+        self._rows = np.zeros((ckpt.window, len(ckpt.skid_features)), np.float64)
+        self._ood = ScoreSmoother(ckpt.period_samples / ckpt.rate_hz)
         #: pad the run's first window with rest rows, as the models were trained
         self.pad_start = bool(ckpt.extra.get("pad_start", False))
         self._started = False
@@ -142,6 +147,7 @@ class LearnedEstimator:
         self._prev_t = None
         self._prev_yaw = None
         self._last = None
+        self._ood.reset()
 
     def update(self, obs: Observation, v_cmd_mps: float, w_cmd_radps: float) -> Estimate | None:
         imu = obs.imu
@@ -171,11 +177,18 @@ class LearnedEstimator:
             return None
         if self.pad_start and not self._started:
             # the run starts at rest: its history before the first row is the rest row
-            self._engine.pad(rest_row(row), self.ckpt.window - 1)
+            rest = rest_row(row)
+            self._engine.pad(rest, self.ckpt.window - 1)
+            self._rows[:] = rest
         self._started = True
+        self._rows[:-1] = self._rows[1:]
+        self._rows[-1] = row
         out = self._engine.push(row)
         if out is not None:
-            self._last = Estimate(s_v=out[0], sigma_v_mps=out[1])
+            conf = self.ckpt.confidence
+            # the engine estimates only on a full window, so _rows is that window
+            score = self._ood.update(conf.score(self._rows)) if conf is not None else math.nan
+            self._last = Estimate(s_v=out[0], sigma_v_mps=out[1], ood_score=score)
         return self._last
 
     def catch_up(self) -> None:
@@ -197,6 +210,11 @@ class LearnedEstimator:
             "period_s": ck.period_samples / ck.rate_hz,
             "backend": self.backend,
             "resets": self.resets,
+            "confidence": ({"kind": KIND, "k": ck.confidence.k,
+                            "reference_windows": len(ck.confidence.reference),
+                            "threshold": ck.confidence.threshold,
+                            "smoothing_s": SMOOTHING_S}
+                           if ck.confidence is not None else None),
         }
 
 

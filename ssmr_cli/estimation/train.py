@@ -46,6 +46,7 @@ from ssmr_cli.estimation.baselines import (
     window_summary,
 )
 from ssmr_cli.estimation.checkpoint import Checkpoint, robot_geometry
+from ssmr_cli.estimation.confidence import WindowDensity
 from ssmr_cli.estimation.dataset import (
     RunRows,
     Scaler,
@@ -426,6 +427,13 @@ def train_estimators(
                     summary = window_summary(ws.x, cfg.rate_hz)
                     estimates.update({k: b.predict(summary) for k, b in fitted[m].items()})
                 rows += _split_rows(split, m, ws, estimates, cfg.slip_f1_threshold)
+        # the OOD score: reference windows from training, threshold from validation
+        sk = scalers["skid"]
+        confidence = WindowDensity.fit(sets["skid"]["train"].x, sets["skid"]["val"].x,
+                                       sk.x_mean, sk.x_std, cfg.seed)
+        ood = {split: {"median": float(np.median(sc)), "q99": float(np.quantile(sc, 0.99))}
+               for split in ("val", "test") if len(sets["skid"][split])
+               for sc in [confidence.scores(sets["skid"][split].x)]}
     finally:
         torch.set_num_threads(old_threads)
     metrics = pd.DataFrame(rows)
@@ -447,7 +455,9 @@ def train_estimators(
                         "seconds_per_epoch": r.seconds_per_epoch}
                     for m, r in reports.items()},
             "metrics": rows,
+            "ood_scores": ood,
         },
+        confidence=confidence,
     )
     return ckpt, metrics, reports, counts
 

@@ -51,6 +51,11 @@ class LogRecord:
     s_v_hat: float
     sigma_v_hat_mps: float
     comp_skipped: bool | None
+    # the estimator's out-of-distribution score, smoothed over 5 s (ssmr_cli.estimation.
+    # confidence: ~1 on data like the training data, higher off it; empty without an estimate
+    # or a signal); SMC-SS's fallback scales the estimates by a trust weight of it
+    # (controller.estimator.fallback)
+    ood_score: float
     # actual vehicle slip and undesired skid, Eqs. 10-15 (empty where no velocity reference)
     s_v: float
     sigma_v_mps: float

@@ -12,7 +12,12 @@ import pytest
 
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
-from ssmr_cli.control.compensation import CompensationSettings, compensate
+from ssmr_cli.control.compensation import (
+    CompensationSettings,
+    Fallback,
+    compensate,
+    trust_weight,
+)
 from ssmr_cli.drive import loop
 from ssmr_cli.drive.pose import make_pose_source
 from ssmr_cli.estimation.base import Estimate
@@ -72,7 +77,7 @@ class _Fixed:
         return {"kind": self.kind}
 
 
-def _cycle(est: Estimate | None) -> Any:
+def _cycle(est: Estimate | None, fallback: Fallback | None = None) -> Any:
     cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
                       {"controller.kind": "smc-ss", "initial_error.e_x_m": 3.0})
     lim = cfg.controller.limits
@@ -81,7 +86,7 @@ def _cycle(est: Estimate | None) -> Any:
     traj = DesiredTrajectory(cfg.manoeuvre.build(), cfg.manoeuvre.duration_s,
                              (ie.e_x_m, ie.e_y_m, ie.e_theta_rad), x0_m=PIONEER_3AT.x0_m)
     setup = loop.CycleSetup(make_pose_source("truth", PIONEER_3AT), traj, gains, _Fixed(est),
-                            cfg.controller.compensation.build(PIONEER_3AT.x0_m),
+                            cfg.controller.compensation.build(PIONEER_3AT.x0_m), fallback,
                             lim.v_cmd_max_mps, lim.w_cmd_max_radps, PIONEER_3AT.x0_m)
     robot = SimRobot("sim://grass?seed=0", PIONEER_3AT)
     return loop.drive_cycle(setup, robot, robot.open(), 0.0, 0.0, 0.0)
@@ -102,3 +107,24 @@ def test_comp_skipped_when_there_is_no_usable_estimate(est: Estimate | None) -> 
     rec = _cycle(est)
     assert rec.comp_skipped is True
     assert (rec.v_cmd_mps, rec.w_cmd_radps) == (rec.v_r_mps, rec.w_r_radps)
+
+
+@pytest.mark.parametrize(("score", "weight"), [
+    (0.0, 1.0), (1.2, 1.0), (1.6, 0.5), (2.0, 0.0), (50.0, 0.0), (math.nan, 1.0)])
+def test_trust_weight_falls_linearly_across_the_band(score: float, weight: float) -> None:
+    assert trust_weight(score, Fallback(1.2, 2.0)) == pytest.approx(weight, abs=1e-12)
+    assert trust_weight(score, None) == 1.0  # no fallback: the paper's law
+
+
+@pytest.mark.parametrize(("score", "plain_smc"), [(0.5, False), (5.0, True)])
+def test_the_fallback_fades_compensation_to_plain_smc(score: float, plain_smc: bool) -> None:
+    """Trusted (score below the band): Eqs. 53-54 as without a fallback; distrusted (above):
+    the SMC output unchanged, while the raw estimate and the score are still logged."""
+    est = Estimate(0.2, 0.01, ood_score=score)
+    rec, paper = _cycle(est, Fallback(1.2, 2.0)), _cycle(est, None)
+    assert (rec.s_v_hat, rec.ood_score, rec.comp_skipped) == (0.2, score, False)
+    if plain_smc:
+        assert (rec.v_cmd_mps, rec.w_cmd_radps) == (rec.v_r_mps, rec.w_r_radps)
+        assert paper.v_cmd_mps != paper.v_r_mps
+    else:
+        assert (rec.v_cmd_mps, rec.w_cmd_radps) == (paper.v_cmd_mps, paper.w_cmd_radps)
