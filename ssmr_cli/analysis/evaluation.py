@@ -50,11 +50,15 @@ def oracle_label(controller: str) -> str:
 REQUIRED_ID_COLUMNS: tuple[str, ...] = ID_COLUMNS[:4]
 #: Where the row came from: estimator kind, how the run ended, rows in the log, its length.
 INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
-PER_RUN_COLUMNS: tuple[str, ...] = ID_COLUMNS + TRACKING_METRICS + INFO_COLUMNS + ESTIMATOR_METRICS
+#: The estimator's mean OOD score over the rows with one (log column ood_score; empty for
+#: SMC, the oracle and logs without the column).
+OOD_COLUMNS: tuple[str, ...] = ("ood_score_mean",)
+PER_RUN_COLUMNS: tuple[str, ...] = (ID_COLUMNS + TRACKING_METRICS + INFO_COLUMNS
+                                    + ESTIMATOR_METRICS + OOD_COLUMNS)
 _TEXT_COLUMNS = frozenset({"run", "manoeuvre", "controller", "terrain", "estimator", "ended"})
 _COUNT_COLUMNS = frozenset({"rows", "slip_n", "skid_n"})  # integers, maybe empty in a CSV
 
-_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS)
+_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS, "ood_score")
 
 
 @dataclass(frozen=True)
@@ -174,6 +178,8 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
         "rows": len(run.log),
         "duration_s": float(t.iloc[-1] - t.iloc[0]),
         **estimator_metrics(slip, skid),
+        "ood_score_mean": (float(run.log["ood_score"].mean())  # NaN: no score logged
+                           if "ood_score" in run.log else math.nan),
     }
     return row, slip, skid
 
@@ -311,12 +317,13 @@ def screen(
 def resolve_duplicates(
     per_run: pd.DataFrame, duplicates: Literal["error", "newest"], started: Mapping[str, str]
 ) -> tuple[pd.DataFrame, list[Problem]]:
-    """Runs that share a (manoeuvre, controller, trial) key. ``error``: a DataError naming
+    """Runs that share a (terrain, manoeuvre, controller, trial) key (a campaign over several
+    terrains drives each trial on each terrain). ``error``: a DataError naming
     every colliding group, so a sort order never picks the run silently. ``newest``: the run
     with the latest ``started`` time (run.yaml start_time) is kept and each other one becomes
     a Problem; a group with a run without a start time (a metrics CSV row) is an error, as
     none can be called the newest."""
-    key = ["manoeuvre", "controller", "trial"]
+    key = ["manoeuvre", "controller", "trial", "terrain"]
     if per_run.empty:
         return per_run, []
     groups = [g for _, g in per_run.groupby(key, sort=False) if len(g) > 1]
@@ -324,12 +331,14 @@ def resolve_duplicates(
         return per_run, []
 
     def label(g: pd.DataFrame) -> str:
-        m, c, t = g.iloc[0][key]
-        return f"({m}, {c}, trial {t}): {', '.join(map(repr, g['run']))}"
+        m, c, t, ground = g.iloc[0][key]
+        on = f", {ground}" if ground else ""
+        return f"({m}, {c}, trial {t}{on}): {', '.join(map(repr, g['run']))}"
 
     if duplicates == "error":
         raise DataError(
-            f"{len(groups)} key(s) have more than one run (manoeuvre, controller, trial): "
+            f"{len(groups)} key(s) have more than one run (manoeuvre, controller, trial"
+            f"{', terrain' if per_run['terrain'].astype(bool).any() else ''}): "
             + "; ".join(map(label, groups))
             + ". Select one run per key, or set duplicates: newest to keep the newest")
     undated = [g for g in groups if not all(r in started for r in g["run"])]
@@ -344,7 +353,7 @@ def resolve_duplicates(
             if run != newest:
                 drop.append(idx)
                 problems.append(Problem(run, (
-                    f"same manoeuvre, controller and trial as the newer run {newest!r} "
+                    f"same manoeuvre, controller, trial and terrain as the newer run {newest!r} "
                     f"(duplicates: newest); left out")))
     return per_run.drop(index=drop).reset_index(drop=True), problems
 
@@ -353,8 +362,8 @@ def estimator_summary(
     per_run: pd.DataFrame, tallies: dict[str, tuple[Tally, Tally]]
 ) -> pd.DataFrame:
     """Estimator metrics pooled over all rows of all runs (Tables 9-10), per estimator kind:
-    one row per manoeuvre and one ``all`` row. Only runs evaluated from logs (with tallies)
-    that logged estimates count."""
+    one row per manoeuvre and one ``all`` row, with the mean of the runs' mean OOD scores.
+    Only runs evaluated from logs (with tallies) that logged estimates count."""
     evaluated = set(per_run["run"])
     with_estimates = {run: t for run, t in tallies.items()
                       if (t[0].n or t[1].n) and run in evaluated}
@@ -366,8 +375,10 @@ def estimator_summary(
         for manoeuvre in [*manoeuvres, "all"]:
             group = [r for r in runs if manoeuvre == "all" or info.at[r, "manoeuvre"] == manoeuvre]
             metrics = pooled_estimator_metrics({r: with_estimates[r] for r in group})
-            rows.append({"estimator": kind, "manoeuvre": manoeuvre, "runs": len(group), **metrics})
-    columns = ["estimator", "manoeuvre", "runs", *ESTIMATOR_METRICS]
+            ood = pd.to_numeric(info.loc[group, "ood_score_mean"], errors="coerce")
+            rows.append({"estimator": kind, "manoeuvre": manoeuvre, "runs": len(group), **metrics,
+                         "ood_score_mean": float(ood.mean()) if ood.notna().any() else math.nan})
+    columns = ["estimator", "manoeuvre", "runs", *ESTIMATOR_METRICS, *OOD_COLUMNS]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -432,3 +443,38 @@ def build_report(
                              for p in evaluation.problems], columns=["source", "problem"])
     return EvaluationReport(per_run, avg, impr,
                             estimator_summary(per_run, evaluation.tallies), comparison, problems)
+
+
+def terrain_reports(evaluation: Evaluation, baseline: str | None) -> dict[str, EvaluationReport]:
+    """One report per terrain (in the runs' order) when the runs span several terrains -- the
+    averages and improvements of Tables 6-7 and the estimator errors of Tables 9-10 on each
+    ground -- else none. A row without a terrain (a metrics CSV's) counts as ``unknown``."""
+    per_run = evaluation.per_run
+    names = per_run["terrain"].replace("", "unknown")
+    terrains = list(dict.fromkeys(names))
+    if len(terrains) < 2:
+        return {}
+    out = {}
+    for terrain in terrains:
+        sub = per_run[(names == terrain).to_numpy()].reset_index(drop=True)
+        tallies = {r: evaluation.tallies[r] for r in sub["run"] if r in evaluation.tallies}
+        has_base = baseline is not None and baseline in set(sub["controller"])
+        out[terrain] = build_report(Evaluation(sub, tallies), baseline if has_base else None)
+    return out
+
+
+def terrain_frames(reports: Mapping[str, EvaluationReport]) -> dict[str, pd.DataFrame]:
+    """The per-terrain reports as three CSV frames with a leading ``terrain`` column:
+    ``terrain_averages``, ``terrain_improvements`` (where the terrain has the baseline) and
+    ``terrain_estimators``."""
+    parts: dict[str, list[pd.DataFrame]] = {"terrain_averages": [],
+                                            "terrain_improvements": [],
+                                            "terrain_estimators": []}
+    for terrain, rep in reports.items():
+        for stem, frame in (("terrain_averages", rep.averages),
+                            ("terrain_improvements", rep.improvements),
+                            ("terrain_estimators", rep.estimators)):
+            if frame is not None and len(frame):
+                parts[stem].append(frame.assign(terrain=terrain)[["terrain", *frame.columns]])
+    return {stem: pd.concat(frames, ignore_index=True) for stem, frames in parts.items()
+            if frames}

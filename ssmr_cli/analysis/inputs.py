@@ -46,10 +46,11 @@ def check_baseline(config: Path, field: str, baseline: str | None, explicit: boo
 
 
 def mixed_terrains_note(terrains: Iterable[object]) -> str | None:
-    """A note when runs of several terrains are averaged together (evaluate keys runs by
-    manoeuvre, controller and trial only), else None."""
+    """A note when runs of several terrains are averaged together in evaluate's pooled tables
+    (it also writes each terrain's: terrain_*.csv, tables/<terrain>/), else None."""
     names = sorted({str(t) for t in terrains if str(t) not in ("", "nan")})
     if len(names) < 2:
         return None
     return (f"runs of {len(names)} terrains ({', '.join(names)}) are averaged together; "
-            "select one with the runs patterns to compare on one")
+            "each terrain's are in terrain_averages.csv, terrain_improvements.csv, "
+            "terrain_estimators.csv and tables/<terrain>/")

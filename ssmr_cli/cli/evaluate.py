@@ -102,7 +102,12 @@ def evaluate_command(
 def run_evaluate(cfg: EvaluateConfig, config: Path, output: Path | None) -> Path:
     """What ``ssmr evaluate`` does with a loaded config (``config`` names it in messages and
     settings.yaml; ``output``: the command line's folder); returns the result folder."""
-    from ssmr_cli.analysis.evaluation import build_report, evaluate_inputs
+    from ssmr_cli.analysis.evaluation import (
+        build_report,
+        evaluate_inputs,
+        terrain_frames,
+        terrain_reports,
+    )
     from ssmr_cli.analysis.output import removed_on_failure, result_folder, write_csvs, write_yaml
     from ssmr_cli.analysis.tables import paper_tables, read_printed, write_table
     from ssmr_cli.runs.reader import find_runs
@@ -141,6 +146,13 @@ def run_evaluate(cfg: EvaluateConfig, config: Path, output: Path | None) -> Path
         estimators = report.estimators if len(report.estimators) else None
         for table in paper_tables(report.per_run, estimators, cfg.baseline):
             write_table(table, folder / "tables", ("csv",))
+        by_terrain = terrain_reports(evaluation, cfg.baseline)
+        write_csvs(folder, terrain_frames(by_terrain))
+        for terrain, rep in by_terrain.items():  # Tables 6-7 and 9-10 on each ground
+            (folder / "tables" / terrain).mkdir()
+            est = rep.estimators if len(rep.estimators) else None
+            for table in paper_tables(rep.per_run, est, cfg.baseline):
+                write_table(table, folder / "tables" / terrain, ("csv",))
         meta: dict[str, Any] = {"config": str(config), **cfg.model_dump(mode="json"),
                                 "definitions": definitions(settings)}
         write_yaml(folder / "settings.yaml", meta)

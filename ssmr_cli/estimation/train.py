@@ -16,8 +16,10 @@ From Python, with a list of run folders::
 from __future__ import annotations
 
 import contextlib
+import csv
 import dataclasses
 import hashlib
+import itertools
 import math
 import random
 import tempfile
@@ -56,7 +58,7 @@ from ssmr_cli.estimation.dataset import (
     pad_start,
     split_run_rows,
 )
-from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
+from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES, TRAINING_COLUMNS
 from ssmr_cli.estimation.metrics import skid_metrics, slip_metrics
 from ssmr_cli.estimation.networks import SkidNet, SlipNet, trainable_parameters
 from ssmr_cli.runs.atomic import atomic_path
@@ -204,11 +206,26 @@ def assign_runs(data: DataConfig) -> tuple[list[Path], list[Path], list[Path]]:
     return train, val, test
 
 
+def _log_sha256(path: Path) -> bytes:
+    """SHA-256 of the columns of one log that training reads (TRAINING_COLUMNS, those the log
+    has, as written): a column added to the schema later changes no data hash."""
+    h = hashlib.sha256()
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, [])
+        idx = [header.index(c) for c in TRAINING_COLUMNS if c in header]
+        for cells in itertools.chain([header], reader):
+            h.update((",".join(cells[i] if i < len(cells) else "" for i in idx) + "\n")
+                     .encode())
+    return h.digest()
+
+
 def data_sha256(folders: list[Path]) -> str:
-    """SHA-256 over the training logs (sorted by path): identifies the data a model saw."""
+    """SHA-256 over the training logs (sorted by path), of the columns training reads:
+    identifies the data a model saw."""
     h = hashlib.sha256()
     for folder in sorted(folders, key=lambda p: str(p.resolve())):
-        h.update(hashlib.sha256((folder / LOG_FILE).read_bytes()).digest())
+        h.update(_log_sha256(folder / LOG_FILE))
     return h.hexdigest()
 
 

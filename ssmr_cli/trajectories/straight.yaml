@@ -20,6 +20,8 @@ controller:
     w_cmd_max_radps: 0.6
   estimator:
     kind: learned     # used by smc-ss, smc-yd: learned (shipped checkpoints) | oracle (simulator truth)
+    fallback: true    # smc-ss, beyond the paper: fade toward SMC as the OOD score (ood_score) rises
+                      # through fallback_band [1.3, 2.0]; false: the paper's law exactly
 robot:
   url: sim://grass    # the built-in simulated Pioneer 3-AT on grass
   profile: pioneer-3at

@@ -18,6 +18,8 @@ from ssmr_cli.analysis.evaluation import (
     evaluate_folders,
     evaluate_inputs,
     read_metrics_csv,
+    terrain_frames,
+    terrain_reports,
 )
 from ssmr_cli.analysis.metrics import Convergence, TimeWindow, rms
 from ssmr_cli.analysis.synthetic import write_synthetic_run
@@ -95,7 +97,7 @@ def test_expected_manoeuvre_and_repeated_trials(runs: list[Path], tmp_path: Path
     _meta(again, name="bow-smc-1-again", start_time="2999-01-01T00:00:00+00:00")
     # default duplicates: error -- the colliding runs are named, nothing is chosen by order
     with pytest.raises(DataError, match=r"1 key\(s\) have more than one run .*\(bow, smc, "
-                       r"trial 1\): 'bow-smc-1', 'bow-smc-1-again'\. .*duplicates: newest"):
+                       r"trial 1, grass\): 'bow-smc-1', 'bow-smc-1-again'\. .*duplicates: newest"):
         evaluate_inputs([*runs, again], [], EvaluationSettings(manoeuvre="bow"))
     result = evaluate_inputs([*runs, again], [],
                              EvaluationSettings(manoeuvre="bow", duplicates="newest"))
@@ -104,7 +106,7 @@ def test_expected_manoeuvre_and_repeated_trials(runs: list[Path], tmp_path: Path
     messages = [str(p) for p in result.problems]
     assert sum("manoeuvre is 'straight' but this evaluation is of 'bow'" in m
                for m in messages) == 4
-    assert ("bow-smc-1: same manoeuvre, controller and trial as the newer run "
+    assert ("bow-smc-1: same manoeuvre, controller, trial and terrain as the newer run "
             "'bow-smc-1-again' (duplicates: newest); left out") in messages
 
 
@@ -248,3 +250,30 @@ def test_three_controllers_and_smc_yd_oracle(tmp_path: Path) -> None:
     assert oracle_label("smc-yd") == "smc-yd-oracle"
     assert report.improvements is not None
     assert list(report.improvements["controller"]) == ["smc-ss", "smc-yd", "smc-yd-oracle"] * 2
+
+def test_runs_of_several_terrains_get_a_report_each(tmp_path: Path) -> None:
+    """The same trials on two terrains are not duplicates; each terrain gets Tables 6-7's
+    averages and improvements and Tables 9-10's estimator errors of its own runs alone."""
+    folders = []
+    for terrain, tau in (("sand", 3.0), ("asphalt", 12.0)):
+        for c in ("smc", "smc-ss"):
+            for t in (1, 2):
+                f = write_synthetic_run(tmp_path / terrain, "straight", c, t, duration_s=20.0,
+                                        tau_s=tau if c == "smc-ss" else 9.0)
+                meta = yaml.safe_load((f / "run.yaml").read_text())
+                meta.update(terrain=terrain, name=f"{f.name}-{terrain}")
+                (f / "run.yaml").write_text(yaml.safe_dump(meta))
+                folders.append(f)
+    evaluation = evaluate_inputs(folders, [], EvaluationSettings())
+    assert len(evaluation.per_run) == 8 and not evaluation.problems
+    reports = terrain_reports(evaluation, "smc")
+    assert list(reports) == ["sand", "asphalt"]
+    alone = build_report(evaluate_folders(folders[:4], EvaluationSettings()), "smc")
+    pd.testing.assert_frame_equal(reports["sand"].improvements, alone.improvements)
+    frames = terrain_frames(reports)
+    impr = frames["terrain_improvements"].set_index("terrain")["mean_dis_impr_pct"]
+    assert impr["sand"] > 0 > impr["asphalt"]  # faster, then slower convergence than SMC
+    est = frames["terrain_estimators"]
+    assert list(est.columns[:3]) == ["terrain", "estimator", "manoeuvre"]
+    assert set(est["terrain"]) == {"sand", "asphalt"}
+    assert terrain_reports(evaluate_inputs(folders[:4], [], EvaluationSettings()), "smc") == {}

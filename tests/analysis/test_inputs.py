@@ -41,5 +41,6 @@ def test_a_baseline_needs_runs_when_the_config_sets_it(tmp_path: Path) -> None:
 def test_mixed_terrains_get_a_note() -> None:
     assert mixed_terrains_note(["grass", "grass", ""]) is None
     assert mixed_terrains_note(["grass", "field", float("nan")]) == (
-        "runs of 2 terrains (field, grass) are averaged together; select one with the runs "
-        "patterns to compare on one")
+        "runs of 2 terrains (field, grass) are averaged together; each terrain's are in "
+        "terrain_averages.csv, terrain_improvements.csv, terrain_estimators.csv and "
+        "tables/<terrain>/")

@@ -218,3 +218,17 @@ def test_smc_yd_is_a_grid_controller_with_its_estimator(tmp_path: Path) -> None:
     assert not only_yd.uses_checkpoint()
     with pytest.raises(ConfigError, match="controllers"):
         load_config(_campaign(tmp_path, controllers=["smc-zz"]), CampaignConfig)
+
+@pytest.mark.parametrize(("fallback", "expected"), [(None, True), (False, False), (True, True)])
+def test_the_campaigns_fallback_sets_every_drives(tmp_path: Path, fallback: bool | None,
+                                                  expected: bool) -> None:
+    """``fallback:`` unset leaves the drive config's (default true); false is the paper's law
+    (configs/campaign/paper-grass.yaml) and a new key, so its runs are not the default's."""
+    over = {} if fallback is None else {"fallback": fallback}
+    cfg = load_config(_campaign(tmp_path, controllers=["smc-ss"], estimator="oracle", **over),
+                      CampaignConfig)
+    jobs = plan_campaign(cfg, tmp_path)
+    assert {j.config.controller.estimator.fallback for j in jobs} == {expected}
+    default = plan_campaign(load_config(_campaign(tmp_path, controllers=["smc-ss"],
+                                                  estimator="oracle"), CampaignConfig), tmp_path)
+    assert (jobs[0].key == default[0].key) == expected

@@ -46,6 +46,10 @@ def test_shipped_trajectories_load(name: str) -> None:
             r"controller\.kind: Input should be 'smc', 'smc-ss' or 'smc-yd'",
         ),
         (GOOD.replace("trial: 1", "trial: one"), r"trial: Input should be a valid integer"),
+        (
+            GOOD.replace("fallback: true ", "fallback_band: [2.0, 1.0] "),
+            r"controller\.estimator\.fallback_band: .*expected \[FROM, TO\] with 0 < FROM < TO",
+        ),
         (GOOD.replace("seed: 0", "seed: 0\nspeed: 3"), r"speed: unknown key"),
         (
             GOOD.replace("  duration_s: 45\n", ""),

@@ -332,3 +332,44 @@ def test_a_non_finite_command_is_never_sent(tmp_path: Path,
     res = loop.drive(_cfg("straight", tmp_path, **{"manoeuvre.duration_s": 1.0}))
     assert res.ended == "error" and res.exit_code == 6
     assert "non-finite command" in res.message and res.rows == 0
+
+
+def test_the_fallback_needs_a_checkpoint_with_a_confidence_fit(tmp_path: Path) -> None:
+    from ssmr_cli.errors import ModelError
+
+    from ..estimation.conftest import make_checkpoint
+
+    make_checkpoint().save(tmp_path / "old.pt")  # trained before the OOD score existed
+    cfg = _cfg("straight", tmp_path / "out", **{
+        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
+        "controller.estimator.checkpoint": str(tmp_path / "old.pt"),
+        "manoeuvre.duration_s": 1.0})  # fmt: skip
+    with pytest.raises(ModelError, match=r"controller\.estimator\.fallback: the checkpoint "
+                                         r".*old\.pt has no confidence fit .* set "
+                                         r"controller\.estimator\.fallback: false"):
+        loop.drive(cfg)
+    assert not (tmp_path / "out").exists()
+    cfg.controller.estimator.fallback = False  # the paper's law needs no score
+    assert loop.drive(cfg).ended == "completed"
+
+
+@pytest.mark.parametrize("fallback", [True, False])
+def test_the_fallback_drives_plain_smc_when_the_score_is_beyond_its_band(
+        tmp_path: Path, fallback: bool) -> None:
+    """Every estimate is logged with its OOD score; with the band below every score the
+    command is the SMC output (plain SMC), without the fallback it is compensated."""
+    from ..estimation.conftest import make_checkpoint
+
+    make_checkpoint(confidence=True).save(tmp_path / "c.pt")
+    cfg = _cfg("straight", tmp_path, **{
+        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
+        "controller.estimator.checkpoint": str(tmp_path / "c.pt"),
+        "controller.estimator.fallback": fallback,
+        "controller.estimator.fallback_band": (0.001, 0.002), "manoeuvre.duration_s": 8.0})
+    log = _log(loop.drive(cfg))
+    est = log[log.s_v_hat.notna()]
+    assert len(est) > 20 and est.ood_score.notna().all() and (est.ood_score > 0.002).all()
+    assert log[log.s_v_hat.isna()].ood_score.isna().all()
+    moving = est[est.v_r_mps.abs() > 0.05]
+    same = np.isclose(moving.v_cmd_mps, moving.v_r_mps.clip(-0.7, 0.7), atol=1e-9)
+    assert same.all() if fallback else not same.any()

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from ssmr_cli.estimation.checkpoint import Checkpoint, robot_geometry
+from ssmr_cli.estimation.confidence import WindowDensity
 from ssmr_cli.estimation.dataset import Scaler
 from ssmr_cli.estimation.networks import SkidNet, SlipNet
 from ssmr_cli.model.geometry import PIONEER_3AT
@@ -14,7 +15,21 @@ from ssmr_cli.model.geometry import PIONEER_3AT
 torch.set_num_threads(1)
 
 
-def make_checkpoint(window: int = 50, period: int = 2, seed: int = 0) -> Checkpoint:
+def in_distribution(skid: Scaler, n: int, window: int, seed: int,
+                    shake: float = 1.0) -> np.ndarray:
+    """``n`` raw windows of the features the skid scaler describes: each channel at its mean
+    plus a slow wander and ``shake`` times unit noise (in its std)."""
+    rng = np.random.default_rng(seed)
+    mean, std = np.asarray(skid.x_mean), np.asarray(skid.x_std)
+    level = rng.normal(scale=0.5, size=(n, 1, len(mean)))
+    noise = rng.normal(scale=0.3 * shake, size=(n, window, len(mean)))
+    return mean + std * (level + noise)
+
+
+def make_checkpoint(window: int = 50, period: int = 2, seed: int = 0,
+                    confidence: bool = False) -> Checkpoint:
+    """Untrained models with random scalers; ``confidence``: with an OOD fit on
+    :func:`in_distribution` windows."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
 
@@ -22,8 +37,15 @@ def make_checkpoint(window: int = 50, period: int = 2, seed: int = 0) -> Checkpo
         return Scaler(tuple(rng.normal(size=n)), tuple(rng.uniform(0.5, 2.0, size=n)),
                       0.1, 0.3)
 
-    return Checkpoint(SlipNet().eval(), SkidNet().eval(), scaler(10), scaler(11),
-                      robot_geometry(PIONEER_3AT), 10.0, window, period, "0" * 64)
+    slip_scaler, skid_scaler = scaler(10), scaler(11)
+    conf = None
+    if confidence:
+        conf = WindowDensity.fit(in_distribution(skid_scaler, 600, window, seed),
+                                 in_distribution(skid_scaler, 300, window, seed + 1),
+                                 skid_scaler.x_mean, skid_scaler.x_std, seed)
+    return Checkpoint(SlipNet().eval(), SkidNet().eval(), slip_scaler, skid_scaler,
+                      robot_geometry(PIONEER_3AT), 10.0, window, period, "0" * 64,
+                      confidence=conf)
 
 
 @pytest.fixture
