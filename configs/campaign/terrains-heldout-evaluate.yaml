@@ -5,4 +5,5 @@
 output: ../../runs/terrains-heldout-evaluate
 runs: ["../../runs/terrains-heldout/*-s*"]
 duplicates: newest
-baseline: smc
+group_by: [controller.estimator.fallback]
+baseline: smc fallback=True

@@ -10,15 +10,15 @@
 robot: pioneer-3at
 data:
   train: ["../../runs/training-terrains/*"]   # paths here are relative to this file
-  split: {val: 0.15, test: 0.15, seed: 0}
+  split: {val: 0.1, test: 0.1, seed: 0}   # 36 runs each of the 360 (every run's windows)
 window: 50                      # samples (5 s at 10 Hz, one per 100 ms control cycle)
 rate_hz: 10.0
 period_s: 0.2                   # an estimate every 0.2 s (5 Hz, Fig. 16)
 slip_f1_threshold: 0.2          # F1 classes: s_v >= 0.2 is high slip
 epochs: 20
 patience: 4
-max_train_windows: 8000          # a seeded sample of the training windows, all terrains (CPU time)
-threads: 2
+max_train_windows: 8000          # a seeded sample of the training windows, all terrains
+threads: 1                       # on a loaded 2-core machine two threads were 10x slower
 pad_start: true                  # the robot stands still before each run: pad the first window
 seed: 0
 out:

@@ -14,7 +14,7 @@ slip_f1_threshold: 0.2
 epochs: 12
 patience: 4
 max_train_windows: 3000
-threads: 2
+threads: 1
 pad_start: true
 seed: 0
 out:
