@@ -1,4 +1,7 @@
-# Training campaign for the shipped estimators: simulated Pioneer 3-AT on grass (sim://grass,
+# The grass-only training campaign of the estimators shipped before issue 17 (the shipped
+# checkpoint now comes from configs/campaign/training-terrains.yaml); kept as the campaign
+# benchmark's workload (benchmarks/bench_campaign.py). Originally: training campaign for the
+# shipped estimators: simulated Pioneer 3-AT on grass (sim://grass,
 # the default physics model), all three manoeuvres, SMC and SMC-SS (oracle compensation, so the
 # commands cover both controllers' behaviour), seeds 100-115 -- disjoint from the evaluation
 # seeds 0-9.

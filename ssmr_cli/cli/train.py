@@ -43,7 +43,8 @@ Paths in the config are relative to it; --checkpoint and --metrics-csv to the wo
 directory.
 
 Examples (from the repository root): the real Warthog runs (grass, tested on asphalt), and the \
-simulated Pioneer's training campaign (after ssmr campaign configs/campaign/training-grass.yaml):
+simulated Pioneer's training campaign on five terrains (after ssmr campaign \
+configs/campaign/training-terrains.yaml):
 
   ssmr train configs/train/warthog.yaml
 

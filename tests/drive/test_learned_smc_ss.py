@@ -1,5 +1,6 @@
 """SMC-SS with the shipped learned estimators on simulated grass (issue 5, "Done means"):
-seeds 0-2 were never used in training (configs/campaign/training-grass.yaml uses 100-115)."""
+seeds 0-2 were never used in training (configs/campaign/training-terrains.yaml uses 1000-1011).
+The drives use the paper's law (no fallback), as configs/campaign/paper-grass.yaml does."""
 
 from __future__ import annotations
 
@@ -20,22 +21,24 @@ from ..conftest import TRAJECTORIES
 SEEDS = (0, 1, 2)
 #: mean dis (cm) per seed 0 / 1 / 2: the README's table "Tracking with the learned estimators"
 README_DIS_CM = {
-    ("straight", "smc"): (4.72, 4.28, 4.32), ("straight", "smc-ss"): (3.46, 3.40, 3.34),
-    ("circular", "smc"): (2.51, 2.49, 2.52), ("circular", "smc-ss"): (2.66, 2.88, 2.70),
-    ("bow", "smc"): (2.19, 3.33, 2.96), ("bow", "smc-ss"): (2.10, 2.17, 2.63),
+    ("straight", "smc"): (4.72, 4.28, 4.32), ("straight", "smc-ss"): (3.55, 3.36, 3.63),
+    ("circular", "smc"): (2.51, 2.49, 2.52), ("circular", "smc-ss"): (2.72, 2.85, 2.65),
+    ("bow", "smc"): (2.19, 3.33, 2.96), ("bow", "smc-ss"): (2.09, 2.11, 2.26),
 }
 #: SMC-SS's mean dis over SMC's at most, per manoeuvre and seed: better on the straight line
 #: and the bow; on the circle, which the firmware's calibrated drive train (issue 12) leaves
 #: without a sustained yaw deficit, up to 16 % worse (README, Known limits)
 BOUND = {"straight": 0.9, "circular": 1.2, "bow": 0.97}
-#: the README's held-out estimator figures (slip MAE in pp, skid MAE in mm/s)
-README_SLIP_MAE_PP, README_SKID_MAE_MMPS = 4.96, 8.00
+#: the README's held-out estimator figures (slip MAE in pp, skid MAE in mm/s) of the shipped
+#: terrain-general checkpoint on grass
+README_SLIP_MAE_PP, README_SKID_MAE_MMPS = 7.47, 7.83
 
 
 def _run(manoeuvre: str, tmp_path: Path, seed: int, controller: str) -> Path:
     cfg = load_config(TRAJECTORIES / f"{manoeuvre}.yaml", DriveConfig, {
         "output_dir": str(tmp_path), "seed": seed, "controller.kind": controller,
-        "controller.estimator.kind": "learned"})  # fmt: skip
+        "controller.estimator.kind": "learned",
+        "controller.estimator.fallback": False})  # fmt: skip  # as configs/campaign/paper-grass
     res = drive(cfg)
     assert res.ended == "completed", res.message
     return res.path
@@ -71,9 +74,10 @@ def test_learned_smc_ss_beats_smc_for_every_seed(campaign, manoeuvre: str) -> No
 
 
 def test_held_out_estimator_errors_are_the_readmes(campaign) -> None:  # type: ignore[no-untyped-def]
-    """Pooled over the nine SMC-SS runs: our figures in the README (slip MAE 4.96 pp, skid MAE
-    8.00 mm/s, 3 % either way), which are within the paper's Tables 9-10 on its robot (7.06 pp,
-    12.35 mm/s)."""
+    """Pooled over the nine SMC-SS runs: our figures in the README (slip MAE 7.47 pp, skid MAE
+    7.83 mm/s, 3 % either way). The paper's Tables 9-10 on its robot: 7.06 pp, 12.35 mm/s; the
+    terrain-general checkpoint is within the paper's skid error on grass, not its slip error
+    (the grass-only one was, 4.96 pp: README, "Estimators across terrains")."""
     spec = EstimatorSpec()
     slip = skid = None
     for (_, c, _), path in campaign.items():
@@ -87,4 +91,4 @@ def test_held_out_estimator_errors_are_the_readmes(campaign) -> None:  # type: i
     assert slip.n > 3000 and np.isfinite(slip.mae)
     assert 100.0 * slip.mae == pytest.approx(README_SLIP_MAE_PP, rel=0.03)
     assert 1000.0 * skid.mae == pytest.approx(README_SKID_MAE_MMPS, rel=0.03)
-    assert README_SLIP_MAE_PP <= 7.06 and README_SKID_MAE_MMPS <= 12.35
+    assert README_SKID_MAE_MMPS <= 12.35
