@@ -197,10 +197,7 @@ def _absolute_paths(obj: object) -> list[str]:
 def _shipped(suffix: str) -> list[object]:
     from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
 
-    # trained before checkpoints recorded run-folder names (#18); H17 re-ships it
-    old = pytest.mark.xfail(strict=True, reason="pioneer-3at.pt predates #18's path fix")
-    return [pytest.param(p, marks=old) if p.name == "pioneer-3at.pt" else p
-            for p in sorted(SHIPPED_CHECKPOINTS.glob(f"*{suffix}"))]
+    return sorted(SHIPPED_CHECKPOINTS.glob(f"*{suffix}"))
 
 
 @pytest.mark.parametrize("path", _shipped(".pt"), ids=lambda p: p.name)
