@@ -205,8 +205,10 @@ def test_runs_of_several_terrains_get_a_note(tmp_path: Path, runs_root: Path) ->
     cfg = write_config(tmp_path, "runs: ['runs/*']\n")
     r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out"))
     assert r.exit_code == 0, r.output
-    assert ("note: runs of 2 terrains (field, grass) are averaged together; select one with "
-            "the runs patterns") in r.stdout
+    assert ("note: runs of 2 terrains (field, grass) are averaged together; each terrain's "
+            "are in terrain_averages.csv") in r.stdout
+    assert (tmp_path / "out" / "terrain_averages.csv").is_file()
+    assert (tmp_path / "out" / "tables" / "field").is_dir()
     meta["terrain"] = "grass"
     meta_path.write_text(yaml.safe_dump(meta))
     r = run_cli("evaluate", str(cfg), "-o", str(tmp_path / "out2"))

@@ -137,7 +137,7 @@ def _model(path: Path) -> type[StrictModel] | None:
         return DriveConfig
     if folder == "sim":
         return SimConfig
-    if folder == "train":
+    if "train" in (folder, path.parent.parent.name):  # configs/train/ and its subfolders
         return TrainConfig
     if folder == "reproduce":
         return ReproduceConfig

@@ -53,7 +53,7 @@ def test_a_record_of_the_wrong_shape_is_rejected(
 
 def test_a_row_of_the_wrong_length_is_rejected(tmp_path: Path) -> None:
     w = RunWriter(tmp_path, BASE_COLUMNS, {"name": "t"})
-    with pytest.raises(ValueError, match=r"a row of 3 values for 33 columns"):
+    with pytest.raises(ValueError, match=r"a row of 3 values for 34 columns"):
         w.write_row([1.0, 2.0, 3.0])
 
 
