@@ -21,6 +21,7 @@ max_train_windows: 8000          # a seeded sample of the training windows, all 
 threads: 1                       # on a loaded 2-core machine two threads were 10x slower
 pad_start: true                  # the robot stands still before each run: pad the first window
 seed: 0
+seeds: [0, 1, 2]                 # the spread over training seeds; the checkpoint is seed 0's
 out:
   checkpoint: ../../runs/models/pioneer-3at.pt
   metrics_csv: ../../runs/models/pioneer-3at-metrics.csv

@@ -211,3 +211,33 @@ def test_shipped_checkpoints_name_no_path_of_the_machine_that_trained_them(path:
 def test_shipped_metrics_name_no_path_of_the_machine(path: Path) -> None:
     text = path.read_text(encoding="utf-8")
     assert not [w for w in text.replace(",", " ").split() if w.startswith("/")], path.name
+
+
+def test_shipped_pioneer_checkpoint_comes_from_its_config_and_training_seeds(repo: Path) -> None:
+    """ssmr_cli/estimation/checkpoints/pioneer-3at.pt is what `ssmr train
+    configs/train/pioneer-sim.yaml` writes: its settings, every run it saw a training seed
+    (>= 1000: every evaluation seed is below), all five terrains, an OOD fit, and the metrics
+    CSV shipped beside it."""
+    import re
+
+    from ssmr_cli.estimation.checkpoint import load_checkpoint
+    from ssmr_cli.estimation.confidence import N_REFERENCE, K
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+    from ssmr_cli.estimation.train import load_train_config
+
+    cfg = load_train_config(repo / "configs" / "train" / "pioneer-sim.yaml")
+    ck = load_checkpoint(SHIPPED_CHECKPOINTS / "pioneer-3at.pt")
+    shipped = ck.extra["train_config"]
+    for key in ("window", "rate_hz", "epochs", "patience", "seed", "max_train_windows",
+                "pad_start", "loss", "learning_rate"):
+        assert shipped[key] == getattr(cfg, key), key
+    runs = [r for split in ("train", "val", "test") for r in ck.extra["runs"][split]]
+    names = [re.fullmatch(r".+-([a-z]+)-s(\d+)-t\d+", r) for r in runs]
+    assert len(runs) == 360 and all(names)
+    assert min(int(m.group(2)) for m in names if m) >= 1000
+    assert {m.group(1) for m in names if m} == {"grass", "gravel", "sand", "clay", "asphalt"}
+    assert ck.confidence is not None and ck.confidence.k == K
+    assert ck.confidence.reference.shape == (N_REFERENCE, 22)
+    metrics = pd.read_csv(SHIPPED_CHECKPOINTS / "pioneer-3at-metrics.csv")
+    ours = pd.DataFrame(ck.extra["metrics"])
+    np.testing.assert_allclose(metrics["mae"], ours["mae"], atol=5e-5)
