@@ -11,6 +11,7 @@
 manoeuvres: [straight, circular, bow]
 controllers: [smc, smc-ss, smc-yd]
 estimator: learned
+fallback: false      # SMC-SS is the paper's law exactly (no fallback toward SMC; SMC-YD has none)
 terrains: [grass, gravel]
 seeds: [300, 301, 302, 303, 304, 305, 306, 307, 308, 309, 310, 311, 312, 313, 314, 315, 316, 317,
         318, 319, 320, 321, 322, 323, 324, 325, 326, 327, 328, 329]

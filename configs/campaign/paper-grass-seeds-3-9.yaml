@@ -6,6 +6,7 @@
 manoeuvres: [straight, circular, bow]
 controllers: [smc, smc-ss, smc-yd]
 estimator: learned
+fallback: false      # SMC-SS is the paper's law exactly (no fallback toward SMC; SMC-YD has none)
 terrains: [grass]
 seeds: [3, 4, 5, 6, 7, 8, 9]
 output_dir: ../../runs/paper-grass-seeds-3-9
