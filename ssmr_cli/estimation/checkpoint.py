@@ -83,7 +83,8 @@ class Checkpoint:
             "skid": {"arch": self.skid.arch.as_dict(), "features": list(self.skid_features),
                      "scaler": self.skid_scaler.as_dict(), "state_dict": self.skid.state_dict()},
             "extra": self.extra,
-            **({"confidence": self.confidence.as_dict()} if self.confidence else {}),
+            **({"confidence": _tensor_reference(self.confidence.as_dict())}
+               if self.confidence else {}),
         }
 
     def save(self, path: Path | str) -> str:
@@ -163,6 +164,16 @@ def _check_scaler(d: Any, n_features: int, where: str) -> Scaler:
     if min(*scaler.x_std, scaler.y_std) <= 0:
         raise ModelError(f"{where}: standard deviations must be positive")
     return scaler
+
+
+def _tensor_reference(conf: dict[str, Any]) -> dict[str, Any]:
+    """The confidence fit with its reference windows as one float64 tensor: torch's
+    weights-only loader reads a tensor at once, where 2,000 × 22 Python floats took ~0.35 s
+    (a cost every SMC-SS drive paid when it loaded the checkpoint)."""
+    try:
+        return {**conf, "reference": torch.tensor(conf["reference"], dtype=torch.float64)}
+    except (KeyError, TypeError, ValueError):  # not an array: written as it is, refused on load
+        return conf
 
 
 def load_checkpoint(path: Path | str) -> Checkpoint:

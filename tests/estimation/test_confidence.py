@@ -10,12 +10,13 @@ from typing import Any
 
 import numpy as np
 import pytest
+import torch
 
 from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation.checkpoint import load_checkpoint
 from ssmr_cli.estimation.confidence import ScoreSmoother, WindowDensity
 from ssmr_cli.estimation.dataset import build_windows, rows_from_log
-from ssmr_cli.estimation.online import LearnedEstimator
+from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS, LearnedEstimator
 from ssmr_cli.model.geometry import PIONEER_3AT
 
 from .conftest import in_distribution, make_checkpoint
@@ -101,3 +102,15 @@ def test_the_online_score_is_the_smoothed_score_of_the_estimates_windows(backend
     online = [got[end].ood_score for end in windows.end_row]  # type: ignore[union-attr]
     np.testing.assert_allclose(online, expected, rtol=1e-5)  # windows hold float32
     assert est.describe()["confidence"]["kind"] == "window-summary-knn"
+
+
+def test_the_reference_windows_are_stored_as_one_tensor(tmp_path: Path) -> None:
+    # 2,000 x 22 Python floats took torch's weights-only loader ~0.1-0.4 s every SMC-SS drive
+    ck = make_checkpoint(confidence=True)
+    ck.save(tmp_path / "c.pt")
+    payload = torch.load(tmp_path / "c.pt", weights_only=True)
+    assert isinstance(payload["confidence"]["reference"], torch.Tensor)
+    assert np.array_equal(load_checkpoint(tmp_path / "c.pt").confidence.reference,
+                          ck.confidence.reference)
+    shipped = torch.load(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", weights_only=True)
+    assert isinstance(shipped["confidence"]["reference"], torch.Tensor)
