@@ -164,8 +164,7 @@ class YawDriftConfig(StrictModel):
         return YawDriftSettings(
             x0_m, half_track_m, firmware_half_track_m, self.rho_tau_s, self.rho_lowpass_s,
             self.rho_prior_radps, self.rho_min, self.rho_max, self.drift_tau_s,
-            self.drift_max_mps,
-            comp.s_v_min, comp.s_v_max, comp.slip_min_speed_mps,
+            self.drift_max_mps, comp,
         )
 
 

@@ -53,7 +53,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ssmr_cli.control.compensation import Compensated
+from ssmr_cli.control.compensation import Compensated, CompensationSettings
+
+#: SMC-SS's defaults (frozen, so one instance serves every settings object)
+_SMC_SS_GUARDS = CompensationSettings()
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,10 +82,8 @@ class YawDriftSettings:
     #: low-pass time constant of the drift estimate, s
     drift_tau_s: float = 1.0
     drift_max_mps: float = 0.1
-    # Eq. 53's guards, as SMC-SS (ssmr_cli.control.compensation)
-    s_v_min: float = -0.5
-    s_v_max: float = 0.8
-    slip_min_speed_mps: float = 0.05
+    #: Eq. 53's guards (the s_v clamps, the slip cut-off speed): SMC-SS's own settings
+    guards: CompensationSettings = _SMC_SS_GUARDS
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,7 +149,8 @@ def command(
     ``slip_min_speed_mps`` of v_d; NaN: not compensated), and omega_c = omega_r / rho."""
     skipped = not math.isfinite(s_v_hat)
     v_c = v_r_mps
-    if not skipped and abs(v_d_mps) >= cfg.slip_min_speed_mps:
-        s = min(max(s_v_hat, cfg.s_v_min), cfg.s_v_max)
+    g = cfg.guards
+    if not skipped and abs(v_d_mps) >= g.slip_min_speed_mps:
+        s = min(max(s_v_hat, g.s_v_min), g.s_v_max)
         v_c = v_r_mps + v_d_mps * s / (1.0 - s)
     return Compensated(v_c, w_r_radps / state.rho(cfg), skipped)

@@ -114,7 +114,7 @@ def test_no_slip_compensation_at_low_reference_speed_or_without_an_estimate() ->
 def test_config_builds_the_settings_and_rejects_bad_values() -> None:
     c = ControllerConfig(kind="smc-yd", yaw_drift={"rho_tau_s": 5.0})  # type: ignore[arg-type]
     s = c.yaw_drift.build(c.compensation.build(P.x0_m), P.x0_m, 0.197, 0.294)
-    assert s.rho_tau_s == 5.0 and s.x0_m == P.x0_m and s.s_v_max == 0.8
+    assert s.rho_tau_s == 5.0 and s.x0_m == P.x0_m and s.guards.s_v_max == 0.8
     with pytest.raises(ValueError, match="rho_min"):
         YawDriftConfig(rho_min=1.5)
     with pytest.raises(ValueError, match="rho_tau_s"):
