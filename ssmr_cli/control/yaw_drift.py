@@ -54,6 +54,7 @@ import math
 from dataclasses import dataclass
 
 from ssmr_cli.control.compensation import Compensated, CompensationSettings
+from ssmr_cli.model.kinematics import body_from_sides
 
 #: SMC-SS's defaults (frozen, so one instance serves every settings object)
 _SMC_SS_GUARDS = CompensationSettings()
@@ -120,9 +121,9 @@ def observe(
     if not (math.isfinite(gyro_z_radps) and math.isfinite(wheel_l_mps)
             and math.isfinite(wheel_r_mps)) or dt_s <= 0.0:
         return state
-    dv = wheel_r_mps - wheel_l_mps
-    w_fw = dv / (2.0 * cfg.firmware_half_track_m)  # the rotation the firmware intended
-    w_i = dv / (2.0 * cfg.half_track_m)  # Eq. 15, as the sigma_v labels use it
+    # the rotation the firmware intended, and Eq. 15's (as the sigma_v labels use it)
+    w_fw = body_from_sides(wheel_l_mps, wheel_r_mps, 2.0 * cfg.firmware_half_track_m)[1]
+    w_i = body_from_sides(wheel_l_mps, wheel_r_mps, 2.0 * cfg.half_track_m)[1]
     lp = math.exp(-dt_s / cfg.rho_lowpass_s)
     f = lp * state.lp_fw_radps + (1.0 - lp) * w_fw
     g = lp * state.lp_gyro_radps + (1.0 - lp) * gyro_z_radps
