@@ -21,7 +21,6 @@ import io
 import math
 import operator
 import os
-import re
 import time
 import typing
 from datetime import UTC, datetime
@@ -87,24 +86,11 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-#: what the list repr of floats, ints, bools and None can contain, once the four words are
-#: replaced: digits, sign, point, exponent, "inf", separators
-_PLAIN_ROW = re.compile(r"[-+.,0-9eEinf]*")
-
-
 def format_row(values: list[Any]) -> str:
-    """One CSV line (with its newline) of a log row: floats as ``repr`` (shortest round trip),
-    NaN and None empty, bools 1/0, other values ``str`` (csv-quoted if needed).
-
-    The common row (floats, ints, bools, None) is formatted by one C-level ``repr`` of the
-    whole list and four replacements -- no Python call per value; a ``repr`` of a float inside
-    a list is the float's own ``repr``, and the four words cannot occur inside a number. Any
-    other value (a string, a numpy scalar: its repr has quotes or parentheses) sends the row
-    the per-value way, with the same result."""
-    text = repr(values)[1:-1].replace(", ", ",")
-    text = text.replace("nan", "").replace("None", "").replace("True", "1").replace("False", "0")
-    if len(values) > 1 and _PLAIN_ROW.fullmatch(text):  # (csv writes a lone empty field "")
-        return text + "\n"
+    """One CSV line (with its newline) of a row the compiled formatter does not take (a value
+    of another type than its column's kind: a string, an int, a numpy scalar): floats as
+    ``repr`` (shortest round trip), NaN and None empty, bools 1/0, other values ``str``
+    (csv-quoted if needed) -- the same text the compiled formatter writes for its rows."""
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([_fmt(v) for v in values])
     return buf.getvalue()

@@ -1,5 +1,5 @@
-"""The log writer's row formatting (ssmr_cli.runs.writer.format_row): the one-repr fast path
-gives exactly the per-value CSV it replaces, and the log stays readable after each row."""
+"""The log writer's row formatting: ``format_row`` (the rows the compiled formatter does not
+take) gives the per-value CSV, and the log stays readable after each row."""
 
 from __future__ import annotations
 
