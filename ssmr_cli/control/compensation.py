@@ -11,7 +11,9 @@ undefined as the speed goes to zero, as when the bow's reference turns on the sp
 non-finite estimate means no compensation for that step (reported as ``skipped``).
 
 Beyond the paper, :func:`trust_weight` fades the compensation out toward plain SMC when the
-estimator says its window is unlike its training data (``controller.estimator.fallback``).
+estimator says its window is unlike its training data (``controller.estimator.fallback``), and
+:func:`catch_up_limit` lets the compensated speed past the command limit while the robot is
+far enough behind its reference to brake back to it (``controller.limits.catch_up``).
 """
 
 from __future__ import annotations
@@ -57,6 +59,39 @@ def fallback_weight(ood_score: float, trusted_to: float, smc_from: float) -> flo
         return 1.0
     span = smc_from - trusted_to
     return min(max((smc_from - ood_score) / span, 0.0), 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class CatchUp:
+    """SMC-SS's command limit while the robot is behind its reference (beyond the paper): the
+    compensated speed may rise above the command limit, up to ``v_max_mps``, as far as the
+    body could still brake back to the reference's speed within the distance it is behind at
+    ``decel_mps2`` (see :func:`catch_up_limit`)."""
+
+    v_max_mps: float = 0.7
+    decel_mps2: float = 0.15
+
+
+def catch_up_limit(
+    v_cmd_max_mps: float, v_max_mps: float, decel_mps2: float, v_d_mps: float, e1_m: float,
+    s_v: float, s_v_max: float,
+) -> float:
+    """The speed limit of SMC-SS's compensated command (m/s) with a :class:`CatchUp` of
+    ``v_max_mps`` and ``decel_mps2``. ``e1_m``: the SMC's along-track error (Eq. 24; > 0
+    when the reference is ahead), ``v_d_mps``: the reference's speed, ``s_v``: the slip
+    estimate Eq. 53 used (after the fallback's weight; NaN: none).
+
+    Closing a distance e1 at a body speed v > |v_d| and braking at a back to |v_d| without
+    passing the reference needs v <= |v_d| + sqrt(2 a e1); on slip s the wheels give the body
+    (1 - s) of their speed (Eq. 10), so the command may be that over (1 - s), up to
+    ``v_max_mps`` but never below ``v_cmd_max_mps``. Ahead of the reference or without a slip
+    estimate it is ``v_cmd_max_mps`` (slip below zero is taken as none). Plain arithmetic:
+    the compiled drive cycle, ssmr_cli.drive.fused, runs it compiled."""
+    if not math.isfinite(s_v):
+        return v_cmd_max_mps
+    s = min(max(s_v, 0.0), s_v_max)
+    v_body = abs(v_d_mps) + math.sqrt(2.0 * decel_mps2 * max(e1_m, 0.0))
+    return max(v_cmd_max_mps, min(v_max_mps, v_body / (1.0 - s)))
 
 
 @dataclass(frozen=True, slots=True)

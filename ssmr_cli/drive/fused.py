@@ -9,7 +9,8 @@ block of cycles per call: observation -> (SMC-SS) the estimator's update (the fe
 the engine's NOW phase) -> reference (:func:`~ssmr_cli.model.trajectory.reference_at`) -> SMC
 (:func:`~ssmr_cli.control.tracking.tracked_state`, :func:`~ssmr_cli.control.smc.smc_law`) ->
 (SMC-SS) the fallback's trust weight and Eqs. 53-54
-(:func:`~ssmr_cli.control.compensation.compensated`) -> command limits -> the command through
+(:func:`~ssmr_cli.control.compensation.compensated`) -> command limits (SMC-SS's catch-up,
+:func:`~ssmr_cli.control.compensation.catch_up_limit`) -> the command through
 the firmware's queue -> (SMC-SS) the engine's REST phase -> the log row -> the simulator's
 cycle (the model's kernel of :mod:`ssmr_cli.sim.physics_kernels`) -> the next observation
 (encoders with their noise, the firmware's odometry, the IMU's average). Every step is the
@@ -45,7 +46,7 @@ import numpy.typing as npt
 from ssmr_cli import jit
 from ssmr_cli.control import compensation, tracking
 from ssmr_cli.control import smc as smc_module
-from ssmr_cli.control.compensation import CompensationSettings, Fallback
+from ssmr_cli.control.compensation import CatchUp, CompensationSettings, Fallback
 from ssmr_cli.control.smc import SmcGains, _smc_law_compiled, clip, law_constants
 from ssmr_cli.control.tracking import tracked_state
 from ssmr_cli.errors import ModelError
@@ -113,8 +114,9 @@ IV_LEN = 8
 RUNNING, ENDED, NON_FINITE, NEED_PRODUCT = 0, 1, 2, 3
 # SMC-SS: ecst, the estimator's constants (E_MODE: NO_ESTIMATOR, LEARNED, ORACLE)
 (E_MODE, E_CONF, E_KNN, E_THRESH, E_YS, E_MS, E_YK, E_MK, E_SLIP_OUT, E_SKID_OUT, E_GAP,
- E_ALPHA, E_FB, E_FB_TRUST, E_FB_SMC, E_CX0, E_SMIN, E_SMAX, E_SIGMAX, E_SLIPMIN) = range(20)
-ECST_LEN = 20
+ E_ALPHA, E_FB, E_FB_TRUST, E_FB_SMC, E_CX0, E_SMIN, E_SMAX, E_SIGMAX, E_SLIPMIN, E_CU,
+ E_CU_VMAX, E_CU_DECEL) = range(23)
+ECST_LEN = 23
 NO_ESTIMATOR, LEARNED, ORACLE = 0, 1, 2
 # es: the learned estimator's state (LearnedEstimator's and its engine's besides the arrays)
 (S_HAS_PREV, S_PREV_T, S_PREV_YAW, S_HAS_LAST, S_LAST_S, S_LAST_SIG, S_LAST_OOD, S_OOD,
@@ -149,6 +151,7 @@ def non_finite_command(t_s: float, v_cmd: float, w_cmd: float) -> ModelError:
 
 _compensated = nb.njit(**JIT)(compensation.compensated)
 _fallback_weight = nb.njit(**JIT)(compensation.fallback_weight)
+_catch_up_limit = nb.njit(**JIT)(compensation.catch_up_limit)
 
 
 @nb.njit(**JIT)
@@ -272,7 +275,7 @@ def run_cycles(
             px, py, pth = st[K.VXX], st[K.VY], st[K.VTH]
             pv, pvy, pw = st[K.VVX], st[K.VVY], st[K.VW]
         xd, yd, thd, vd, wd, dvd, dwd = _reference_at_compiled(t, tab, tparams)
-        v_r, w_r, _e1, _e2, e3, _s1, _s2 = _smc_law_compiled(tracked_state(
+        v_r, w_r, e1, _e2, e3, _s1, _s2 = _smc_law_compiled(tracked_state(
             px, py, pth, pv, pw, pvy, True, xd, yd, thd, vd, wd, dvd, dwd, cst[C_X0HAT],
             cst[C_X0]), consts)
         # actual_slip() (Eqs. 10-15 on the truth; the oracle's estimate)
@@ -284,6 +287,7 @@ def run_cycles(
             s_v, sigma_v = st[K.VSV], st[K.VSIG]
         # SMC-SS: Eqs. 53-54 with the estimate (faded by the fallback's trust weight)
         v_c, w_c = v_r, w_r
+        v_max = cst[C_VMAX]
         s_hat = sig_hat = ood = skipped = nan
         if mode != NO_ESTIMATOR:
             has_est = True
@@ -300,8 +304,11 @@ def run_cycles(
                 v_c, w_c, skip = _compensated(
                     v_c, w_c, k_w * s_hat, k_w * sig_hat, ecst[E_CX0], ecst[E_SMIN],
                     ecst[E_SMAX], ecst[E_SIGMAX], ecst[E_SLIPMIN])
+                if ecst[E_CU] != 0.0:  # the catch-up limit
+                    v_max = _catch_up_limit(v_max, ecst[E_CU_VMAX], ecst[E_CU_DECEL], vd, e1,
+                                            k_w * s_hat, ecst[E_SMAX])
             skipped = 1.0 if skip else 0.0
-        v_cmd, w_cmd = clip(v_c, cst[C_VMAX]), clip(w_c, cst[C_WMAX])
+        v_cmd, w_cmd = clip(v_c, v_max), clip(w_c, cst[C_WMAX])
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             obs[O_WL], obs[O_WR] = v_cmd, w_cmd
             status = NON_FINITE
@@ -443,7 +450,8 @@ class Fused:
         self, robot: SimRobot, traj: DesiredTrajectory, gains: SmcGains, x0_m: float,
         v_cmd_max_mps: float, w_cmd_max_radps: float, t0_s: float, duration_s: float,
         *, estimator: object = None, comp: CompensationSettings | None = None,
-        fallback: Fallback | None = None, v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
+        fallback: Fallback | None = None, catch_up: CatchUp | None = None,
+        v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
     ) -> None:
         jit.warm_up([JITTED])
         self.robot = robot
@@ -485,10 +493,10 @@ class Fused:
         fw[F_VCMD], fw[F_WCMD] = v_cmd_mps, w_cmd_radps  # the estimators' previous command
         self.estimator = estimator
         self.est_args = self._estimator_args(estimator, comp or CompensationSettings(),
-                                             fallback)
+                                             fallback, catch_up)
 
-    def _estimator_args(self, est: Any, comp: CompensationSettings,
-                        fallback: Fallback | None) -> tuple[Any, ...]:
+    def _estimator_args(self, est: Any, comp: CompensationSettings, fallback: Fallback | None,
+                        catch_up: CatchUp | None) -> tuple[Any, ...]:
         """:func:`run_cycles`' estimator arguments: SMC-SS's settings, and the learned
         estimator's state (its own arrays, which the kernel advances in place; the rest
         loaded into ``es`` and written back by :meth:`_write_back`)."""
@@ -500,6 +508,8 @@ class Fused:
             comp.x0_m, comp.s_v_min, comp.s_v_max, comp.sigma_max_mps, comp.slip_min_speed_mps)
         if fallback is not None:
             ec[[E_FB, E_FB_TRUST, E_FB_SMC]] = 1.0, fallback.trusted_to, fallback.smc_from
+        if catch_up is not None:
+            ec[[E_CU, E_CU_VMAX, E_CU_DECEL]] = 1.0, catch_up.v_max_mps, catch_up.decel_mps2
         if type(est) is OracleEstimator:
             ec[E_MODE] = ORACLE
             return tuple(args)

@@ -21,8 +21,10 @@ from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control import smc, yaw_drift
 from ssmr_cli.control.compensation import (
+    CatchUp,
     CompensationSettings,
     Fallback,
+    catch_up_limit,
     compensate,
     trust_weight,
 )
@@ -171,6 +173,8 @@ class CycleSetup:
     x0_m: float
     #: SMC-YD's settings and its filters' state (None: another controller)
     yaw_drift: YawDriftLoop | None = None
+    #: SMC-SS's command limit while behind its reference (None: v_cmd_max_mps always)
+    catch_up: CatchUp | None = None
 
 
 @dataclass
@@ -220,6 +224,7 @@ def drive_cycle(
         ref, c.gains, NOMINAL, c.x0_m,
     )  # fmt: skip
     v_c, w_c = out.v_r_mps, out.w_r_radps
+    v_max = c.v_cmd_max_mps
     if yd is not None:
         comp = yaw_drift.command(v_c, w_c, ref.v_mps, s_hat, yd.state, yd.settings)
         v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
@@ -228,9 +233,13 @@ def drive_cycle(
             k = trust_weight(ood, c.fallback)  # 1: Eqs. 53-54 as printed; 0: plain SMC
             comp = compensate(v_c, w_c, k * s_hat, k * sig_hat, c.comp)
             v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
+            cu = c.catch_up
+            if cu is not None:  # beyond the paper: faster while it can brake back in time
+                v_max = catch_up_limit(v_max, cu.v_max_mps, cu.decel_mps2, ref.v_mps,
+                                       out.eps1_m, k * s_hat, c.comp.s_v_max)
         else:
             skipped = True
-    v_cmd, w_cmd = clip(v_c, c.v_cmd_max_mps), clip(w_c, c.w_cmd_max_radps)
+    v_cmd, w_cmd = clip(v_c, v_max), clip(w_c, c.w_cmd_max_radps)
     if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):  # never sent to a robot
         raise non_finite_command(t, v_cmd, w_cmd)
     robot.command(v_cmd, w_cmd)
@@ -333,8 +342,10 @@ def drive(
             comp_cfg, profile.x0_m, profile.track_m / 2.0, profile.firmware_half_track_m),
             profile.wheel_radius_m, robot.cycle_s)
     fallback = cfg.controller.estimator.build_fallback()
+    catch_up = (lim.catch_up.build() if lim.catch_up is not None
+                and cfg.controller.kind == "smc-ss" else None)
     setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, fallback, v_cmd_max,
-                       w_cmd_max, profile.x0_m, yd)
+                       w_cmd_max, profile.x0_m, yd, catch_up)
     restore_signals = _exit_signals_raise()
     try:
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
@@ -352,7 +363,7 @@ def drive(
                 assert isinstance(robot, SimRobot)
                 Fused(robot, traj, gains, profile.x0_m, v_cmd_max, w_cmd_max, t0,
                       cfg.manoeuvre.duration_s, estimator=estimator, comp=comp_cfg,
-                      fallback=fallback, v_cmd_mps=v_cmd, w_cmd_radps=w_cmd,
+                      fallback=fallback, catch_up=catch_up, v_cmd_mps=v_cmd, w_cmd_radps=w_cmd,
                       ).run(obs, n_cycles - k, writer, progress, first=k)
                 break
             t = obs.t_s - t0

@@ -1,6 +1,7 @@
 """SMC-SS compensation decisions (README, Decisions): the s_v and sigma_v clamps, no slip
-compensation below 0.05 m/s, a non-finite estimate skips the step, and the compensated command's
-own limits (0.5 m/s, 0.6 rad/s) applied by the drive cycle."""
+compensation below 0.05 m/s, a non-finite estimate skips the step, the compensated command's
+own limits (0.5 m/s, 0.6 rad/s) applied by the drive cycle, and the catch-up limit above
+them while the robot is behind."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ import pytest
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.control.compensation import (
+    CatchUp,
     CompensationSettings,
     Fallback,
+    catch_up_limit,
     compensate,
     trust_weight,
 )
@@ -77,7 +80,8 @@ class _Fixed:
         return {"kind": self.kind}
 
 
-def _cycle(est: Estimate | None, fallback: Fallback | None = None) -> Any:
+def _cycle(est: Estimate | None, fallback: Fallback | None = None,
+           catch_up: CatchUp | None = None) -> Any:
     cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
                       {"controller.kind": "smc-ss", "initial_error.e_x_m": 3.0})
     lim = cfg.controller.limits
@@ -87,7 +91,8 @@ def _cycle(est: Estimate | None, fallback: Fallback | None = None) -> Any:
                              (ie.e_x_m, ie.e_y_m, ie.e_theta_rad), x0_m=PIONEER_3AT.x0_m)
     setup = loop.CycleSetup(make_pose_source("truth", PIONEER_3AT), traj, gains, _Fixed(est),
                             cfg.controller.compensation.build(PIONEER_3AT.x0_m), fallback,
-                            lim.v_cmd_max_mps, lim.w_cmd_max_radps, PIONEER_3AT.x0_m)
+                            lim.v_cmd_max_mps, lim.w_cmd_max_radps, PIONEER_3AT.x0_m,
+                            catch_up=catch_up)
     robot = SimRobot("sim://grass?seed=0", PIONEER_3AT)
     return loop.drive_cycle(setup, robot, robot.open(), 0.0, 0.0, 0.0)
 
@@ -101,6 +106,29 @@ def test_the_compensated_command_is_limited_to_0_5_mps_and_0_6_radps() -> None:
     assert rec.v_cmd_mps == 0.5
     assert abs(rec.w_cmd_radps) == 0.6
     assert (rec.s_v_hat, rec.sigma_v_hat_mps, rec.comp_skipped) == (0.5, 0.3, False)
+
+
+@pytest.mark.parametrize(("e1", "s_v", "limit"), [
+    (0.3, 0.3, 0.7),  # 0.3 + sqrt(2 * 0.15 * 0.3) = 0.6 m/s of body speed: 0.857 > 0.7
+    (0.03, 0.3, (0.3 + math.sqrt(0.009)) / 0.7),  # 0.564 m/s: brakes back to v_d in 3 cm
+    (-0.2, 0.3, 0.5),  # ahead of the reference: the plain limit
+    (0.1, -0.2, 0.5),  # no slip (below zero): 0.3 + 0.173 m/s, below the plain limit
+    (0.3, math.nan, 0.5),  # no estimate
+])  # fmt: skip
+def test_catch_up_limit_lets_the_speed_up_only_as_far_as_it_can_brake_back(
+    e1: float, s_v: float, limit: float
+) -> None:
+    got = catch_up_limit(0.5, 0.7, 0.15, 0.3, e1, s_v, 0.8)
+    assert got == pytest.approx(limit, rel=1e-12)
+    assert catch_up_limit(0.5, 0.4, 0.15, 0.3, e1, s_v, 0.8) == 0.5  # v_max below: no catch-up
+
+
+def test_the_drive_cycle_sends_the_catch_up_limit_only_with_catch_up() -> None:
+    """3 m behind with s_v = 0.5: Eq. 53 asks 1.0 m/s; the catch-up limit lets 0.7 m/s out,
+    without it the plain 0.5 m/s."""
+    est = Estimate(0.5, 0.0)
+    assert _cycle(est, catch_up=CatchUp(0.7, 0.15)).v_cmd_mps == 0.7
+    assert _cycle(est).v_cmd_mps == 0.5
 
 
 @pytest.mark.parametrize("est", [None, Estimate(math.nan, 0.1)])

@@ -21,17 +21,18 @@ from ..conftest import TRAJECTORIES
 SEEDS = (0, 1, 2)
 #: mean dis (cm) per seed 0 / 1 / 2: the README's table "Tracking with the learned estimators"
 README_DIS_CM = {
-    ("straight", "smc"): (5.27, 4.64, 4.72), ("straight", "smc-ss"): (4.97, 4.43, 4.59),
-    ("circular", "smc"): (2.73, 2.64, 2.75), ("circular", "smc-ss"): (2.63, 2.56, 2.60),
-    ("bow", "smc"): (2.22, 3.32, 2.97), ("bow", "smc-ss"): (2.16, 2.13, 2.30),
+    ("straight", "smc"): (5.27, 4.64, 4.72), ("straight", "smc-ss"): (3.63, 3.41, 3.95),
+    ("circular", "smc"): (2.73, 2.64, 2.75), ("circular", "smc-ss"): (2.51, 2.40, 2.57),
+    ("bow", "smc"): (2.22, 3.32, 2.97), ("bow", "smc-ss"): (2.11, 2.12, 2.30),
 }
 #: SMC-SS's mean dis over SMC's at most, per manoeuvre and seed: better on every one (issue 12:
-#: "SMC-SS better than SMC on every manoeuvre for seeds 0-2"; measured 0.94-0.97x, the bow's
-#: seeds 1-2 0.64 and 0.77x), with the compensated command held to 0.5 m/s (README, Decisions)
+#: "SMC-SS better than SMC on every manoeuvre for seeds 0-2"; measured 0.69-0.95x, the bow's
+#: seed 0 0.95x), with the compensated command held to 0.5 m/s except while catching up
+#: (README, Decisions, "Command limits")
 BOUND = {"straight": 0.98, "circular": 0.98, "bow": 0.98}
 #: the README's held-out estimator figures (slip MAE in pp, skid MAE in mm/s) of the shipped
 #: terrain-general checkpoint on grass
-README_SLIP_MAE_PP, README_SKID_MAE_MMPS = 4.48, 7.80
+README_SLIP_MAE_PP, README_SKID_MAE_MMPS = 4.68, 7.73
 
 
 def _run(manoeuvre: str, tmp_path: Path, seed: int, controller: str) -> Path:
@@ -74,8 +75,8 @@ def test_learned_smc_ss_beats_smc_for_every_seed(campaign, manoeuvre: str) -> No
 
 
 def test_held_out_estimator_errors_are_the_readmes(campaign) -> None:  # type: ignore[no-untyped-def]
-    """Pooled over the nine SMC-SS runs: our figures in the README (slip MAE 4.48 pp, skid MAE
-    7.80 mm/s, 3 % either way). The paper's Tables 9-10 on its robot: 7.06 pp, 12.35 mm/s; the
+    """Pooled over the nine SMC-SS runs: our figures in the README (slip MAE 4.68 pp, skid MAE
+    7.73 mm/s, 3 % either way). The paper's Tables 9-10 on its robot: 7.06 pp, 12.35 mm/s; the
     terrain-general checkpoint retrained on the ruts' physics is within both on grass (before
     it, 7.47 pp: not within the slip error)."""
     spec = EstimatorSpec()
