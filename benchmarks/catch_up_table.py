@@ -35,7 +35,7 @@ def main() -> None:
     }).reindex(pd.MultiIndex.from_product([TERRAINS, MANOEUVRES]))
     print("| terrain, manoeuvre | " + " | ".join(table.columns) + " |")
     print("|---|" + "---|" * len(table.columns))
-    for (t, m), row in table.iterrows():
+    for (t, m), row in zip(table.index.tolist(), table.itertuples(index=False), strict=True):
         print(f"| {t}, {m} | " + " | ".join(f"{v:+.1f}" for v in row) + " |")
     print("| mean | " + " | ".join(f"{v:+.1f}" for v in table.mean()) + " |")
     print("| lowest | " + " | ".join(f"{v:+.1f}" for v in table.min()) + " |")
