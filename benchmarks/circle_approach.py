@@ -1,8 +1,10 @@
-"""Why the compensated command is held to 0.5 m/s (README, Decisions, "Command limits"): SMC-SS's
-approach from Eq. 60's initial error on the simulated circle, drive by drive.
+"""Why the compensated command is held to 0.5 m/s except on its approach (README, Decisions,
+"Command limits"): SMC-SS's approach from Eq. 60's initial error on the simulated circle, drive
+by drive.
 
     python benchmarks/circle_approach.py                         # oracle and learned, seeds 0-2
-    python benchmarks/circle_approach.py --set controller.limits.v_cmd_max_mps=0.7  # the old limit
+    python benchmarks/circle_approach.py --set controller.limits.v_cmd_max_mps=0.7  # 0.7 throughout
+    python benchmarks/circle_approach.py --set controller.limits.approach.v_max_mps=0.5 # 0.5 always
 
 For each seed it drives the circle with SMC and with SMC-SS (the paper's law: ``fallback:
 false``; the truth pose) and prints the body's speed when the tracked point first comes within

@@ -9,7 +9,7 @@ from pydantic import Field, field_validator, model_validator
 
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath
-from ssmr_cli.control.compensation import CatchUp, CompensationSettings, Fallback
+from ssmr_cli.control.compensation import Approach, CompensationSettings, Fallback
 from ssmr_cli.control.kinds import ControllerKind
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
 from ssmr_cli.control.yaw_drift import YawDriftSettings
@@ -82,19 +82,19 @@ class GainsConfig(StrictModel):
         return self
 
 
-class CatchUpConfig(StrictModel):
+class ApproachConfig(StrictModel):
     """SMC-SS, beyond the paper: while the reference is ahead by e1 (Eq. 24), the compensated
     speed may exceed ``v_cmd_max_mps``, up to ``v_max_mps``, as long as the body could brake
     back to the reference's speed within e1 at ``decel_mps2`` (ssmr_cli.control.compensation.
-    catch_up_limit). 0.15 m/s^2 is half the firmware's TransAccel ramp (300 mm/s^2; chosen on
+    approach_limit). 0.15 m/s^2 is half the firmware's TransAccel ramp (300 mm/s^2; chosen on
     training seeds: README, "Decisions"); 0.7 m/s, the top of the commands the shipped
     estimators were trained on."""
 
     v_max_mps: float = Field(0.7, gt=0, le=1.2)
     decel_mps2: float = Field(0.15, gt=0, le=2.0)
 
-    def build(self) -> CatchUp:
-        return CatchUp(self.v_max_mps, self.decel_mps2)
+    def build(self) -> Approach:
+        return Approach(self.v_max_mps, self.decel_mps2)
 
 
 class LimitsConfig(StrictModel):
@@ -104,7 +104,7 @@ class LimitsConfig(StrictModel):
     robot", which leaves the compensated command unbounded; the robot is sent at most the
     same 0.5 m/s (at the manoeuvres' v_d <= 0.3 m/s Eq. 53 keeps room up to s_v = 40 %; the
     limit binds where the SMC is saturated anyway, closing the initial error, where lifting
-    it to 0.7 m/s throughout overran the reference: README, "Decisions"); ``catch_up`` lifts
+    it to 0.7 m/s throughout overran the reference: README, "Decisions"); ``approach`` lifts
     it for SMC-SS only as far as the robot can still brake back to the reference. The turn
     keeps 0.6 rad/s: at 0.3 rad/s Eq. 54 would be cut off in steady tracking
     (w_d = 0.2 rad/s)."""
@@ -115,8 +115,7 @@ class LimitsConfig(StrictModel):
     w_cmd_max_radps: float = Field(0.6, gt=0, le=5.2)
     #: SMC-SS closing a distance behind its reference (null, or its v_max_mps at or below
     #: v_cmd_max_mps: v_cmd_max_mps always; SMC and SMC-YD always have v_cmd_max_mps)
-    catch_up: CatchUpConfig | None = CatchUpConfig()
-
+    approach: ApproachConfig | None = ApproachConfig()
 
 
 class CompensationConfig(StrictModel):

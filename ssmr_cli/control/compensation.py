@@ -12,8 +12,8 @@ non-finite estimate means no compensation for that step (reported as ``skipped``
 
 Beyond the paper, :func:`trust_weight` fades the compensation out toward plain SMC when the
 estimator says its window is unlike its training data (``controller.estimator.fallback``), and
-:func:`catch_up_limit` lets the compensated speed past the command limit while the robot is
-far enough behind its reference to brake back to it (``controller.limits.catch_up``).
+:func:`approach_limit` lets the compensated speed past the command limit while the robot is
+far enough behind its reference to brake back to it (``controller.limits.approach``).
 """
 
 from __future__ import annotations
@@ -62,21 +62,21 @@ def fallback_weight(ood_score: float, trusted_to: float, smc_from: float) -> flo
 
 
 @dataclass(frozen=True, slots=True)
-class CatchUp:
+class Approach:
     """SMC-SS's command limit while the robot is behind its reference (beyond the paper): the
     compensated speed may rise above the command limit, up to ``v_max_mps``, as far as the
     body could still brake back to the reference's speed within the distance it is behind at
-    ``decel_mps2`` (see :func:`catch_up_limit`)."""
+    ``decel_mps2`` (see :func:`approach_limit`)."""
 
     v_max_mps: float = 0.7
     decel_mps2: float = 0.15
 
 
-def catch_up_limit(
+def approach_limit(
     v_cmd_max_mps: float, v_max_mps: float, decel_mps2: float, v_d_mps: float, e1_m: float,
     s_v: float, s_v_max: float,
 ) -> float:
-    """The speed limit of SMC-SS's compensated command (m/s) with a :class:`CatchUp` of
+    """The speed limit of SMC-SS's compensated command (m/s) with a :class:`Approach` of
     ``v_max_mps`` and ``decel_mps2``. ``e1_m``: the SMC's along-track error (Eq. 24; > 0
     when the reference is ahead), ``v_d_mps``: the reference's speed, ``s_v``: the slip
     estimate Eq. 53 used (after the fallback's weight; NaN: none).

@@ -9,8 +9,8 @@ block of cycles per call: observation -> (SMC-SS) the estimator's update (the fe
 the engine's NOW phase) -> reference (:func:`~ssmr_cli.model.trajectory.reference_at`) -> SMC
 (:func:`~ssmr_cli.control.tracking.tracked_state`, :func:`~ssmr_cli.control.smc.smc_law`) ->
 (SMC-SS) the fallback's trust weight and Eqs. 53-54
-(:func:`~ssmr_cli.control.compensation.compensated`) -> command limits (SMC-SS's catch-up,
-:func:`~ssmr_cli.control.compensation.catch_up_limit`) -> the command through
+(:func:`~ssmr_cli.control.compensation.compensated`) -> command limits (SMC-SS's approach limit,
+:func:`~ssmr_cli.control.compensation.approach_limit`) -> the command through
 the firmware's queue -> (SMC-SS) the engine's REST phase -> the log row -> the simulator's
 cycle (the model's kernel of :mod:`ssmr_cli.sim.physics_kernels`) -> the next observation
 (encoders with their noise, the firmware's odometry, the IMU's average). Every step is the
@@ -46,7 +46,7 @@ import numpy.typing as npt
 from ssmr_cli import jit
 from ssmr_cli.control import compensation, tracking
 from ssmr_cli.control import smc as smc_module
-from ssmr_cli.control.compensation import CatchUp, CompensationSettings, Fallback
+from ssmr_cli.control.compensation import Approach, CompensationSettings, Fallback
 from ssmr_cli.control.smc import SmcGains, _smc_law_compiled, clip, law_constants
 from ssmr_cli.control.tracking import tracked_state
 from ssmr_cli.errors import ModelError
@@ -114,8 +114,8 @@ IV_LEN = 8
 RUNNING, ENDED, NON_FINITE, NEED_PRODUCT = 0, 1, 2, 3
 # SMC-SS: ecst, the estimator's constants (E_MODE: NO_ESTIMATOR, LEARNED, ORACLE)
 (E_MODE, E_CONF, E_KNN, E_THRESH, E_YS, E_MS, E_YK, E_MK, E_SLIP_OUT, E_SKID_OUT, E_GAP,
- E_ALPHA, E_FB, E_FB_TRUST, E_FB_SMC, E_CX0, E_SMIN, E_SMAX, E_SIGMAX, E_SLIPMIN, E_CU,
- E_CU_VMAX, E_CU_DECEL) = range(23)
+ E_ALPHA, E_FB, E_FB_TRUST, E_FB_SMC, E_CX0, E_SMIN, E_SMAX, E_SIGMAX, E_SLIPMIN, E_AP,
+ E_AP_VMAX, E_AP_DECEL) = range(23)
 ECST_LEN = 23
 NO_ESTIMATOR, LEARNED, ORACLE = 0, 1, 2
 # es: the learned estimator's state (LearnedEstimator's and its engine's besides the arrays)
@@ -151,7 +151,7 @@ def non_finite_command(t_s: float, v_cmd: float, w_cmd: float) -> ModelError:
 
 _compensated = nb.njit(**JIT)(compensation.compensated)
 _fallback_weight = nb.njit(**JIT)(compensation.fallback_weight)
-_catch_up_limit = nb.njit(**JIT)(compensation.catch_up_limit)
+_approach_limit = nb.njit(**JIT)(compensation.approach_limit)
 
 
 @nb.njit(**JIT)
@@ -304,8 +304,8 @@ def run_cycles(
                 v_c, w_c, skip = _compensated(
                     v_c, w_c, k_w * s_hat, k_w * sig_hat, ecst[E_CX0], ecst[E_SMIN],
                     ecst[E_SMAX], ecst[E_SIGMAX], ecst[E_SLIPMIN])
-                if ecst[E_CU] != 0.0:  # the catch-up limit
-                    v_max = _catch_up_limit(v_max, ecst[E_CU_VMAX], ecst[E_CU_DECEL], vd, e1,
+                if ecst[E_AP] != 0.0:  # the approach limit
+                    v_max = _approach_limit(v_max, ecst[E_AP_VMAX], ecst[E_AP_DECEL], vd, e1,
                                             k_w * s_hat, ecst[E_SMAX])
             skipped = 1.0 if skip else 0.0
         v_cmd, w_cmd = clip(v_c, v_max), clip(w_c, cst[C_WMAX])
@@ -450,7 +450,7 @@ class Fused:
         self, robot: SimRobot, traj: DesiredTrajectory, gains: SmcGains, x0_m: float,
         v_cmd_max_mps: float, w_cmd_max_radps: float, t0_s: float, duration_s: float,
         *, estimator: object = None, comp: CompensationSettings | None = None,
-        fallback: Fallback | None = None, catch_up: CatchUp | None = None,
+        fallback: Fallback | None = None, approach: Approach | None = None,
         v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
     ) -> None:
         jit.warm_up([JITTED])
@@ -493,10 +493,10 @@ class Fused:
         fw[F_VCMD], fw[F_WCMD] = v_cmd_mps, w_cmd_radps  # the estimators' previous command
         self.estimator = estimator
         self.est_args = self._estimator_args(estimator, comp or CompensationSettings(),
-                                             fallback, catch_up)
+                                             fallback, approach)
 
     def _estimator_args(self, est: Any, comp: CompensationSettings, fallback: Fallback | None,
-                        catch_up: CatchUp | None) -> tuple[Any, ...]:
+                        approach: Approach | None) -> tuple[Any, ...]:
         """:func:`run_cycles`' estimator arguments: SMC-SS's settings, and the learned
         estimator's state (its own arrays, which the kernel advances in place; the rest
         loaded into ``es`` and written back by :meth:`_write_back`)."""
@@ -508,8 +508,8 @@ class Fused:
             comp.x0_m, comp.s_v_min, comp.s_v_max, comp.sigma_max_mps, comp.slip_min_speed_mps)
         if fallback is not None:
             ec[[E_FB, E_FB_TRUST, E_FB_SMC]] = 1.0, fallback.trusted_to, fallback.smc_from
-        if catch_up is not None:
-            ec[[E_CU, E_CU_VMAX, E_CU_DECEL]] = 1.0, catch_up.v_max_mps, catch_up.decel_mps2
+        if approach is not None:
+            ec[[E_AP, E_AP_VMAX, E_AP_DECEL]] = 1.0, approach.v_max_mps, approach.decel_mps2
         if type(est) is OracleEstimator:
             ec[E_MODE] = ORACLE
             return tuple(args)

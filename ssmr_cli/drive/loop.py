@@ -21,10 +21,10 @@ from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.control import smc, yaw_drift
 from ssmr_cli.control.compensation import (
-    CatchUp,
+    Approach,
     CompensationSettings,
     Fallback,
-    catch_up_limit,
+    approach_limit,
     compensate,
     trust_weight,
 )
@@ -174,7 +174,7 @@ class CycleSetup:
     #: SMC-YD's settings and its filters' state (None: another controller)
     yaw_drift: YawDriftLoop | None = None
     #: SMC-SS's command limit while behind its reference (None: v_cmd_max_mps always)
-    catch_up: CatchUp | None = None
+    approach: Approach | None = None
 
 
 @dataclass
@@ -233,9 +233,9 @@ def drive_cycle(
             k = trust_weight(ood, c.fallback)  # 1: Eqs. 53-54 as printed; 0: plain SMC
             comp = compensate(v_c, w_c, k * s_hat, k * sig_hat, c.comp)
             v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
-            cu = c.catch_up
-            if cu is not None:  # beyond the paper: faster while it can brake back in time
-                v_max = catch_up_limit(v_max, cu.v_max_mps, cu.decel_mps2, ref.v_mps,
+            ap = c.approach
+            if ap is not None:  # beyond the paper: faster while it can brake back in time
+                v_max = approach_limit(v_max, ap.v_max_mps, ap.decel_mps2, ref.v_mps,
                                        out.eps1_m, k * s_hat, c.comp.s_v_max)
         else:
             skipped = True
@@ -342,10 +342,10 @@ def drive(
             comp_cfg, profile.x0_m, profile.track_m / 2.0, profile.firmware_half_track_m),
             profile.wheel_radius_m, robot.cycle_s)
     fallback = cfg.controller.estimator.build_fallback()
-    catch_up = (lim.catch_up.build() if lim.catch_up is not None
+    approach = (lim.approach.build() if lim.approach is not None
                 and cfg.controller.kind == "smc-ss" else None)
     setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, fallback, v_cmd_max,
-                       w_cmd_max, profile.x0_m, yd, catch_up)
+                       w_cmd_max, profile.x0_m, yd, approach)
     restore_signals = _exit_signals_raise()
     try:
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
@@ -363,7 +363,7 @@ def drive(
                 assert isinstance(robot, SimRobot)
                 Fused(robot, traj, gains, profile.x0_m, v_cmd_max, w_cmd_max, t0,
                       cfg.manoeuvre.duration_s, estimator=estimator, comp=comp_cfg,
-                      fallback=fallback, catch_up=catch_up, v_cmd_mps=v_cmd, w_cmd_radps=w_cmd,
+                      fallback=fallback, approach=approach, v_cmd_mps=v_cmd, w_cmd_radps=w_cmd,
                       ).run(obs, n_cycles - k, writer, progress, first=k)
                 break
             t = obs.t_s - t0

@@ -18,7 +18,7 @@ controller:
     w_max_radps: 0.3
     v_cmd_max_mps: 0.5  # after compensation (Eqs. 53-54): the robot is sent at most 0.5 m/s
     w_cmd_max_radps: 0.6
-    catch_up:           # smc-ss, beyond the paper: while behind the reference, up to 0.7 m/s as
+    approach:           # smc-ss, beyond the paper: while behind the reference, up to 0.7 m/s as
       v_max_mps: 0.7    # long as it can brake back to v_d in time at 0.15 m/s^2; null: 0.5 m/s always
       decel_mps2: 0.15
   estimator:

@@ -1,6 +1,6 @@
 """SMC-SS compensation decisions (README, Decisions): the s_v and sigma_v clamps, no slip
 compensation below 0.05 m/s, a non-finite estimate skips the step, the compensated command's
-own limits (0.5 m/s, 0.6 rad/s) applied by the drive cycle, and the catch-up limit above
+own limits (0.5 m/s, 0.6 rad/s) applied by the drive cycle, and the approach limit above
 them while the robot is behind."""
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ import pytest
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.control.compensation import (
-    CatchUp,
+    Approach,
     CompensationSettings,
     Fallback,
-    catch_up_limit,
+    approach_limit,
     compensate,
     trust_weight,
 )
@@ -81,7 +81,7 @@ class _Fixed:
 
 
 def _cycle(est: Estimate | None, fallback: Fallback | None = None,
-           catch_up: CatchUp | None = None) -> Any:
+           approach: Approach | None = None) -> Any:
     cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
                       {"controller.kind": "smc-ss", "initial_error.e_x_m": 3.0})
     lim = cfg.controller.limits
@@ -92,7 +92,7 @@ def _cycle(est: Estimate | None, fallback: Fallback | None = None,
     setup = loop.CycleSetup(make_pose_source("truth", PIONEER_3AT), traj, gains, _Fixed(est),
                             cfg.controller.compensation.build(PIONEER_3AT.x0_m), fallback,
                             lim.v_cmd_max_mps, lim.w_cmd_max_radps, PIONEER_3AT.x0_m,
-                            catch_up=catch_up)
+                            approach=approach)
     robot = SimRobot("sim://grass?seed=0", PIONEER_3AT)
     return loop.drive_cycle(setup, robot, robot.open(), 0.0, 0.0, 0.0)
 
@@ -115,19 +115,19 @@ def test_the_compensated_command_is_limited_to_0_5_mps_and_0_6_radps() -> None:
     (0.1, -0.2, 0.5),  # no slip (below zero): 0.3 + 0.173 m/s, below the plain limit
     (0.3, math.nan, 0.5),  # no estimate
 ])  # fmt: skip
-def test_catch_up_limit_lets_the_speed_up_only_as_far_as_it_can_brake_back(
+def test_approach_limit_lets_the_speed_up_only_as_far_as_it_can_brake_back(
     e1: float, s_v: float, limit: float
 ) -> None:
-    got = catch_up_limit(0.5, 0.7, 0.15, 0.3, e1, s_v, 0.8)
+    got = approach_limit(0.5, 0.7, 0.15, 0.3, e1, s_v, 0.8)
     assert got == pytest.approx(limit, rel=1e-12)
-    assert catch_up_limit(0.5, 0.4, 0.15, 0.3, e1, s_v, 0.8) == 0.5  # v_max below: no catch-up
+    assert approach_limit(0.5, 0.4, 0.15, 0.3, e1, s_v, 0.8) == 0.5  # v_max below: none
 
 
-def test_the_drive_cycle_sends_the_catch_up_limit_only_with_catch_up() -> None:
-    """3 m behind with s_v = 0.5: Eq. 53 asks 1.0 m/s; the catch-up limit lets 0.7 m/s out,
+def test_the_drive_cycle_sends_the_approach_limit_only_with_it() -> None:
+    """3 m behind with s_v = 0.5: Eq. 53 asks 1.0 m/s; the approach limit lets 0.7 m/s out,
     without it the plain 0.5 m/s."""
     est = Estimate(0.5, 0.0)
-    assert _cycle(est, catch_up=CatchUp(0.7, 0.15)).v_cmd_mps == 0.7
+    assert _cycle(est, approach=Approach(0.7, 0.15)).v_cmd_mps == 0.7
     assert _cycle(est).v_cmd_mps == 0.5
 
 

@@ -105,7 +105,7 @@ def test_compiled_smc_ss_cycle_writes_the_reference_loops_log(
     assert _meta(runs[0]) == _meta(runs[1])
     rows = [r.split(b",") for r in log.splitlines()[1:]]
     assert all(r[19] in (b"0", b"1") for r in rows)  # comp_skipped filled
-    if man == "straight":  # the catch-up limit (the default) let the command past 0.5 m/s
+    if man == "straight":  # the approach limit (the default) let the command past 0.5 m/s
         assert max(float(r[15]) for r in rows) > 0.55
     if estimator == "learned":
         ood = [float(r[20]) for r in rows if r[20]]

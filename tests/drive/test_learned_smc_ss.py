@@ -27,7 +27,7 @@ README_DIS_CM = {
 }
 #: SMC-SS's mean dis over SMC's at most, per manoeuvre and seed: better on every one (issue 12:
 #: "SMC-SS better than SMC on every manoeuvre for seeds 0-2"; measured 0.69-0.95x, the bow's
-#: seed 0 0.95x), with the compensated command held to 0.5 m/s except while catching up
+#: seed 0 0.95x), with the compensated command held to 0.5 m/s except on its approach
 #: (README, Decisions, "Command limits")
 BOUND = {"straight": 0.98, "circular": 0.98, "bow": 0.98}
 #: the README's held-out estimator figures (slip MAE in pp, skid MAE in mm/s) of the shipped

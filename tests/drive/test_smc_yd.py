@@ -44,7 +44,7 @@ def test_smc_yd_beats_smc_where_smc_ss_loses(manoeuvre: str, tmp_path: Path) -> 
     """Seeds 0-2, true-pose errors: SMC-YD's mean over the seeds below SMC's in distance and
     heading, and no seed more than 10 % worse than SMC (measured: at most 1.07x, the bow's
     heading; README, "SMC-YD"); SMC-SS's mean above SMC's (README, "Why SMC-SS loses
-    heading": Eq. 54 feeds the yaw rate back; measured 1.01-1.52x in distance)."""
+    heading": Eq. 54 feeds the yaw rate back; measured 1.01-1.60x in distance)."""
     err = {c: [_errors(_drive(manoeuvre, tmp_path, s, c)[1]) for s in SEEDS]
            for c in ("smc", "smc-ss", "smc-yd")}
     smc, ss, yd = (np.array(err[c]) for c in ("smc", "smc-ss", "smc-yd"))

@@ -1,11 +1,11 @@
-"""The README's choice of SMC-SS's catch-up deceleration (Decisions, "Command limits"): per
+"""The README's choice of SMC-SS's approach limit deceleration (Decisions, "Command limits"): per
 terrain and manoeuvre, learned SMC-SS's improvement of mean dis over SMC (%) on training seeds
-with the plain 0.5 m/s limit and with the catch-up at each deceleration, and the mean and the
+with the plain 0.5 m/s limit and with the approach limit at each deceleration, and the mean and the
 lowest cell of each column::
 
-    ssmr campaign configs/campaign/catch-up-training.yaml
-    ssmr evaluate configs/campaign/catch-up-training-evaluate.yaml
-    python benchmarks/catch_up_table.py runs/catch-up-training-evaluate
+    ssmr campaign configs/campaign/approach-training.yaml
+    ssmr evaluate configs/campaign/approach-training-evaluate.yaml
+    python benchmarks/approach_table.py runs/approach-training-evaluate
 """
 
 from __future__ import annotations
