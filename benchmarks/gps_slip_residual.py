@@ -1,15 +1,18 @@
-"""A candidate trust signal for SMC-SS's fallback (issue 17, not in the product): how far the
-learned slip estimate is from the slip a GPS would measure, per terrain and manoeuvre, from the
-logs of a campaign with SMC-SS runs (the truth columns stand in for an RTK-GPS speed over
-ground: the body's true forward speed plus the noise of a speed taken from two fixes ``window``
-apart, 2 cm each).
+"""SMC-SS's GPS slip check in the logs (issue 17; ssmr_cli.control.gps_check): per terrain and
+manoeuvre, the residual of the slip estimates against the slip the GPS shows (log column
+``gps_slip_residual``, logged by SMC-SS runs with the fallback on), over the cycles that have
+one: its mean, the 99th percentile of its magnitude, the share of the time it is beyond the
+band's two ends (``--band``, the default's [0.10, 0.20]) and the mean trust weight it gives.
 
-Per 4 s window (the default) of a moving robot (mean wheel speed above 0.1 m/s): the residual
-mean(s_v_hat) - (1 - v_gps / v_wheels); printed: its mean and the share of windows beyond 8 and
-12 pp. A residual that rises on a terrain left out of training, and stays low on the trained
-ones, would let the fallback catch what the OOD score misses (README, "Leave one terrain out")::
+The band against the logs: on training seeds (``configs/campaign/approach-training.yaml``, the
+shipped checkpoint) the straight lines' and circles' |residual| ends about where the band
+starts, so the check leaves the estimates alone where they are right; on the terrain the
+leave-one-out model never saw, it is beyond it most of the time::
 
-    python benchmarks/gps_slip_residual.py runs/loto-asphalt runs/terrains-heldout
+    python benchmarks/gps_slip_residual.py runs/approach-training \
+        --only v_max_mps_0.7-decel_mps2_0.15
+    python benchmarks/gps_slip_residual.py runs/loto-asphalt runs/terrains-heldout \
+        --only fallback_true
 """
 
 from __future__ import annotations
@@ -20,46 +23,37 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ssmr_cli.model.geometry import PIONEER_3AT
-
 TERRAINS = ("grass", "gravel", "sand", "clay", "asphalt")
 MANOEUVRES = ("straight", "circular", "bow")
-GPS_SIGMA_M = 0.02
-
-
-def residuals(logs: list[Path], window_s: float, rng: np.random.Generator) -> pd.Series:
-    out = []
-    for f in logs:
-        lg = pd.read_csv(f)
-        n = max(round(window_s / float(lg.t_s.diff().median())), 1)
-        v_wheels = PIONEER_3AT.wheel_radius_m * (lg.wheel_l_radps + lg.wheel_r_radps) / 2.0
-        vw = v_wheels.rolling(n).mean()
-        noise = rng.normal(0.0, np.sqrt(2.0) * GPS_SIGMA_M / window_s, len(lg))
-        s_gps = 1.0 - (lg.vx_true_mps.rolling(n).mean() + noise) / vw
-        est = lg.s_v_hat.rolling(n).mean()
-        ok = (vw.abs() > 0.1) & est.notna()
-        out.append((est - s_gps)[ok])
-    return pd.concat(out) if out else pd.Series(dtype=float)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("campaigns", type=Path, nargs="+", help="campaign output folders")
-    ap.add_argument("--window", type=float, default=4.0, help="window, s (default 4)")
-    ap.add_argument("--seed", type=int, default=0, help="the GPS noise's seed")
+    ap.add_argument("--only", default="", help="only run folders whose name ends with this")
+    ap.add_argument("--band", type=float, nargs=2, default=(0.10, 0.20),
+                    metavar=("FROM", "TO"), help="the fallback's gps_band (default 0.10 0.20)")
     args = ap.parse_args()
-    rng = np.random.default_rng(args.seed)
+    lo, hi = args.band
     for folder in args.campaigns:
         for t in TERRAINS:
             for m in MANOEUVRES:
-                logs = sorted(folder.glob(f"{m}-smc-ss-*-{t}-s*/log.csv"))
+                logs = [p / "log.csv" for p in sorted(folder.glob(f"{m}-smc-ss-*-{t}-s*"))
+                        if p.name.endswith(args.only) and (p / "log.csv").is_file()]
                 if not logs:
                     continue
-                r = residuals(logs, args.window, rng)
-                beyond = [100 * (r.abs() > x).mean() for x in (0.08, 0.12)]
+                r = pd.concat([pd.read_csv(f, usecols=["gps_slip_residual"]).gps_slip_residual
+                               for f in logs]).dropna().to_numpy()
+                if not len(r):
+                    print(f"{folder.name} {t} {m}: {len(logs)} runs, no residual logged")
+                    continue
+                a = np.abs(r)
+                weight = np.clip((hi - a) / (hi - lo), 0.0, 1.0)
                 print(f"{folder.name} {t} {m}: {len(logs)} runs, residual mean "
-                      f"{100 * r.mean():+.1f} pp, beyond 8 pp {beyond[0]:.0f} %, beyond 12 pp "
-                      f"{beyond[1]:.0f} % of the windows")
+                      f"{100 * r.mean():+.1f} pp, |residual| 99th percentile "
+                      f"{100 * np.percentile(a, 99):.1f} pp, beyond {100 * lo:.0f} pp "
+                      f"{100 * (a > lo).mean():.1f} %, beyond {100 * hi:.0f} pp "
+                      f"{100 * (a > hi).mean():.1f} % of the time, mean weight {weight.mean():.3f}")
 
 
 if __name__ == "__main__":

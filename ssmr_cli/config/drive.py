@@ -10,6 +10,7 @@ from pydantic import Field, field_validator, model_validator
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.control.compensation import Approach, CompensationSettings, Fallback
+from ssmr_cli.control.gps_check import GpsCheck
 from ssmr_cli.control.kinds import ControllerKind
 from ssmr_cli.control.smc import GAIN_SETS, SmcGains
 from ssmr_cli.control.yaw_drift import YawDriftSettings
@@ -156,6 +157,11 @@ class EstimatorConfig(StrictModel):
     #: (full compensation up to, plain SMC from) the score; 1 is the median score of the
     #: checkpoint's validation windows
     fallback_band: tuple[float, float] = (1.3, 2.0)
+    #: the fallback's second signal (with fallback: true): (full compensation up to, plain SMC
+    #: from) the |residual| of the mean slip estimate against the slip the GPS shows over
+    #: gps_window_s (log column gps_slip_residual; ssmr_cli.control.gps_check); null: none
+    gps_band: tuple[float, float] | None = (0.10, 0.20)
+    gps_window_s: float = Field(4.0, ge=1.0, le=12.0)
 
     @field_validator("fallback_band")
     @classmethod
@@ -164,9 +170,23 @@ class EstimatorConfig(StrictModel):
             raise ValueError("expected [FROM, TO] with 0 < FROM < TO <= 1000, e.g. [1.3, 2.0]")
         return v
 
+    @field_validator("gps_band")
+    @classmethod
+    def _gps_band(cls, v: tuple[float, float] | None) -> tuple[float, float] | None:
+        if v is not None and not (0.0 < v[0] < v[1] <= 1.0):
+            raise ValueError("expected [FROM, TO] slip residuals with 0 < FROM < TO <= 1, "
+                             "e.g. [0.10, 0.20], or null")
+        return v
+
     def build_fallback(self) -> Fallback | None:
         """The fallback SMC-SS applies (None: the paper's law)."""
         return Fallback(*self.fallback_band) if self.fallback else None
+
+    def build_gps_check(self) -> GpsCheck | None:
+        """The fallback's GPS slip check (None: none, or no fallback)."""
+        if not self.fallback or self.gps_band is None:
+            return None
+        return GpsCheck(self.gps_window_s, *self.gps_band)
 
 
 class YawDriftConfig(StrictModel):

@@ -45,6 +45,7 @@ import numpy.typing as npt
 
 from ssmr_cli import jit
 from ssmr_cli.control import compensation, tracking
+from ssmr_cli.control import gps_check as gps_check_module
 from ssmr_cli.control import smc as smc_module
 from ssmr_cli.control.compensation import Approach, CompensationSettings, Fallback
 from ssmr_cli.control.smc import SmcGains, _smc_law_compiled, clip, law_constants
@@ -88,8 +89,9 @@ QUEUE = 32
 COLUMNS = (
     "t_s", "x_m", "y_m", "theta_rad", "x_d_m", "y_d_m", "theta_d_rad", "v_d_mps", "w_d_radps",
     "e_x_m", "e_y_m", "e_theta_rad", "dis_m", "v_r_mps", "w_r_radps", "v_cmd_mps",
-    "w_cmd_radps", "s_v_hat", "sigma_v_hat_mps", "comp_skipped", "ood_score", "s_v",
-    "sigma_v_mps", "wheel_l_radps", "wheel_r_radps", "roll_rad", "pitch_rad", "yaw_rad",
+    "w_cmd_radps", "s_v_hat", "sigma_v_hat_mps", "comp_skipped", "ood_score",
+    "gps_slip_residual", "s_v", "sigma_v_mps", "wheel_l_radps", "wheel_r_radps", "roll_rad",
+    "pitch_rad", "yaw_rad",
     "gyro_x_radps", "gyro_y_radps", "gyro_z_radps", "acc_x_mps2", "acc_y_mps2", "acc_z_mps2",
     "x_true_m", "y_true_m", "theta_true_rad", "vx_true_mps", "vy_true_mps", "w_true_radps",
 )  # fmt: skip
@@ -97,26 +99,28 @@ DIS, E_X, E_Y = COLUMNS.index("dis_m"), COLUMNS.index("e_x_m"), COLUMNS.index("e
 
 # obs: the observation a cycle starts from
 O_T, O_WL, O_WR, O_IMU = 0, 1, 2, 3  # O_IMU: 1.0 with an IMU average in obs[4:13], else 0.0
-OBS_LEN = 13
+O_GPS, O_GT, O_GE, O_GN = 13, 14, 15, 16  # O_GPS: 1.0 with a fix delivered (its t, east, north)
+OBS_LEN = 17
 # fw: the firmware's state (the command in force, odometry, the encoders' last distances)
 F_V, F_W, F_OX, F_OY, F_OTH, F_TL, F_TR, F_HAS_TRAVEL, F_VCMD, F_WCMD = range(10)
 FW_LEN = 10
 # cst: constants of the drive
 (C_KODO, C_CFW, C_LAT, C_ENC, C_RAD, C_TRACK, C_REF, C_X0P, C_T0, C_DUR, C_VMAX, C_WMAX,
- C_X0, C_X0HAT) = range(14)  # fmt: skip
-CST_LEN = 14
+ C_X0, C_X0HAT, C_GLAT, C_CYCLE) = range(16)  # fmt: skip
+CST_LEN = 16
 # iv: integers (tick, noise positions, GPS rows, queue head and length, commands sent)
 I_K, I_POS, I_SPOS, I_NGPS, I_QHEAD, I_QLEN, I_CMDS = range(7)
 I_RESUME = 7  # 1: the cycle stopped for the OOD score's product resumes with it
-IV_LEN = 8
+I_GDEL = 8  # the first GPS row (of gps) not yet delivered
+IV_LEN = 9
 # status of a block (NEED_PRODUCT: the new estimate's OOD summary is in zbuf, es[S_ZSQ]; the
 # call after the product resumes the cycle)
 RUNNING, ENDED, NON_FINITE, NEED_PRODUCT = 0, 1, 2, 3
 # SMC-SS: ecst, the estimator's constants (E_MODE: NO_ESTIMATOR, LEARNED, ORACLE)
 (E_MODE, E_CONF, E_KNN, E_THRESH, E_YS, E_MS, E_YK, E_MK, E_SLIP_OUT, E_SKID_OUT, E_GAP,
  E_ALPHA, E_FB, E_FB_TRUST, E_FB_SMC, E_CX0, E_SMIN, E_SMAX, E_SIGMAX, E_SLIPMIN, E_AP,
- E_AP_VMAX, E_AP_DECEL) = range(23)
-ECST_LEN = 23
+ E_AP_VMAX, E_AP_DECEL, E_GC, E_GC_WIN, E_GC_LO, E_GC_HI, E_GC_VMIN) = range(28)
+ECST_LEN = 28
 NO_ESTIMATOR, LEARNED, ORACLE = 0, 1, 2
 # es: the learned estimator's state (LearnedEstimator's and its engine's besides the arrays)
 (S_HAS_PREV, S_PREV_T, S_PREV_YAW, S_HAS_LAST, S_LAST_S, S_LAST_SIG, S_LAST_OOD, S_OOD,
@@ -152,6 +156,7 @@ def non_finite_command(t_s: float, v_cmd: float, w_cmd: float) -> ModelError:
 _compensated = nb.njit(**JIT)(compensation.compensated)
 _fallback_weight = nb.njit(**JIT)(compensation.fallback_weight)
 _approach_limit = nb.njit(**JIT)(compensation.approach_limit)
+_gps_check_cycle = nb.njit(**JIT)(gps_check_module.gps_check_cycle)
 
 
 @nb.njit(**JIT)
@@ -224,7 +229,7 @@ def run_cycles(
     model: int, st: F64, par: F64, waves: F64, patches: F64, sen: F64, ticks: I64,
     noise: F64, slip_noise: F64, imu: F64, imu_mean: F64, gps: F64, obs: F64, fw: F64,
     cst: F64, queue: F64, iv: I64, tab: F64, tparams: tuple[float, ...],
-    consts: tuple[float, ...], rows: F64, cycles_left: int,
+    consts: tuple[float, ...], rows: F64, cycles_left: int, gck: F64, ghist: F64,
     ecst: F64, es: F64, ws: npt.NDArray[np.float32], meta: I64, ops: I64, win: F64,
     frow: F64, x_mean: F64, x_std: F64, z_mean: F64, z_std: F64, ref_sq: F64, zbuf: F64,
     prod: F64,
@@ -288,7 +293,7 @@ def run_cycles(
         # SMC-SS: Eqs. 53-54 with the estimate (faded by the fallback's trust weight)
         v_c, w_c = v_r, w_r
         v_max = cst[C_VMAX]
-        s_hat = sig_hat = ood = skipped = nan
+        s_hat = sig_hat = ood = skipped = gps_res = nan
         if mode != NO_ESTIMATOR:
             has_est = True
             if mode == ORACLE:
@@ -297,10 +302,17 @@ def run_cycles(
                 s_hat, sig_hat, ood = es[S_LAST_S], es[S_LAST_SIG], es[S_LAST_OOD]
             else:
                 has_est = False
+            if ecst[E_GC] != 0.0:  # the GPS slip check, every cycle
+                gps_res = _gps_check_cycle(
+                    gck, ghist, cst[C_RAD] * (obs[O_WL] + obs[O_WR]) / 2.0, s_hat, cst[C_CYCLE],
+                    obs[O_GPS] != 0.0, obs[O_GT], obs[O_GE], obs[O_GN], pth, ecst[E_GC_WIN],
+                    ecst[E_GC_VMIN])
             skip = True
             if has_est:
                 k_w = (_fallback_weight(ood, ecst[E_FB_TRUST], ecst[E_FB_SMC])
                        if ecst[E_FB] != 0.0 else 1.0)
+                if ecst[E_GC] != 0.0:
+                    k_w = min(k_w, _fallback_weight(abs(gps_res), ecst[E_GC_LO], ecst[E_GC_HI]))
                 v_c, w_c, skip = _compensated(
                     v_c, w_c, k_w * s_hat, k_w * sig_hat, ecst[E_CX0], ecst[E_SMIN],
                     ecst[E_SMAX], ecst[E_SIGMAX], ecst[E_SLIPMIN])
@@ -327,11 +339,11 @@ def run_cycles(
         row[4], row[5], row[6], row[7], row[8] = xd, yd, thd, vd, wd
         row[9], row[10], row[11], row[12] = xd - px, yd - py, e3, nan  # dis_m: in Python
         row[13], row[14], row[15], row[16] = v_r, w_r, v_cmd, w_cmd
-        row[17], row[18], row[19], row[20] = s_hat, sig_hat, skipped, ood
-        row[21], row[22], row[23], row[24] = s_v, sigma_v, obs[O_WL], obs[O_WR]
+        row[17], row[18], row[19], row[20], row[21] = s_hat, sig_hat, skipped, ood, gps_res
+        row[22], row[23], row[24], row[25] = s_v, sigma_v, obs[O_WL], obs[O_WR]
         for j in range(9):
-            row[25 + j] = obs[4 + j] if obs[O_IMU] != 0.0 else nan
-        row[34], row[35], row[36], row[37], row[38], row[39] = px, py, pth, pv, pvy, pw
+            row[26 + j] = obs[4 + j] if obs[O_IMU] != 0.0 else nan
+        row[35], row[36], row[37], row[38], row[39], row[40] = px, py, pth, pv, pvy, pw
         r += 1
         cycles_left -= 1
         if cycles_left == 0:
@@ -381,12 +393,19 @@ def run_cycles(
             obs[6] = wrap_angle(imu_mean[3])
         else:
             obs[O_IMU] = 0.0
+        # the GPS fixes whose latency has passed (SimModelBase._tick_sensors, drain_gps: the
+        # last one is the observation's)
+        obs[O_GPS] = 0.0
+        while iv[I_GDEL] < n_gps and gps[iv[I_GDEL], 0] + cst[C_GLAT] <= t_s + 1e-9:
+            g = iv[I_GDEL]
+            obs[O_GPS], obs[O_GT], obs[O_GE], obs[O_GN] = 1.0, gps[g, 0], gps[g, 1], gps[g, 2]
+            iv[I_GDEL] += 1
     return r, status, cycles_left
 
 
 #: the modules whose functions :func:`run_cycles` compiles in besides its own
 DEPENDS = (smc_module, tracking, kinematics, trajectory, firmware, K, compensation, E,
-           confidence)
+           confidence, gps_check_module)
 
 
 def drop_stale_cache(index: Path | None = None, depends: tuple[Any, ...] = DEPENDS) -> bool:
@@ -426,7 +445,8 @@ def _warm() -> None:
                np.ones(len(K.SEN)), np.array([1, 0, 1, 1], np.int64), z(64), z(64),
                z((2, K.IMU_COLS)), z(K.IMU_COLS), z((2, K.GPS_COLS)), z(OBS_LEN), z(FW_LEN),
                np.ones(CST_LEN), z((QUEUE, 3)), z(IV_LEN, np.int64), z((0, 5)), (1.0,) * 12,
-               (1.0,) * 21, z((1, len(COLUMNS))), 1, *_no_estimator())
+               (1.0,) * 21, z((1, len(COLUMNS))), 1, *gps_check_module.new_state(),
+               *_no_estimator())
 
 
 def _no_estimator() -> tuple[Any, ...]:
@@ -451,7 +471,7 @@ class Fused:
         v_cmd_max_mps: float, w_cmd_max_radps: float, t0_s: float, duration_s: float,
         *, estimator: object = None, comp: CompensationSettings | None = None,
         fallback: Fallback | None = None, approach: Approach | None = None,
-        v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
+        gps_check: Any = None, v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
     ) -> None:
         jit.warm_up([JITTED])
         self.robot = robot
@@ -469,12 +489,15 @@ class Fused:
             sim._enc_noise, prof.wheel_radius_m, prof.track_m,
             sim._ref_m if isinstance(sim, CompiledPhysicsSim) else 0.0, prof.x0_m, t0_s,
             duration_s, v_cmd_max_mps, w_cmd_max_radps, x0_m, gains.x0_hat_m)
+        self.cst[[C_GLAT, C_CYCLE]] = sim._gps_latency, robot.cycle_s
         self.tab, self.tparams = traj.table, traj.params
         self.consts = law_constants(gains, NOMINAL)
         self.ticks = np.array([self.n_ticks, 0, sim._imu_every, sim._gps_every], np.int64)
         self.imu = np.empty((self.n_ticks + 1, K.IMU_COLS))
         self.imu_mean = np.empty(K.IMU_COLS)
-        self.gps = np.empty((BLOCK_CYCLES * (self.n_ticks // sim._gps_every + 1), K.GPS_COLS))
+        # a block's fixes, after those still in flight when it starts
+        self.gps = np.empty((BLOCK_CYCLES * (self.n_ticks // sim._gps_every + 1) + QUEUE,
+                             K.GPS_COLS))
         self.rows = np.empty((BLOCK_CYCLES, len(COLUMNS)))
         self.obs = np.zeros(OBS_LEN)
         self.fw = np.zeros(FW_LEN)
@@ -493,10 +516,14 @@ class Fused:
         fw[F_VCMD], fw[F_WCMD] = v_cmd_mps, w_cmd_radps  # the estimators' previous command
         self.estimator = estimator
         self.est_args = self._estimator_args(estimator, comp or CompensationSettings(),
-                                             fallback, approach)
+                                             fallback, approach, gps_check)
+        # the GPS slip check's state (a ssmr_cli.drive.loop.GpsCheckLoop's arrays, advanced in
+        # place), or scratch arrays without one
+        self.gps_state = ((gps_check.state, gps_check.history) if gps_check is not None
+                          else gps_check_module.new_state())
 
     def _estimator_args(self, est: Any, comp: CompensationSettings, fallback: Fallback | None,
-                        approach: Approach | None) -> tuple[Any, ...]:
+                        approach: Approach | None, gps: Any) -> tuple[Any, ...]:
         """:func:`run_cycles`' estimator arguments: SMC-SS's settings, and the learned
         estimator's state (its own arrays, which the kernel advances in place; the rest
         loaded into ``es`` and written back by :meth:`_write_back`)."""
@@ -510,6 +537,10 @@ class Fused:
             ec[[E_FB, E_FB_TRUST, E_FB_SMC]] = 1.0, fallback.trusted_to, fallback.smc_from
         if approach is not None:
             ec[[E_AP, E_AP_VMAX, E_AP_DECEL]] = 1.0, approach.v_max_mps, approach.decel_mps2
+        if gps is not None:
+            g = gps.settings
+            ec[[E_GC, E_GC_WIN, E_GC_LO, E_GC_HI, E_GC_VMIN]] = (
+                1.0, g.window_s, g.trusted_to, g.smc_from, g.v_min_mps)
         if type(est) is OracleEstimator:
             ec[E_MODE] = ORACLE
             return tuple(args)
@@ -582,6 +613,8 @@ class Fused:
             o[O_IMU] = 1.0
             o[4:13] = (i.roll_rad, i.pitch_rad, i.yaw_rad, i.gyro_x_radps, i.gyro_y_radps,
                        i.gyro_z_radps, i.acc_x_mps2, i.acc_y_mps2, i.acc_z_mps2)
+        if obs.gps_new and obs.gps is not None:
+            o[O_GPS], o[O_GT], o[O_GE], o[O_GN] = 1.0, obs.gps.t_s, obs.gps.east_m, obs.gps.north_m
         sim, iv = self.sim, self.iv
         slip = sim.slip.noise if isinstance(sim, CompiledVehicleSim) else None
         dummy = np.zeros((1, 4))
@@ -600,7 +633,10 @@ class Fused:
             if slip is not None:
                 slip.reserve(block * self.n_ticks * K.SLIP_NOISE_PER_TICK)
                 iv[I_SPOS] = slip.pos
-            iv[I_NGPS] = iv[I_CMDS] = 0
+            pending = sim._gps_pending  # in flight: the block delivers them first
+            for j, f in enumerate(pending):
+                self.gps[j] = f.t_s, f.east_m, f.north_m
+            iv[I_NGPS], iv[I_GDEL], iv[I_CMDS] = len(pending), 0, 0
             n = 0
             try:
                 while True:  # the block, with numpy's product for each new OOD score
@@ -609,7 +645,7 @@ class Fused:
                         sim._noise.stream, slip.stream if slip is not None else dummy[0],
                         self.imu, self.imu_mean, self.gps, o, self.fw, self.cst, self.queue,
                         iv, self.tab, self.tparams, self.consts, self.rows[n:block], left,
-                        *self.est_args)
+                        *self.gps_state, *self.est_args)
                     n += done
                     if status != NEED_PRODUCT:
                         break
@@ -649,8 +685,7 @@ class Fused:
         sim._imu_n = 0
         lat, s = sim._gps_latency, sim._gps_m
         fixes = [GpsFix(t, e, n, "fixed", s) for t, e, n in self.gps[:iv[I_NGPS]].tolist()]
-        sim._gps_pending = [f for f in [*sim._gps_pending, *fixes]
-                            if f.t_s + lat > sim.t_s + 1e-9]
+        sim._gps_pending = [f for f in fixes if f.t_s + lat > sim.t_s + 1e-9]
         sim._gps_out = []
         fwr = sim.firmware
         fwr._v, fwr._w = float(fw[F_V]), float(fw[F_W])

@@ -19,15 +19,17 @@ from typing import Any
 
 from ssmr_cli import __version__, jit
 from ssmr_cli.config.drive import DriveConfig
-from ssmr_cli.control import smc, yaw_drift
+from ssmr_cli.control import gps_check, smc, yaw_drift
 from ssmr_cli.control.compensation import (
     Approach,
     CompensationSettings,
     Fallback,
     approach_limit,
     compensate,
+    fallback_weight,
     trust_weight,
 )
+from ssmr_cli.control.gps_check import GpsCheck
 from ssmr_cli.control.kinds import uses_estimator
 from ssmr_cli.control.smc import SmcGains, clip
 from ssmr_cli.control.tracking import track_step
@@ -175,6 +177,8 @@ class CycleSetup:
     yaw_drift: YawDriftLoop | None = None
     #: SMC-SS's command limit while behind its reference (None: v_cmd_max_mps always)
     approach: Approach | None = None
+    #: SMC-SS's GPS slip check, the fallback's second signal (None: none)
+    gps_check: GpsCheckLoop | None = None
 
 
 @dataclass
@@ -196,6 +200,36 @@ class YawDriftLoop:
             sigma_v_hat_mps, self.cycle_s, self.settings)
 
 
+@dataclass
+class GpsCheckLoop:
+    """SMC-SS's GPS slip check across cycles: its settings, the robot's wheel radius and
+    cycle, and its state (arrays that :func:`ssmr_cli.control.gps_check.gps_check_cycle`
+    advances in place; the compiled cycle advances the same arrays)."""
+
+    settings: GpsCheck
+    wheel_radius_m: float
+    cycle_s: float
+    state: Any = None
+    history: Any = None
+
+    def __post_init__(self) -> None:
+        self.state, self.history = gps_check.new_state()
+
+    def update(self, obs: Observation, s_hat: float, theta_rad: float) -> float:
+        """This cycle's residual in force (NaN: none yet)."""
+        g = obs.gps if obs.gps_new else None
+        v_wheels = self.wheel_radius_m * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
+        return gps_check.gps_check_cycle(
+            self.state, self.history, v_wheels, s_hat, self.cycle_s, g is not None,
+            g.t_s if g is not None else 0.0, g.east_m if g is not None else 0.0,
+            g.north_m if g is not None else 0.0, theta_rad, self.settings.window_s,
+            self.settings.v_min_mps)
+
+    def weight(self, residual: float) -> float:
+        """The estimates' trust weight of ``residual`` (1 without one)."""
+        return fallback_weight(abs(residual), self.settings.trusted_to, self.settings.smc_from)
+
+
 def drive_cycle(
     c: CycleSetup, robot: Robot, obs: Observation, t: float, v_cmd: float, w_cmd: float
 ) -> LogRecord:
@@ -205,7 +239,7 @@ def drive_cycle(
     cycle's command, which the estimators take with this observation."""
     pose = c.pose_src.update(obs)
     ref = c.traj.at(t)
-    s_hat = sig_hat = ood = math.nan
+    s_hat = sig_hat = ood = gps_res = math.nan
     skipped: bool | None = None
     estimator = c.estimator
     # the estimate depends on the observation and the previous command only, so it is taken
@@ -229,8 +263,13 @@ def drive_cycle(
         comp = yaw_drift.command(v_c, w_c, ref.v_mps, s_hat, yd.state, yd.settings)
         v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
     elif estimator is not None:
+        gc = c.gps_check
+        if gc is not None:  # every cycle: the wheels' distance, the estimates, the fixes
+            gps_res = gc.update(obs, s_hat, pose.theta_rad)
         if est is not None:
             k = trust_weight(ood, c.fallback)  # 1: Eqs. 53-54 as printed; 0: plain SMC
+            if gc is not None:
+                k = min(k, gc.weight(gps_res))
             comp = compensate(v_c, w_c, k * s_hat, k * sig_hat, c.comp)
             v_c, w_c, skipped = comp.v_mps, comp.w_radps, comp.skipped
             ap = c.approach
@@ -254,7 +293,7 @@ def drive_cycle(
         ref.x_m, ref.y_m, ref.theta_rad, ref.v_mps, ref.w_radps,
         ex, ey, out.eps3_rad, math.hypot(ex, ey),
         out.v_r_mps, out.w_r_radps, v_cmd, w_cmd,
-        s_hat, sig_hat, skipped, ood,
+        s_hat, sig_hat, skipped, ood, gps_res,
         s_v, sigma_v,
         obs.wheel_l_radps, obs.wheel_r_radps,
         *((imu.roll_rad, imu.pitch_rad, imu.yaw_rad,
@@ -344,8 +383,11 @@ def drive(
     fallback = cfg.controller.estimator.build_fallback()
     approach = (lim.approach.build() if lim.approach is not None
                 and cfg.controller.kind == "smc-ss" else None)
+    gck = cfg.controller.estimator.build_gps_check()
+    gps = (GpsCheckLoop(gck, profile.wheel_radius_m, robot.cycle_s)
+           if gck is not None and cfg.controller.kind == "smc-ss" else None)
     setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, fallback, v_cmd_max,
-                       w_cmd_max, profile.x0_m, yd, approach)
+                       w_cmd_max, profile.x0_m, yd, approach, gps)
     restore_signals = _exit_signals_raise()
     try:
         if pose_src.name == "fusion" and cfg.robot.settle_s > 0:
@@ -363,7 +405,8 @@ def drive(
                 assert isinstance(robot, SimRobot)
                 Fused(robot, traj, gains, profile.x0_m, v_cmd_max, w_cmd_max, t0,
                       cfg.manoeuvre.duration_s, estimator=estimator, comp=comp_cfg,
-                      fallback=fallback, approach=approach, v_cmd_mps=v_cmd, w_cmd_radps=w_cmd,
+                      fallback=fallback, approach=approach, gps_check=gps, v_cmd_mps=v_cmd,
+                      w_cmd_radps=w_cmd,
                       ).run(obs, n_cycles - k, writer, progress, first=k)
                 break
             t = obs.t_s - t0

@@ -81,7 +81,8 @@ IntArray = npt.NDArray[np.int64]
 #: message does.
 COLUMN_TOPIC_COLUMNS: tuple[str, ...] = (
     "e_x_m", "e_y_m", "e_theta_rad", "dis_m", "v_r_mps", "w_r_radps",
-    "s_v_hat", "sigma_v_hat_mps", "comp_skipped", "ood_score", "s_v", "sigma_v_mps",
+    "s_v_hat", "sigma_v_hat_mps", "comp_skipped", "ood_score", "gps_slip_residual", "s_v",
+    "sigma_v_mps",
     *TRUTH_COLUMNS,
 )
 #: The relative spread of cycle periods beyond which the label window (a fixed number of

@@ -22,7 +22,7 @@ class LogRecord:
     rejects a record whose shape does not match its log's columns.
 
     Not frozen: a frozen dataclass's ``__init__`` sets each field through
-    ``object.__setattr__``, ~8 us for these 41 fields, a tenth of a simulated cycle (a plain
+    ``object.__setattr__``, ~8 us for these 42 fields, a tenth of a simulated cycle (a plain
     one takes ~1.5 us). The drive loop makes one per cycle and hands it to the writer."""
 
     t_s: float
@@ -56,6 +56,10 @@ class LogRecord:
     # or a signal); SMC-SS's fallback scales the estimates by a trust weight of it
     # (controller.estimator.fallback)
     ood_score: float
+    # the slip estimates' mean minus the slip the GPS shows over the last few seconds
+    # (ssmr_cli.control.gps_check; empty without a GPS check or before its first residual);
+    # SMC-SS's fallback also fades the estimates as it grows (controller.estimator.gps_band)
+    gps_slip_residual: float
     # actual vehicle slip and undesired skid, Eqs. 10-15 (empty where no velocity reference)
     s_v: float
     sigma_v_mps: float

@@ -110,6 +110,8 @@ def test_compiled_smc_ss_cycle_writes_the_reference_loops_log(
     if estimator == "learned":
         ood = [float(r[20]) for r in rows if r[20]]
         assert len(ood) > 300 and max(ood) > 1.3  # a fallback fades the estimates there
+    residuals = [float(r[21]) for r in rows if r[21]]  # the GPS slip check's, with a fallback
+    assert len(residuals) > 300 if fallback else not residuals
 
 
 def test_compiled_cycle_leaves_the_learned_estimator_as_the_reference(tmp_path: Path) -> None:
