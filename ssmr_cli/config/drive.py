@@ -157,9 +157,10 @@ class EstimatorConfig(StrictModel):
     #: (full compensation up to, plain SMC from) the score; 1 is the median score of the
     #: checkpoint's validation windows
     fallback_band: tuple[float, float] = (1.3, 2.0)
-    #: the fallback's second signal (with fallback: true): (full compensation up to, plain SMC
-    #: from) the |residual| of the mean slip estimate against the slip the GPS shows over
-    #: gps_window_s (log column gps_slip_residual; ssmr_cli.control.gps_check); null: none
+    #: the fallback's second signal (with fallback: true, learned estimates): (full
+    #: compensation up to, plain SMC from) the |residual| of the mean slip estimate against the
+    #: slip the GPS shows over gps_window_s (log column gps_slip_residual;
+    #: ssmr_cli.control.gps_check); null: none
     gps_band: tuple[float, float] | None = (0.10, 0.20)
     gps_window_s: float = Field(4.0, ge=1.0, le=12.0)
 

@@ -383,9 +383,12 @@ def drive(
     fallback = cfg.controller.estimator.build_fallback()
     approach = (lim.approach.build() if lim.approach is not None
                 and cfg.controller.kind == "smc-ss" else None)
+    # the fallback's GPS slip check: SMC-SS with learned estimates (the oracle's are exact, and
+    # have no OOD score either)
     gck = cfg.controller.estimator.build_gps_check()
     gps = (GpsCheckLoop(gck, profile.wheel_radius_m, robot.cycle_s)
-           if gck is not None and cfg.controller.kind == "smc-ss" else None)
+           if gck is not None and cfg.controller.kind == "smc-ss"
+           and cfg.controller.estimator.kind == "learned" else None)
     setup = CycleSetup(pose_src, traj, gains, estimator, comp_cfg, fallback, v_cmd_max,
                        w_cmd_max, profile.x0_m, yd, approach, gps)
     restore_signals = _exit_signals_raise()

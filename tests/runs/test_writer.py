@@ -55,7 +55,7 @@ def test_a_record_of_the_wrong_shape_is_rejected(
 
 def test_a_row_of_the_wrong_length_is_rejected(tmp_path: Path) -> None:
     w = RunWriter(tmp_path, BASE_COLUMNS, {"name": "t"})
-    with pytest.raises(ValueError, match=r"a row of 3 values for 34 columns"):
+    with pytest.raises(ValueError, match=rf"a row of 3 values for {len(BASE_COLUMNS)} columns"):
         w.write_row([1.0, 2.0, 3.0])
 
 
@@ -76,7 +76,7 @@ def test_float_rows_are_the_records_with_these_values(tmp_path: Path) -> None:
         assert w.rows == 300
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
     w = RunWriter(tmp_path, cols, {"name": "t"})
-    with pytest.raises(ValueError, match=r"rows of shape \(2, 3\) for 40 columns"):
+    with pytest.raises(ValueError, match=rf"rows of shape \(2, 3\) for {len(cols)} columns"):
         w.write_rows(np.zeros((2, 3)))
 
 
