@@ -62,15 +62,34 @@ config:
       w_max_radps: 0.3
       v_cmd_max_mps: 0.7
       w_cmd_max_radps: 0.6
+      approach:
+        v_max_mps: 0.7
+        decel_mps2: 0.15
     compensation:
       x0_m: null
       s_v_min: -0.5
       s_v_max: 0.8
       sigma_max_mps: 0.2
       slip_min_speed_mps: 0.05
+    yaw_drift:
+      rho_tau_s: 10.0
+      rho_lowpass_s: 1.0
+      rho_prior_radps: 0.05
+      rho_min: 0.6
+      rho_max: 1.6
+      drift_tau_s: 1.0
+      drift_max_mps: 0.1
     estimator:
       kind: oracle
       checkpoint: null
+      fallback: true
+      fallback_band:
+      - 1.3
+      - 2.0
+      gps_band:
+      - 0.1
+      - 0.2
+      gps_window_s: 4.0
   robot:
     url: sim://grass
     baudrate: 9600
@@ -83,14 +102,15 @@ config:
     terrain: null
   trial: 1
   seed: 0
-  output_dir: examples/rosbag
+  output_dir: /tmp/tmp0e6v6178
   realtime: false
-start_time: '2026-12-18T08:59:10+00:00'
+  sweep: {}
+start_time: '2026-12-18T19:06:08+00:00'
 ended: completed
 exit_code: 0
 message: ''
 rows: 101
-end_time: '2026-12-18T08:59:10+00:00'
+end_time: '2026-12-18T19:06:08+00:00'
 link_stats:
   backend: sim
   commands: 101
