@@ -41,6 +41,7 @@ from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.loader import load_config
 from ssmr_cli.drive.loop import drive
 from ssmr_cli.runs import rowformat
+from ssmr_cli.runs.schema import log_columns
 
 REPO = Path(__file__).resolve().parents[1]
 BOW = REPO / "trajectories" / "bow.yaml"
@@ -102,7 +103,8 @@ def factors(
     return out, cpu, per_cycle
 
 
-def row_format_times(rows: int = 200, columns: int = 41) -> tuple[float, float]:
+def row_format_times(rows: int = 200, columns: int = len(log_columns(with_truth=True))
+) -> tuple[float, float]:
     """(us a row for the compiled row formatter, us a row for ``repr`` of the row's list: the
     writer's former path), on random floats, best of 5."""
     rng = np.random.default_rng(0)
@@ -133,8 +135,9 @@ def main() -> None:
               f"real time ({len(f)} runs); by CPU time best {max(c):.0f}x, median "
               f"{statistics.median(c):.0f}x ({min(us):.0f} us of CPU a cycle)")
     fast, plain = row_format_times()
-    print(f"log row of 41 floats: {fast:.1f} us compiled (runs/rowformat.py), {plain:.1f} us by "
-          "repr of the list")
+    n = len(log_columns(with_truth=True))
+    print(f"log row of {n} floats: {fast:.1f} us compiled (runs/rowformat.py), {plain:.1f} us "
+          "by repr of the list")
     print("load average (1, 5, 15 min): {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
