@@ -22,7 +22,7 @@ class LogRecord:
     rejects a record whose shape does not match its log's columns.
 
     Not frozen: a frozen dataclass's ``__init__`` sets each field through
-    ``object.__setattr__``, ~8 us for these 42 fields, a tenth of a simulated cycle (a plain
+    ``object.__setattr__``, ~8 us for these 41 fields, a tenth of a simulated cycle (a plain
     one takes ~1.5 us). The drive loop makes one per cycle and hands it to the writer."""
 
     t_s: float
