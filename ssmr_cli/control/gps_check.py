@@ -18,7 +18,8 @@ while the wheels rolled at least ``v_min_mps`` on average (below it, at the bow'
 spot, the slip ratio means nothing and the last residual is kept). The fallback's weight of it
 is 1 up to ``trusted_to`` and 0 (plain SMC) from ``smc_from`` (:func:`~ssmr_cli.control.
 compensation.fallback_weight` of |residual|); SMC-SS takes the smaller of this weight and the
-OOD score's. No fix (a robot without GPS, the odometry pose): no residual, weight 1.
+OOD score's. Only RTK-fixed fixes are used (a float fix's decimetres would read as slip); none
+(a robot without GPS, the odometry pose): no residual, weight 1.
 
 The state is two float arrays that :func:`gps_check_cycle` advances in place, plain arithmetic
 in a fixed order, so that the compiled drive cycle (:mod:`ssmr_cli.drive.fused`) runs the same

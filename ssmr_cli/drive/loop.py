@@ -209,15 +209,16 @@ class GpsCheckLoop:
     settings: GpsCheck
     wheel_radius_m: float
     cycle_s: float
-    state: Any = None
-    history: Any = None
+    state: gps_check.F64 = field(init=False)
+    history: gps_check.F64 = field(init=False)
 
     def __post_init__(self) -> None:
         self.state, self.history = gps_check.new_state()
 
     def update(self, obs: Observation, s_hat: float, theta_rad: float) -> float:
-        """This cycle's residual in force (NaN: none yet)."""
-        g = obs.gps if obs.gps_new else None
+        """This cycle's residual in force (NaN: none yet). Only RTK-fixed fixes count (a float
+        or autonomous fix's metres of error would read as slip; the simulator's are fixed)."""
+        g = obs.gps if obs.gps_new and obs.gps is not None and obs.gps.rtk == "fixed" else None
         v_wheels = self.wheel_radius_m * (obs.wheel_l_radps + obs.wheel_r_radps) / 2.0
         return gps_check.gps_check_cycle(
             self.state, self.history, v_wheels, s_hat, self.cycle_s, g is not None,

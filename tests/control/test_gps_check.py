@@ -13,6 +13,7 @@ import pytest
 from ssmr_cli.control.gps_check import G_RESIDUAL, GpsCheck, gps_check_cycle, new_state
 from ssmr_cli.drive.loop import GpsCheckLoop
 from ssmr_cli.jit import JIT
+from ssmr_cli.types import GpsFix, Observation
 
 CYCLE = 0.1
 
@@ -79,3 +80,19 @@ def test_compiled_check_is_the_python_function_bit_for_bit() -> None:
         b = compiled(st_b, h_b, *args)
         assert a == b or (math.isnan(a) and math.isnan(b))
     assert np.array_equal(h_a, h_b) and np.array_equal(st_a, st_b, equal_nan=True)
+
+
+def test_only_rtk_fixed_fixes_count() -> None:
+    """A float fix (decimetres of error) would read as slip: the drive loop's check skips it
+    (the same fixes, RTK-fixed, give a residual)."""
+    loop = GpsCheckLoop(GpsCheck(4.0, 0.10, 0.20), 0.111, CYCLE)
+    for k in range(100):
+        fix = GpsFix(k * CYCLE, 0.3 * k * CYCLE, 0.0, "float", 0.5)
+        obs = Observation(k * CYCLE, 2.7, 2.7, 0.0, 0.0, 0.0, gps=fix, gps_new=True)
+        assert math.isnan(loop.update(obs, 0.2, 0.0))
+    fixed = GpsCheckLoop(GpsCheck(4.0, 0.10, 0.20), 0.111, CYCLE)
+    for k in range(100):
+        fix = GpsFix(k * CYCLE, 0.3 * k * CYCLE, 0.0, "fixed", 0.02)
+        res = fixed.update(Observation(k * CYCLE, 2.7, 2.7, 0.0, 0.0, 0.0, gps=fix,
+                                       gps_new=True), 0.2, 0.0)
+    assert res == pytest.approx(0.2 - (1.0 - 0.3 / (0.111 * 2.7)), abs=1e-9)
