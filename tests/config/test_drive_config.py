@@ -50,6 +50,22 @@ def test_shipped_trajectories_load(name: str) -> None:
             GOOD.replace("fallback: true ", "fallback_band: [2.0, 1.0] "),
             r"controller\.estimator\.fallback_band: .*expected \[FROM, TO\] with 0 < FROM < TO",
         ),
+        (
+            GOOD.replace("fallback: true ", "gps_band: [0.2, 0.1] "),
+            r"controller\.estimator\.gps_band: .*expected \[FROM, TO\] slip residuals",
+        ),
+        (
+            GOOD.replace("fallback: true ", "gps_window_s: 30 "),
+            r"controller\.estimator\.gps_window_s: Input should be less than or equal to 12",
+        ),
+        (
+            GOOD.replace("decel_mps2: 0.15", "decel_mps2: 0"),
+            r"controller\.limits\.approach\.decel_mps2: Input should be greater than 0",
+        ),
+        (
+            GOOD.replace("decel_mps2: 0.15", "decel_mps2: 0.15\n      brake: 1"),
+            r"controller\.limits\.approach\.brake: unknown key",
+        ),
         (GOOD.replace("seed: 0", "seed: 0\nspeed: 3"), r"speed: unknown key"),
         (
             GOOD.replace("  duration_s: 45\n", ""),
@@ -71,6 +87,23 @@ def test_bad_config_names_file_and_field(tmp_path: Path, text: str, match: str) 
     with pytest.raises(ConfigError, match=match) as ei:
         load_config(p, DriveConfig)
     assert str(ei.value).startswith(f"{p}: ")
+
+
+def test_approach_and_gps_check_can_be_turned_off(tmp_path: Path) -> None:
+    """``approach: null`` is the plain command limit; ``gps_band: null`` no GPS slip check (and
+    without the fallback there is none either)."""
+    p = tmp_path / "off.yaml"
+    p.write_text(GOOD.replace("    approach:  ", "    approach: null  #").replace(
+        "      v_max_mps: 0.7", "      #").replace("      decel_mps2: 0.15", "      #")
+        .replace("fallback: true ", "gps_band: null "))
+    cfg = load_config(p, DriveConfig)
+    assert cfg.controller.limits.approach is None
+    assert cfg.controller.estimator.build_gps_check() is None
+    on = load_config(TRAJECTORIES / "straight.yaml", DriveConfig)
+    assert on.controller.estimator.build_gps_check() is not None
+    off = load_config(TRAJECTORIES / "straight.yaml", DriveConfig,
+                      {"controller.estimator.fallback": False})
+    assert off.controller.estimator.build_gps_check() is None
 
 
 def test_missing_file() -> None:
