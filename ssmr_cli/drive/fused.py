@@ -8,11 +8,13 @@ the true pose (``robot.pose_source: truth``), ``sim://`` with either compiled ve
 block of cycles per call: observation -> (SMC-SS) the estimator's update (the feature row,
 the engine's NOW phase) -> reference (:func:`~ssmr_cli.model.trajectory.reference_at`) -> SMC
 (:func:`~ssmr_cli.control.tracking.tracked_state`, :func:`~ssmr_cli.control.smc.smc_law`) ->
-(SMC-SS) the fallback's trust weight and Eqs. 53-54
-(:func:`~ssmr_cli.control.compensation.compensated`) -> command limits (SMC-SS's approach limit,
-:func:`~ssmr_cli.control.compensation.approach_limit`) -> the command through
-the firmware's queue -> (SMC-SS) the engine's REST phase -> the log row -> the simulator's
-cycle (the model's kernel of :mod:`ssmr_cli.sim.physics_kernels`) -> the next observation
+(SMC-SS) the fallback's trust weights (the OOD score's; the GPS slip check's,
+:func:`~ssmr_cli.control.gps_check.gps_check_cycle`, on the fixes the kernel delivers after
+their latency) and Eqs. 53-54 (:func:`~ssmr_cli.control.compensation.compensated`) ->
+command limits (SMC-SS's approach limit, :func:`~ssmr_cli.control.compensation.approach_limit`)
+-> the command through the firmware's queue -> (SMC-SS) the engine's REST phase -> the log
+row -> the simulator's cycle (the model's kernel of :mod:`ssmr_cli.sim.physics_kernels`) -> the
+next observation
 (encoders with their noise, the firmware's odometry, the IMU's average). Every step is the
 reference's function compiled, or its statements in the same order (no fastmath: the same
 floats; tests/drive/test_fused.py compares whole logs byte for byte). Two parts stay in
@@ -37,7 +39,7 @@ import math
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numba as nb
 import numpy as np
@@ -48,6 +50,7 @@ from ssmr_cli.control import compensation, tracking
 from ssmr_cli.control import gps_check as gps_check_module
 from ssmr_cli.control import smc as smc_module
 from ssmr_cli.control.compensation import Approach, CompensationSettings, Fallback
+from ssmr_cli.control.gps_check import GpsCheck
 from ssmr_cli.control.smc import SmcGains, _smc_law_compiled, clip, law_constants
 from ssmr_cli.control.tracking import tracked_state
 from ssmr_cli.errors import ModelError
@@ -126,6 +129,15 @@ NO_ESTIMATOR, LEARNED, ORACLE = 0, 1, 2
 (S_HAS_PREV, S_PREV_T, S_PREV_YAW, S_HAS_LAST, S_LAST_S, S_LAST_SIG, S_LAST_OOD, S_OOD,
  S_PENDING, S_RESETS, S_ZSQ, S_NEW_S, S_NEW_SIG) = range(13)
 ES_LEN = 13
+
+class GpsCheckState(Protocol):
+    """The GPS slip check the compiled cycle advances (ssmr_cli.drive.loop.GpsCheckLoop): its
+    settings and its state arrays, advanced in place."""
+
+    settings: GpsCheck
+    state: F64
+    history: F64
+
 
 #: progress callback: (t_s, duration_s, dis_m) (= ssmr_cli.drive.loop.Progress)
 Progress = Callable[[float, float, float], None]
@@ -471,7 +483,8 @@ class Fused:
         v_cmd_max_mps: float, w_cmd_max_radps: float, t0_s: float, duration_s: float,
         *, estimator: object = None, comp: CompensationSettings | None = None,
         fallback: Fallback | None = None, approach: Approach | None = None,
-        gps_check: Any = None, v_cmd_mps: float = 0.0, w_cmd_radps: float = 0.0,
+        gps_check: GpsCheckState | None = None, v_cmd_mps: float = 0.0,
+        w_cmd_radps: float = 0.0,
     ) -> None:
         jit.warm_up([JITTED])
         self.robot = robot
@@ -523,7 +536,8 @@ class Fused:
                           else gps_check_module.new_state())
 
     def _estimator_args(self, est: Any, comp: CompensationSettings, fallback: Fallback | None,
-                        approach: Approach | None, gps: Any) -> tuple[Any, ...]:
+                        approach: Approach | None,
+                        gps: GpsCheckState | None) -> tuple[Any, ...]:
         """:func:`run_cycles`' estimator arguments: SMC-SS's settings, and the learned
         estimator's state (its own arrays, which the kernel advances in place; the rest
         loaded into ``es`` and written back by :meth:`_write_back`)."""
