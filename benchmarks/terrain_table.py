@@ -3,8 +3,8 @@ out") from an ``ssmr evaluate`` folder of a campaign with ``sweep: {controller.e
 [true, false]}``: per terrain, SMC's mean dis (straight / circular / bow, cm), the improvement of
 mean dis over SMC of SMC-SS with the fallback and with the paper's law (the 10-seed means,
 ``terrain_improvements.csv``) with, in brackets, on how many seeds SMC-SS has the lower mean dis
-(``per_run.csv``), and the pooled slip MAE, skid MAE and mean OOD score
-(``terrain_estimators.csv``)::
+(``per_run.csv``), and the pooled slip MAE, skid MAE, mean OOD score and mean GPS slip
+residual (pp; logged by the fallback's runs only) (``terrain_estimators.csv``)::
 
     ssmr evaluate configs/campaign/terrains-heldout-evaluate.yaml
     python benchmarks/terrain_table.py runs/terrains-heldout-evaluate
@@ -55,7 +55,8 @@ def main() -> None:
         smc = " / ".join(f"{sum(b.values()) / len(b):.2f}" for b in base)
         e = est.loc[t]
         print(f"| {t} | {smc} | " + " | ".join(cells) + f" | {e.slip_mae_pct:.2f} | "
-              f"{e.skid_mae_mmps:.2f} | {e.ood_score_mean:.2f} |")
+              f"{e.skid_mae_mmps:.2f} | {e.ood_score_mean:.2f} | "
+              f"{100 * e.gps_slip_residual_mean:+.1f} |")
 
 
 if __name__ == "__main__":

@@ -50,15 +50,17 @@ def oracle_label(controller: str) -> str:
 REQUIRED_ID_COLUMNS: tuple[str, ...] = ID_COLUMNS[:4]
 #: Where the row came from: estimator kind, how the run ended, rows in the log, its length.
 INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
-#: The estimator's mean OOD score over the rows with one (log column ood_score; empty for
-#: SMC, the oracle and logs without the column).
-OOD_COLUMNS: tuple[str, ...] = ("ood_score_mean",)
+#: SMC-SS's trust signals, each the mean over the rows with one: the estimator's OOD score
+#: (log column ood_score) and the GPS slip check's residual (gps_slip_residual; a slip
+#: fraction, the estimates' mean minus the GPS's slip); empty for SMC, the oracle and logs
+#: without the column.
+TRUST_COLUMNS: tuple[str, ...] = ("ood_score_mean", "gps_slip_residual_mean")
 PER_RUN_COLUMNS: tuple[str, ...] = (ID_COLUMNS + TRACKING_METRICS + INFO_COLUMNS
-                                    + ESTIMATOR_METRICS + OOD_COLUMNS)
+                                    + ESTIMATOR_METRICS + TRUST_COLUMNS)
 _TEXT_COLUMNS = frozenset({"run", "manoeuvre", "controller", "terrain", "estimator", "ended"})
 _COUNT_COLUMNS = frozenset({"rows", "slip_n", "skid_n"})  # integers, maybe empty in a CSV
 
-_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS, "ood_score")
+_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS, "ood_score", "gps_slip_residual")
 
 
 @dataclass(frozen=True)
@@ -178,8 +180,9 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
         "rows": len(run.log),
         "duration_s": float(t.iloc[-1] - t.iloc[0]),
         **estimator_metrics(slip, skid),
-        "ood_score_mean": (float(run.log["ood_score"].mean())  # NaN: no score logged
-                           if "ood_score" in run.log else math.nan),
+        **{f"{c}_mean": (float(run.log[c].mean())  # NaN: no signal logged
+                         if c in run.log else math.nan)
+           for c in ("ood_score", "gps_slip_residual")},
     }
     return row, slip, skid
 
@@ -362,7 +365,8 @@ def estimator_summary(
     per_run: pd.DataFrame, tallies: dict[str, tuple[Tally, Tally]]
 ) -> pd.DataFrame:
     """Estimator metrics pooled over all rows of all runs (Tables 9-10), per estimator kind:
-    one row per manoeuvre and one ``all`` row, with the mean of the runs' mean OOD scores.
+    one row per manoeuvre and one ``all`` row, with the mean of the runs' mean trust signals
+    (OOD score, GPS slip residual).
     Only runs evaluated from logs (with tallies) that logged estimates count."""
     evaluated = set(per_run["run"])
     with_estimates = {run: t for run, t in tallies.items()
@@ -375,10 +379,12 @@ def estimator_summary(
         for manoeuvre in [*manoeuvres, "all"]:
             group = [r for r in runs if manoeuvre == "all" or info.at[r, "manoeuvre"] == manoeuvre]
             metrics = pooled_estimator_metrics({r: with_estimates[r] for r in group})
-            ood = pd.to_numeric(info.loc[group, "ood_score_mean"], errors="coerce")
+            trust = {c: pd.to_numeric(info.loc[group, c], errors="coerce")
+                     for c in TRUST_COLUMNS}
             rows.append({"estimator": kind, "manoeuvre": manoeuvre, "runs": len(group), **metrics,
-                         "ood_score_mean": float(ood.mean()) if ood.notna().any() else math.nan})
-    columns = ["estimator", "manoeuvre", "runs", *ESTIMATOR_METRICS, *OOD_COLUMNS]
+                         **{c: float(v.mean()) if v.notna().any() else math.nan
+                            for c, v in trust.items()}})
+    columns = ["estimator", "manoeuvre", "runs", *ESTIMATOR_METRICS, *TRUST_COLUMNS]
     return pd.DataFrame(rows, columns=columns)
 
 

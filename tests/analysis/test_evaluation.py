@@ -277,3 +277,21 @@ def test_runs_of_several_terrains_get_a_report_each(tmp_path: Path) -> None:
     assert list(est.columns[:3]) == ["terrain", "estimator", "manoeuvre"]
     assert set(est["terrain"]) == {"sand", "asphalt"}
     assert terrain_reports(evaluate_inputs(folders[:4], [], EvaluationSettings()), "smc") == {}
+
+
+def test_trust_signals_are_the_runs_means_and_empty_without_them(runs: list[Path]) -> None:
+    """ood_score_mean and gps_slip_residual_mean: each log column's mean over its rows (NaN
+    rows left out), and empty where a log has no such column (SMC, older logs)."""
+    ss = runs[2]  # straight, smc-ss, trial 1
+    log = pd.read_csv(ss / "log.csv")
+    log["ood_score"] = np.linspace(0.5, 1.5, len(log))
+    log["gps_slip_residual"] = np.where(np.arange(len(log)) < 40, np.nan, 0.04)
+    log.to_csv(ss / "log.csv", index=False)
+    old = pd.read_csv(runs[0] / "log.csv").drop(columns=["ood_score", "gps_slip_residual"])
+    old.to_csv(runs[0] / "log.csv", index=False)  # a log from before the columns
+    result = evaluate_folders(runs, EvaluationSettings())
+    row = result.per_run.set_index("run").loc[ss.name]
+    assert row["ood_score_mean"] == pytest.approx(1.0, rel=1e-12)
+    assert row["gps_slip_residual_mean"] == pytest.approx(0.04, rel=1e-12)
+    older = result.per_run.set_index("run").loc[runs[0].name]
+    assert math.isnan(older["ood_score_mean"]) and math.isnan(older["gps_slip_residual_mean"])
