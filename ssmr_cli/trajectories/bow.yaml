@@ -27,6 +27,8 @@ controller:
     kind: learned     # used by smc-ss, smc-yd: learned (shipped checkpoints) | oracle (simulator truth)
     fallback: true    # smc-ss, beyond the paper: fade toward SMC as the OOD score (ood_score) rises
                       # through fallback_band [1.3, 2.0]; false: the paper's law exactly
+    gps_band: [0.10, 0.20]  # with the fallback, learned estimates: fade too as |mean slip estimate -
+                            # the GPS's slip| (gps_slip_residual) rises through it; null: no check
 robot:
   url: sim://grass    # the built-in simulated Pioneer 3-AT on grass
   profile: pioneer-3at
