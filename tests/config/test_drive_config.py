@@ -51,7 +51,7 @@ def test_shipped_trajectories_load(name: str) -> None:
             r"controller\.estimator\.fallback_band: .*expected \[FROM, TO\] with 0 < FROM < TO",
         ),
         (
-            GOOD.replace("fallback: true ", "gps_band: [0.2, 0.1] "),
+            GOOD.replace("gps_band: [0.10, 0.20]", "gps_band: [0.2, 0.1]"),
             r"controller\.estimator\.gps_band: .*expected \[FROM, TO\] slip residuals",
         ),
         (
@@ -95,7 +95,7 @@ def test_approach_and_gps_check_can_be_turned_off(tmp_path: Path) -> None:
     p = tmp_path / "off.yaml"
     p.write_text(GOOD.replace("    approach:  ", "    approach: null  #").replace(
         "      v_max_mps: 0.7", "      #").replace("      decel_mps2: 0.15", "      #")
-        .replace("fallback: true ", "gps_band: null "))
+        .replace("gps_band: [0.10, 0.20]", "gps_band: null"))
     cfg = load_config(p, DriveConfig)
     assert cfg.controller.limits.approach is None
     assert cfg.controller.estimator.build_gps_check() is None
