@@ -54,13 +54,14 @@ INFO_COLUMNS: tuple[str, ...] = ("estimator", "ended", "rows", "duration_s")
 #: (log column ood_score) and the GPS slip check's residual (gps_slip_residual; a slip
 #: fraction, the estimates' mean minus the GPS's slip); empty for SMC, the oracle and logs
 #: without the column.
-TRUST_COLUMNS: tuple[str, ...] = ("ood_score_mean", "gps_slip_residual_mean")
+_TRUST_LOG_COLUMNS = ("ood_score", "gps_slip_residual")
+TRUST_COLUMNS: tuple[str, ...] = tuple(f"{c}_mean" for c in _TRUST_LOG_COLUMNS)
 PER_RUN_COLUMNS: tuple[str, ...] = (ID_COLUMNS + TRACKING_METRICS + INFO_COLUMNS
                                     + ESTIMATOR_METRICS + TRUST_COLUMNS)
 _TEXT_COLUMNS = frozenset({"run", "manoeuvre", "controller", "terrain", "estimator", "ended"})
 _COUNT_COLUMNS = frozenset({"rows", "slip_n", "skid_n"})  # integers, maybe empty in a CSV
 
-_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS, "ood_score", "gps_slip_residual")
+_LOG_COLUMNS = (*TRACKING_COLUMNS, *SLIP_COLUMNS, *SKID_COLUMNS, *_TRUST_LOG_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,7 @@ def evaluate_run(run: RunData, settings: EvaluationSettings) -> tuple[dict[str, 
         **estimator_metrics(slip, skid),
         **{f"{c}_mean": (float(run.log[c].mean())  # NaN: no signal logged
                          if c in run.log else math.nan)
-           for c in ("ood_score", "gps_slip_residual")},
+           for c in _TRUST_LOG_COLUMNS},
     }
     return row, slip, skid
 
