@@ -11,7 +11,8 @@ manoeuvres: [straight, circular, bow]
 controllers: [smc, smc-ss]
 estimator: oracle
 # the commands the shipped checkpoints were trained on: SMC-SS's compensated speed up to
-# 0.7 m/s (the default before the 0.5 m/s command limit), a wider range than any drive sends now
+# 0.7 m/s throughout (the default before the 0.5 m/s command limit; now only the approach limit
+# reaches it, which at this limit changes nothing), the widest range any drive sends
 set: {controller.limits.v_cmd_max_mps: 0.7}
 terrains: [grass]
 seeds: [100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112, 113, 114, 115]
