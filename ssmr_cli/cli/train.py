@@ -111,14 +111,17 @@ def register(app: typer.Typer) -> None:
                 with Progress(TextColumn("{task.description}"), BarColumn(),
                               MofNCompleteColumn(), TextColumn("{task.fields[loss]}"),
                               TimeElapsedColumn()) as bar:
-                    tasks: dict[tuple[str, int | None], TaskID] = {}
+                    tasks: dict[tuple[str, int | None, int | None], TaskID] = {}
 
                     def on_progress(ev: ProgressEvent) -> None:
                         name = ev.model if ev.seed is None else f"{ev.model} seed {ev.seed}"
-                        if (ev.model, ev.seed) not in tasks:
-                            tasks[ev.model, ev.seed] = bar.add_task(
+                        if ev.member is not None:
+                            name += f" member {ev.member}"
+                        key = (ev.model, ev.seed, ev.member)
+                        if key not in tasks:
+                            tasks[key] = bar.add_task(
                                 f"{name} epoch 1/{ev.epochs}", total=ev.batches, loss="")
-                        task = tasks[ev.model, ev.seed]
+                        task = tasks[key]
                         loss = f"train {ev.train_loss:.4f}"
                         if ev.val_loss is not None:
                             loss += f" val {ev.val_loss:.4f}"
@@ -166,7 +169,8 @@ def _said_warnings() -> Iterator[None]:
 def _dots(ev: ProgressEvent) -> None:
     """Cross-validation progress: one line per model per epoch (folds train many models)."""
     if ev.val_loss is not None:
-        typer.echo(f"{ev.model} epoch {ev.epoch}/{ev.epochs}: train {ev.train_loss:.4f} "
+        name = ev.model if ev.member is None else f"{ev.model} member {ev.member}"
+        typer.echo(f"{name} epoch {ev.epoch}/{ev.epochs}: train {ev.train_loss:.4f} "
                    f"val {ev.val_loss:.4f}")
 
 

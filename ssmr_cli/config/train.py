@@ -152,6 +152,12 @@ class TrainConfig(StrictModel):
     #: domain standardised on its own data), so only the weights carry over. In
     #: cross-validation every fold starts from it.
     init_checkpoint: ConfigPath | None = None
+    #: a deep ensemble (Lakshminarayanan et al. 2017): K networks per model, trained one
+    #: after another on the same windows, scalers and settings with the training seeds
+    #: seed, seed + 1, ... (the initial weights, unless init_checkpoint gives them, and the
+    #: batch order); the estimate is their mean. One checkpoint holds the K members; in
+    #: cross-validation each fold trains K and scores their mean. 1: one network per model.
+    members: int = Field(1, ge=1, le=16)
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:

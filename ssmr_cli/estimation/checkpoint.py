@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 
 from ssmr_cli.errors import ModelError
 
@@ -28,12 +29,13 @@ from ssmr_cli.estimation.frozen import (
     GEOMETRY_KEYS,
     CheckpointContext,
     FrozenCheckpoint,
+    FrozenEnsemble,
     FrozenNet,
     check_compatible,
     parse_payload,
     robot_geometry,
 )
-from ssmr_cli.estimation.networks import SkidNet, SlipNet
+from ssmr_cli.estimation.networks import Ensemble, SkidNet, SlipNet
 from ssmr_cli.runs.atomic import write_bytes
 
 __all__ = ["FORMAT", "GEOMETRY_KEYS", "Checkpoint", "check_compatible", "load_checkpoint",
@@ -44,10 +46,19 @@ __all__ = ["FORMAT", "GEOMETRY_KEYS", "Checkpoint", "check_compatible", "load_ch
 class Checkpoint(CheckpointContext):
     """Both trained estimators and their context; see the module docstring."""
 
-    slip: SlipNet = field(kw_only=True)
-    skid: SkidNet = field(kw_only=True)
+    #: each model's network, or its deep ensemble (``members`` in the training config)
+    slip: SlipNet | Ensemble = field(kw_only=True)
+    skid: SkidNet | Ensemble = field(kw_only=True)
+
+    @property
+    def members(self) -> int:
+        """How many networks per model (1: no ensemble)."""
+        return len(self.slip.members) if isinstance(self.slip, Ensemble) else 1
 
     def to_payload(self) -> dict[str, Any]:
+        if self.members != (len(self.skid.members) if isinstance(self.skid, Ensemble) else 1):
+            raise ModelError("a checkpoint's slip and skid ensembles must have as many "
+                             "members")
         return {
             "format": FORMAT,
             "package_version": self.package_version,
@@ -58,9 +69,9 @@ class Checkpoint(CheckpointContext):
             "period_samples": int(self.period_samples),
             "data_sha256": self.data_sha256,
             "slip": {"arch": self.slip.arch.as_dict(), "features": list(self.slip_features),
-                     "scaler": self.slip_scaler.as_dict(), "state_dict": self.slip.state_dict()},
+                     "scaler": self.slip_scaler.as_dict(), **_weights(self.slip)},
             "skid": {"arch": self.skid.arch.as_dict(), "features": list(self.skid_features),
-                     "scaler": self.skid_scaler.as_dict(), "state_dict": self.skid.state_dict()},
+                     "scaler": self.skid_scaler.as_dict(), **_weights(self.skid)},
             "extra": self.extra,
             **({"confidence": _tensor_reference(self.confidence.as_dict())}
                if self.confidence else {}),
@@ -69,9 +80,13 @@ class Checkpoint(CheckpointContext):
     def frozen(self) -> FrozenCheckpoint:
         """This checkpoint for inference: each network's weights as float32 arrays (what
         :func:`~ssmr_cli.estimation.frozen.read_frozen` reads from the file, without torch)."""
-        nets = [FrozenNet(net.arch, {k: np.ascontiguousarray(
-            v.detach().cpu().numpy().astype(np.float32)) for k, v in net.state_dict().items()})
-            for net in (self.slip, self.skid)]
+        def arrays(net: nn.Module) -> FrozenNet:
+            return FrozenNet(net.arch, {k: np.ascontiguousarray(  # type: ignore[arg-type]
+                v.detach().cpu().numpy().astype(np.float32)) for k, v in net.state_dict().items()})
+
+        nets: list[FrozenNet | FrozenEnsemble] = [
+            FrozenEnsemble(tuple(arrays(m) for m in net.members))
+            if isinstance(net, Ensemble) else arrays(net) for net in (self.slip, self.skid)]
         return FrozenCheckpoint(slip=nets[0], skid=nets[1], **self.context())
 
     def save(self, path: Path | str) -> str:
@@ -85,6 +100,15 @@ class Checkpoint(CheckpointContext):
         self.path = p
         self.file_sha256 = hashlib.sha256(data).hexdigest()
         return self.file_sha256
+
+
+def _weights(net: nn.Module) -> dict[str, Any]:
+    """A network's weights in its payload section: ``state_dict``, or an ensemble's
+    ``members`` (one state dict each, in order). A reader that knows no ensemble finds no
+    ``state_dict`` and refuses the file instead of driving one member."""
+    if isinstance(net, Ensemble):
+        return {"members": [m.state_dict() for m in net.members]}
+    return {"state_dict": net.state_dict()}
 
 
 def _tensor_reference(conf: dict[str, Any]) -> dict[str, Any]:
@@ -124,9 +148,19 @@ def load_checkpoint(path: Path | str) -> Checkpoint:
     try:
         if h.slip_state is None or h.skid_state is None:
             raise KeyError("state_dict")
-        slip, skid = SlipNet(h.slip_arch), SkidNet(h.skid_arch)
-        slip.load_state_dict(h.slip_state)
-        skid.load_state_dict(h.skid_state)
+        slip: SlipNet | Ensemble
+        skid: SkidNet | Ensemble
+        if isinstance(h.slip_state, list):  # an ensemble (parse_payload: both, as many)
+            slips = [SlipNet(h.slip_arch) for _ in h.slip_state]
+            skids = [SkidNet(h.skid_arch) for _ in h.skid_state]
+            for net, state in zip([*slips, *skids], [*h.slip_state, *h.skid_state],
+                                  strict=True):
+                net.load_state_dict(state)
+            slip, skid = Ensemble(slips), Ensemble(skids)
+        else:
+            slip, skid = SlipNet(h.slip_arch), SkidNet(h.skid_arch)
+            slip.load_state_dict(h.slip_state)
+            skid.load_state_dict(h.skid_state)
     except (KeyError, TypeError, RuntimeError) as exc:
         raise ModelError(f"{p}: weights do not fit the architecture: {exc}") from None
     for name, net in (("slip", slip), ("skid", skid)):

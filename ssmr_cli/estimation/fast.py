@@ -252,6 +252,9 @@ class StreamingEngine:
 
     def __init__(self, ckpt: Checkpoint | FrozenCheckpoint) -> None:
         ckpt = _frozen(ckpt)
+        if ckpt.members > 1:
+            raise ValueError(f"a deep ensemble of {ckpt.members} members: run it with "
+                             "EnsembleEngine (one StreamingEngine per member)")
         self.window = ckpt.window
         self.period = ckpt.period_samples
         prog = _Program(self.period)
@@ -282,6 +285,7 @@ class StreamingEngine:
     @staticmethod
     def _slip(p: _Program, ckpt: FrozenCheckpoint) -> int:
         net = ckpt.slip
+        assert isinstance(net, FrozenNet), "one network per model (EnsembleEngine: several)"
         arch = net.arch
         assert isinstance(arch, SlipArch)
         base, n = p.model(0, net, ckpt.slip_scaler, arch.n_features,
@@ -326,6 +330,7 @@ class StreamingEngine:
     @staticmethod
     def _skid(p: _Program, ckpt: FrozenCheckpoint) -> int:
         net = ckpt.skid
+        assert isinstance(net, FrozenNet), "one network per model (EnsembleEngine: several)"
         arch = net.arch
         assert isinstance(arch, SkidArch)
         base, n = p.model(1, net, ckpt.skid_scaler, arch.n_features,
@@ -427,3 +432,44 @@ class StreamingEngine:
         if self._pending:
             self._pending = False
             K.push(self._ws, self._meta, self._ops, self._no_row, K.PHASE_REST)
+
+
+class EnsembleEngine:
+    """The compiled engine of a deep ensemble's checkpoint: one :class:`StreamingEngine` per
+    member (its slip and skid networks, the shared scalers) fed the same rows; the estimate
+    is the mean of the members' (in label units: the members share the scalers, so this is
+    the torch ensemble's mean of standardised outputs, up to float32 rounding). Work per
+    row: K times one engine's."""
+
+    def __init__(self, ckpt: Checkpoint | FrozenCheckpoint) -> None:
+        members = _frozen(ckpt).member_checkpoints()
+        if len(members) < 2:
+            raise ValueError("EnsembleEngine: the checkpoint holds one network per model; "
+                             "use StreamingEngine")
+        self.engines = [StreamingEngine(m) for m in members]
+        self.window = self.engines[0].window
+        self.period = self.engines[0].period
+
+    @property
+    def pending(self) -> bool:
+        return any(e.pending for e in self.engines)
+
+    def reset(self) -> None:
+        for e in self.engines:
+            e.reset()
+
+    def pad(self, row: npt.NDArray[np.float64], count: int) -> None:
+        for e in self.engines:
+            e.pad(row, count)
+
+    def push(self, row: npt.NDArray[np.float64]) -> tuple[float, float] | None:
+        outs = [e.push(row) for e in self.engines]
+        if outs[0] is None:  # every member's windows end at the same samples
+            return None
+        slip = math.fsum(o[0] for o in outs if o is not None) / len(outs)
+        skid = math.fsum(o[1] for o in outs if o is not None) / len(outs)
+        return slip, skid
+
+    def catch_up(self) -> None:
+        for e in self.engines:
+            e.catch_up()

@@ -17,6 +17,7 @@ stored, the confidence fit's float64 arrays, the scalers' Python floats.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from dataclasses import dataclass, field, fields
@@ -195,6 +196,11 @@ def parse_payload(payload: Any, where: str) -> Header:
         raise ModelError(f"{p}: robot: expected a mapping, got {type(robot).__name__}")
     slip_scaler = _check_scaler(slip_d["scaler"], slip_arch.n_features, f"{p}: slip.scaler")
     skid_scaler = _check_scaler(skid_d["scaler"], skid_arch.n_features, f"{p}: skid.scaler")
+    states = [_state(slip_d, f"{p}: slip"), _state(skid_d, f"{p}: skid")]
+    if isinstance(states[0], list) != isinstance(states[1], list) or (
+            isinstance(states[0], list) and len(states[0]) != len(states[1])):
+        raise ModelError(f"{p}: slip and skid must both be ensembles of as many members, or "
+                         "both single networks")
     conf = payload.get("confidence")
     confidence = (WindowDensity.from_dict(conf, skid_arch.n_features, str(p))
                   if conf is not None else None)
@@ -203,8 +209,22 @@ def parse_payload(payload: Any, where: str) -> Header:
         str(_section(payload, "data_sha256", str(p))),
         str(payload.get("package_version", "unknown")), tuple(slip_d.get("features", ())),
         tuple(skid_d.get("features", ())), dict(extra), confidence)
-    return Header(slip_arch, skid_arch, context, slip_d.get("state_dict"),
-                  skid_d.get("state_dict"))
+    return Header(slip_arch, skid_arch, context, states[0], states[1])
+
+
+def _state(section: dict[str, Any], where: str) -> Any:
+    """A model's weights as the payload holds them: its ``state_dict``, or, for a deep
+    ensemble, the list of its ``members``' state dicts (at least two); None if neither."""
+    if "members" not in section:
+        return section.get("state_dict")
+    members = section["members"]
+    if "state_dict" in section:
+        raise ModelError(f"{where}: both state_dict and members; a network is one or the "
+                         "other")
+    if not isinstance(members, list) or len(members) < 2:
+        raise ModelError(f"{where}.members: expected a list of at least 2 state dicts, got "
+                         f"{members!r:.60}")
+    return members
 
 
 @dataclass(frozen=True)
@@ -216,14 +236,41 @@ class FrozenNet:
     weights: dict[str, F32]
 
 
+@dataclass(frozen=True)
+class FrozenEnsemble:
+    """A deep ensemble of one model for inference: its members (at least two, one
+    architecture); the estimate is the mean of theirs."""
+
+    members: tuple[FrozenNet, ...]
+
+    @property
+    def arch(self) -> SlipArch | SkidArch:
+        return self.members[0].arch
+
+
 @dataclass
 class FrozenCheckpoint(CheckpointContext):
     """A checkpoint for inference (the compiled engine): the context of
     :class:`~ssmr_cli.estimation.checkpoint.Checkpoint` with each network as a
-    :class:`FrozenNet` (``Checkpoint.frozen()`` gives one from a loaded checkpoint)."""
+    :class:`FrozenNet`, or a :class:`FrozenEnsemble` of them (``Checkpoint.frozen()`` gives
+    one from a loaded checkpoint)."""
 
-    slip: FrozenNet = field(kw_only=True)
-    skid: FrozenNet = field(kw_only=True)
+    slip: FrozenNet | FrozenEnsemble = field(kw_only=True)
+    skid: FrozenNet | FrozenEnsemble = field(kw_only=True)
+
+    @property
+    def members(self) -> int:
+        """How many networks per model (1: no ensemble)."""
+        return len(self.slip.members) if isinstance(self.slip, FrozenEnsemble) else 1
+
+    def member_checkpoints(self) -> list[FrozenCheckpoint]:
+        """One checkpoint per ensemble member (its slip and skid networks, this context;
+        ``[self]`` without an ensemble): what one compiled engine runs each."""
+        if not isinstance(self.slip, FrozenEnsemble):
+            return [self]
+        assert isinstance(self.skid, FrozenEnsemble)
+        return [dataclasses.replace(self, slip=a, skid=b)
+                for a, b in zip(self.slip.members, self.skid.members, strict=True)]
 
 
 def _frozen_net(state: Any, arch: SlipArch | SkidArch) -> FrozenNet | None:
@@ -244,6 +291,17 @@ def _frozen_net(state: Any, arch: SlipArch | SkidArch) -> FrozenNet | None:
     return FrozenNet(arch, weights)
 
 
+def _frozen_model(state: Any, arch: SlipArch | SkidArch) -> FrozenNet | FrozenEnsemble | None:
+    """:func:`_frozen_net` of a network, or of each member of an ensemble (a list of state
+    dicts); None if any does not fit."""
+    if not isinstance(state, list):
+        return _frozen_net(state, arch)
+    members = [_frozen_net(s, arch) for s in state]
+    if any(m is None for m in members):
+        return None
+    return FrozenEnsemble(tuple(m for m in members if m is not None))
+
+
 def read_frozen(path: Path | str, data: bytes | None = None) -> FrozenCheckpoint | None:
     """The checkpoint at ``path`` (its bytes: ``data``, if read already) for inference,
     read without torch; None if this reader cannot take it or its weights do not fit (read
@@ -260,7 +318,8 @@ def read_frozen(path: Path | str, data: bytes | None = None) -> FrozenCheckpoint
     except torchzip.Unsupported:
         return None
     h = parse_payload(payload, str(p))
-    slip, skid = _frozen_net(h.slip_state, h.slip_arch), _frozen_net(h.skid_state, h.skid_arch)
+    slip, skid = _frozen_model(h.slip_state, h.slip_arch), _frozen_model(h.skid_state,
+                                                                        h.skid_arch)
     if slip is None or skid is None:
         return None
     return FrozenCheckpoint(slip=slip, skid=skid, **{

@@ -29,6 +29,8 @@ value (1..399), nor torch's second bias, yields 129,775; we build Table 1 as pri
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 from torch import nn
 
@@ -127,6 +129,25 @@ class SkidNet(nn.Module):
         z = torch.relu(self.dense1(z))
         z = self.dropout_dense(torch.relu(self.dense2(z)))
         return self.out(z).squeeze(-1)
+
+
+class Ensemble(nn.Module):
+    """A deep ensemble: K trained networks of one architecture (``members``), whose estimate
+    is the mean of theirs. The members share one scaler (trained on the same windows), so the
+    mean of their standardised outputs is the mean in label units too."""
+
+    def __init__(self, members: Sequence[SlipNet] | Sequence[SkidNet]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError(f"an ensemble needs at least 2 members, got {len(members)}")
+        archs = {m.arch for m in members}
+        if len(archs) != 1:
+            raise ValueError("an ensemble's members must share one architecture")
+        self.members = nn.ModuleList(members)
+        self.arch: SlipArch | SkidArch = members[0].arch
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(x) for m in self.members]).mean(dim=0)
 
 
 def trainable_parameters(model: nn.Module) -> int:

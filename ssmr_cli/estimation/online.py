@@ -115,9 +115,10 @@ def make_engine(ckpt: Checkpoint | FrozenCheckpoint, backend: Backend) -> Window
     if backend == "torch":
         return TorchEngine(ckpt)
     if backend == "fast":
-        from ssmr_cli.estimation.fast import StreamingEngine
+        from ssmr_cli.estimation.fast import EnsembleEngine, StreamingEngine
 
-        return StreamingEngine(ckpt)
+        # a deep ensemble's checkpoint: one compiled engine per member, their mean
+        return EnsembleEngine(ckpt) if ckpt.members > 1 else StreamingEngine(ckpt)
     raise ModelError(f"unknown estimator backend {backend!r}; expected 'fast' or 'torch'")
 
 
@@ -194,7 +195,8 @@ class LearnedEstimator:
 
     @property
     def engine(self) -> Any:
-        """The estimation engine (a StreamingEngine with ``backend: fast``, else TorchEngine)."""
+        """The estimation engine (with ``backend: fast`` a StreamingEngine, or an
+        EnsembleEngine for a deep ensemble's checkpoint; else TorchEngine)."""
         return self._engine
 
     def kernel_view(self) -> LearnedView:
@@ -294,6 +296,7 @@ class LearnedEstimator:
             "window": ck.window,
             "period_s": ck.period_samples / ck.rate_hz,
             "backend": self.backend,
+            **({"members": ck.members} if ck.members > 1 else {}),
             "resets": self.resets,
             "confidence": ({"kind": KIND, "k": ck.confidence.k,
                             "reference_windows": len(ck.confidence.reference),

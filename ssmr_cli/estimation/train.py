@@ -69,7 +69,7 @@ from ssmr_cli.estimation.dataset import (
 )
 from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES, TRAINING_COLUMNS
 from ssmr_cli.estimation.metrics import skid_metrics, slip_metrics
-from ssmr_cli.estimation.networks import SkidNet, SlipNet, trainable_parameters
+from ssmr_cli.estimation.networks import Ensemble, SkidNet, SlipNet, trainable_parameters
 from ssmr_cli.runs.atomic import atomic_path
 from ssmr_cli.runs.guard import check_output
 from ssmr_cli.runs.reader import find_runs, run_labels
@@ -136,6 +136,8 @@ class ProgressEvent:
     train_loss: float
     val_loss: float | None = None
     seed: int | None = None
+    #: the ensemble member (0, 1, ...), when the config trains several (``members``)
+    member: int | None = None
 
 
 ProgressFn = Callable[[ProgressEvent], None]
@@ -457,12 +459,6 @@ def train_estimators(
     old_threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
     try:
-        torch.manual_seed(cfg.seed)
-        slip = SlipNet()
-        torch.manual_seed(cfg.seed + 1)
-        skid = SkidNet()
-        if cfg.init_checkpoint is not None:
-            start_from(cfg, slip, skid)
         scalers = {m: Scaler.fit(sets[m]["train"]) for m in sets}
         features: dict[str, tuple[str, ...]] = {"slip": SLIP_FEATURES, "skid": SKID_FEATURES}
         for m, feature_names in features.items():
@@ -473,15 +469,13 @@ def train_estimators(
                               "not logged?); the model learns nothing from "
                               f"{'it' if len(flat) == 1 else 'them'}",
                               DegenerateInputWarning, stacklevel=2)
-        reports = {
-            "slip": fit_model("slip", slip, sets["slip"]["train"], sets["slip"]["val"],
-                              scalers["slip"], cfg.slip_batch_size, cfg.epochs, cfg.patience,
-                              cfg.learning_rate, cfg.seed, progress, cfg.loss),
-            "skid": fit_model("skid", skid, sets["skid"]["train"], sets["skid"]["val"],
-                              scalers["skid"], cfg.skid_batch_size, cfg.epochs, cfg.patience,
-                              cfg.learning_rate, cfg.seed, progress, cfg.loss),
-        }
-        nets = {"slip": slip, "skid": skid}
+        trained = [_fit_member(cfg, sets, scalers, i, progress) for i in range(cfg.members)]
+        reports = trained[0][2]
+        slip: SlipNet | Ensemble = trained[0][0]
+        skid: SkidNet | Ensemble = trained[0][1]
+        if cfg.members > 1:
+            slip, skid = Ensemble([t[0] for t in trained]), Ensemble([t[1] for t in trained])
+        nets: dict[str, nn.Module] = {"slip": slip, "skid": skid}
         fitted: dict[str, dict[str, Predictor]] = {m: {} for m in sets}
 
         def summarise_windows(x: np.ndarray) -> np.ndarray:  # per window: chunks stream
@@ -500,6 +494,10 @@ def train_estimators(
             for m in ("slip", "skid"):
                 ws = sets[m][split]
                 estimates = {"network": predict(nets[m], scalers[m], ws)}
+                if cfg.members > 1:  # each member alone: what the averaging gains
+                    for i, (member_slip, member_skid, _) in enumerate(trained):
+                        member = member_slip if m == "slip" else member_skid
+                        estimates[f"network-member-{i}"] = predict(member, scalers[m], ws)
                 if "constants" in cfg.baselines:
                     estimates.update(constant_predictions(
                         sets[m]["train"].y.astype(np.float64), ws.y.astype(np.float64)))
@@ -525,16 +523,51 @@ def train_estimators(
             "label_sources": sorted({r.label_source for r in train_rows + val_rows}),
             "trainable_parameters": {"slip": trainable_parameters(slip),
                                      "skid": trainable_parameters(skid)},
-            "fit": {m: {"epochs_run": r.epochs_run, "best_epoch": r.best_epoch,
-                        "best_val_loss": r.best_val_loss,
-                        "seconds_per_epoch": r.seconds_per_epoch}
-                    for m, r in reports.items()},
+            "fit": _fit_record(reports),
+            **({"members": cfg.members,
+                "members_fit": [_fit_record(t[2]) for t in trained]}
+               if cfg.members > 1 else {}),
             "metrics": rows,
             "ood_scores": ood,
         },
         confidence=confidence,
     )
     return ckpt, metrics, reports, counts
+
+
+def _fit_record(reports: dict[str, FitReport]) -> dict[str, dict[str, float]]:
+    """What a checkpoint records of each model's fit."""
+    return {m: {"epochs_run": r.epochs_run, "best_epoch": r.best_epoch,
+                "best_val_loss": r.best_val_loss, "seconds_per_epoch": r.seconds_per_epoch}
+            for m, r in reports.items()}
+
+
+def _fit_member(cfg: TrainConfig, sets: dict[str, dict[str, WindowSet]],
+                scalers: dict[str, Scaler], member: int, progress: ProgressFn | None,
+                ) -> tuple[SlipNet, SkidNet, dict[str, FitReport]]:
+    """Member ``member`` of the ensemble (0 alone when ``cfg.members`` is 1): both networks
+    trained with the seed ``cfg.seed + member`` (initial weights, unless init_checkpoint,
+    and batch order) on the shared windows and scalers."""
+    seed = cfg.seed + member
+    tagged = progress
+    if progress is not None and cfg.members > 1:
+        def tagged(ev: ProgressEvent, report: ProgressFn = progress) -> None:
+            report(dataclasses.replace(ev, member=member))
+    torch.manual_seed(seed)
+    slip = SlipNet()
+    torch.manual_seed(seed + 1)
+    skid = SkidNet()
+    if cfg.init_checkpoint is not None:
+        start_from(cfg, slip, skid)
+    reports = {
+        "slip": fit_model("slip", slip, sets["slip"]["train"], sets["slip"]["val"],
+                          scalers["slip"], cfg.slip_batch_size, cfg.epochs, cfg.patience,
+                          cfg.learning_rate, seed, tagged, cfg.loss),
+        "skid": fit_model("skid", skid, sets["skid"]["train"], sets["skid"]["val"],
+                          scalers["skid"], cfg.skid_batch_size, cfg.epochs, cfg.patience,
+                          cfg.learning_rate, seed, tagged, cfg.loss),
+    }
+    return slip, skid, reports
 
 
 def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet) -> None:
@@ -547,6 +580,9 @@ def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet) -> None:
         check_compatible(ckpt, cfg.profile)
     except ModelError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    if ckpt.members > 1:
+        raise ConfigError(f"{where}: a deep ensemble of {ckpt.members} members; fine-tuning "
+                          "starts from one network per model (train it with members: 1)")
     for name, mine, theirs in (("rate_hz", cfg.rate_hz, ckpt.rate_hz),
                                ("window", cfg.window, ckpt.window)):
         if not math.isclose(float(mine), float(theirs)):
