@@ -13,6 +13,8 @@ After (from the repository root)::
         --metrics-csv runs/models/warthog-grass-cv-calibrated-s1.csv  # another training seed
     ssmr train configs/train/warthog-grass-cv-twin.yaml --seed 1 \
         --metrics-csv runs/models/warthog-grass-cv-twin-s1.csv
+    ssmr train configs/train/warthog-grass-cv-twin-ensemble.yaml   # deep ensembles (3 members)
+    ssmr train configs/train/warthog-grass-cv-calibrated-ensemble.yaml
     python benchmarks/loo_label_noise.py --csv runs/models/warthog-grass-label-noise.csv
 
 run ``python benchmarks/loo_table.py`` to print, for slip (pp) and skid (mm/s), one Markdown
@@ -39,9 +41,12 @@ NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
             (STAND_IN, "warthog-grass-cv-twin.csv"),
             (f"{STAND_IN}, training seed 1", "warthog-grass-cv-twin-s1.csv"),
             (TWIN, "warthog-grass-cv-calibrated.csv"),
-            (f"{TWIN}, training seed 1", "warthog-grass-cv-calibrated-s1.csv"))
+            (f"{TWIN}, training seed 1", "warthog-grass-cv-calibrated-s1.csv"),
+            # deep ensembles (members: 3): the mean of three networks' estimates
+            (f"{STAND_IN}, ensemble of 3", "warthog-grass-cv-twin-ensemble.csv"),
+            (f"{TWIN}, ensemble of 3", "warthog-grass-cv-calibrated-ensemble.csv"))
 #: (label, labels of NETWORKS): a row of the per-fold mean of those rows' MAE (the expected
-#: MAE of one training over the seeds; not an ensemble: no model averages their estimates)
+#: MAE of one training over the seeds; not an ensemble, which averages the estimates)
 SEED_MEANS = tuple((f"{src}, mean of seeds 0 and 1", (src, f"{src}, training seed 1"))
                    for src in (STAND_IN, TWIN))
 BASELINES = {"gbm-l1": "boosted trees (L1)", "ridge": "ridge",

@@ -177,16 +177,21 @@ def _dots(ev: ProgressEvent) -> None:
 def _fold_line(done: FoldDone) -> None:
     """One line per finished fold (also with --quiet): the test MAE of the networks and of
     the best baseline on the run it left out; its rows are already in the metrics CSV."""
+    from ssmr_cli.estimation.train import MEMBER_PREFIX  # loaded already: the fold trained
+
     test = done.metrics[done.metrics["split"] == "test"]
     parts = []
     for model, g in test.groupby("model", sort=False):
         by = g.groupby("predictor")["mae"].mean()
         unit = "pp" if g["mae_unit"].iloc[0] == "pct" else str(g["mae_unit"].iloc[0])
-        text = f"{model} {by.get('network', float('nan')):.2f} {unit}"
-        others = by.drop("network", errors="ignore")
+        members = by[by.index.str.startswith(MEMBER_PREFIX)]  # an ensemble's, each alone
+        others = by.drop(["network", *members.index], errors="ignore")
+        notes = ([f"its {len(members)} members alone {members.min():.2f} to "
+                  f"{members.max():.2f}"] if not members.empty else [])
         if not others.empty:
-            text += f" (best baseline {others.idxmin()} {others.min():.2f})"
-        parts.append(text)
+            notes.append(f"best baseline {others.idxmin()} {others.min():.2f}")
+        parts.append(f"{model} {by.get('network', float('nan')):.2f} {unit}"
+                     + (f" ({'; '.join(notes)})" if notes else ""))
     typer.echo(f"fold {done.fold}/{done.folds} ({done.run}): " + ", ".join(parts))
 
 

@@ -497,7 +497,7 @@ def train_estimators(
                 if cfg.members > 1:  # each member alone: what the averaging gains
                     for i, (member_slip, member_skid, _) in enumerate(trained):
                         member = member_slip if m == "slip" else member_skid
-                        estimates[f"network-member-{i}"] = predict(member, scalers[m], ws)
+                        estimates[f"{MEMBER_PREFIX}{i}"] = predict(member, scalers[m], ws)
                 if "constants" in cfg.baselines:
                     estimates.update(constant_predictions(
                         sets[m]["train"].y.astype(np.float64), ws.y.astype(np.float64)))
@@ -533,6 +533,10 @@ def train_estimators(
         confidence=confidence,
     )
     return ckpt, metrics, reports, counts
+
+
+#: the predictor name of an ensemble member's own rows in the metrics CSV (+ its index)
+MEMBER_PREFIX = "network-member-"
 
 
 def _fit_record(reports: dict[str, FitReport]) -> dict[str, dict[str, float]]:

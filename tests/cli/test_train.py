@@ -114,6 +114,16 @@ def test_train_imports_drive_csvs_then_cross_validates(tmp_path: Path) -> None:
     assert all(re.search(r"slip \d+\.\d\d pp \(best baseline (train-mean|train-median|"
                          r"test-mean) \d+\.\d\d\), skid \d+\.\d\d mm/s", ln) for ln in folds), folds
     assert (tmp_path / "out" / "cv-summary.csv").is_file()
+    # a deep ensemble: the fold line gives the mean's MAE, its members' range apart from
+    # the baselines
+    ens = {**cfg, "members": 2, "out": {"metrics_csv": str(tmp_path / "out" / "ens.csv")}}
+    path.write_text(yaml.safe_dump(ens), encoding="utf-8")
+    res = runner.invoke(app, ["train", str(path), "-q"])
+    assert res.exit_code == 0, res.output
+    folds = [ln for ln in res.output.splitlines() if ln.startswith("fold ")]
+    assert len(folds) == 2 and all(re.search(
+        r"slip \d+\.\d\d pp \(its 2 members alone \d+\.\d\d to \d+\.\d\d; best baseline "
+        r"(train-mean|train-median|test-mean) \d+\.\d\d\)", ln) for ln in folds), folds
     # an import that fails names its entry
     imports[1]["csv"] = str(tmp_path / "missing.csv.gz")
     path.write_text(yaml.safe_dump(cfg), encoding="utf-8")

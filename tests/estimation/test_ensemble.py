@@ -228,3 +228,44 @@ def test_bad_ensembles_are_refused(tmp_path: Path) -> None:
     cfg = load_train_config(_tiny(tmp_path / "ft", init_checkpoint=str(tmp_path / "e.pt")))
     with pytest.raises(ConfigError, match=r"init_checkpoint: .*a deep ensemble of 2 members"):
         run_training(cfg)
+
+
+def test_a_drive_with_an_ensemble_of_two_copies_drives_as_the_single_network(
+        tmp_path: Path) -> None:
+    """SMC-SS on the simulator with the shipped checkpoint, and with a two-member ensemble
+    of that checkpoint's networks (whose mean is the network's estimate exactly): the same
+    drive, row for row; run.yaml records the members."""
+    from ssmr_cli.config.drive import DriveConfig
+    from ssmr_cli.config.loader import load_config
+    from ssmr_cli.drive.loop import drive
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+
+    from ..conftest import TRAJECTORIES
+
+    single = load_checkpoint(SHIPPED_CHECKPOINTS / "pioneer-3at.pt")
+    copies = []
+    for net in (single.slip, single.skid):
+        twins = [type(net)(net.arch) for _ in range(2)]
+        for t in twins:
+            t.load_state_dict(net.state_dict())
+        copies.append(Ensemble(twins).eval())
+    ens = Checkpoint(slip=copies[0], skid=copies[1],
+                     **{**single.context(), "path": None, "file_sha256": None})
+    ens.save(tmp_path / "ens.pt")
+    logs = {}
+    for name, ckpt in (("single", SHIPPED_CHECKPOINTS / "pioneer-3at.pt"),
+                       ("ensemble", tmp_path / "ens.pt")):
+        cfg = load_config(TRAJECTORIES / "circular.yaml", DriveConfig, {
+            "output_dir": str(tmp_path / name), "seed": 0, "controller.kind": "smc-ss",
+            "controller.estimator.kind": "learned",
+            "controller.estimator.checkpoint": str(ckpt)})
+        res = drive(cfg)
+        assert res.ended == "completed", res.message
+        logs[name] = pd.read_csv(res.path / "log.csv")
+        meta = yaml.safe_load((res.path / "run.yaml").read_text())
+        assert meta["estimator"].get("members", 1) == (2 if name == "ensemble" else 1)
+    a, b = logs["single"], logs["ensemble"]
+    assert len(a) == len(b) > 400
+    # the estimates were made (and compensated the command) from the third cycle on
+    assert a[["s_v_hat", "sigma_v_hat_mps", "ood_score"]].notna().all(axis=1).sum() > 400
+    pd.testing.assert_frame_equal(a, b)
