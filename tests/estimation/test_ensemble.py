@@ -242,16 +242,7 @@ def test_a_drive_with_an_ensemble_of_two_copies_drives_as_the_single_network(
 
     from ..conftest import TRAJECTORIES
 
-    single = load_checkpoint(SHIPPED_CHECKPOINTS / "pioneer-3at.pt")
-    copies = []
-    for net in (single.slip, single.skid):
-        twins = [type(net)(net.arch) for _ in range(2)]
-        for t in twins:
-            t.load_state_dict(net.state_dict())
-        copies.append(Ensemble(twins).eval())
-    ens = Checkpoint(slip=copies[0], skid=copies[1],
-                     **{**single.context(), "path": None, "file_sha256": None})
-    ens.save(tmp_path / "ens.pt")
+    _two_copies(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "ens.pt")
     logs = {}
     for name, ckpt in (("single", SHIPPED_CHECKPOINTS / "pioneer-3at.pt"),
                        ("ensemble", tmp_path / "ens.pt")):
@@ -269,3 +260,52 @@ def test_a_drive_with_an_ensemble_of_two_copies_drives_as_the_single_network(
     # the estimates were made (and compensated the command) from the third cycle on
     assert a[["s_v_hat", "sigma_v_hat_mps", "ood_score"]].notna().all(axis=1).sum() > 400
     pd.testing.assert_frame_equal(a, b)
+
+
+def _two_copies(source: Path, path: Path) -> None:
+    """Write at ``path`` the checkpoint ``source`` with each network an ensemble of two
+    copies of it (the same scalers, confidence fit and context)."""
+    single = load_checkpoint(source)
+    copies = []
+    for net in (single.slip, single.skid):
+        assert not isinstance(net, Ensemble)
+        twins = [type(net)(net.arch) for _ in range(2)]
+        for t in twins:
+            t.load_state_dict(net.state_dict())
+        copies.append(Ensemble(twins).eval())
+    Checkpoint(slip=copies[0], skid=copies[1],
+               **{**single.context(), "path": None, "file_sha256": None}).save(path)
+
+
+def test_a_drive_with_an_ensemble_imports_no_torch(tmp_path: Path) -> None:
+    """The torch-free reader takes an ensemble's checkpoint and the compiled engines run it:
+    a learned drive never imports torch."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
+
+    _two_copies(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "ens.pt")
+    drive = tmp_path / "short.yaml"
+    drive.write_text(textwrap.dedent("""
+        manoeuvre: {kind: circular, duration_s: 8, v0_mps: 0.2, w0_radps: 0.2}
+        controller: {kind: smc-ss, estimator: {kind: learned, fallback: true,
+                                               checkpoint: ens.pt}}
+        robot: {url: "sim://grass?seed=1", profile: pioneer-3at, pose_source: truth}
+        output_dir: runs
+    """))
+    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "ssmr_cli.cli.main",
+                          "drive", str(drive)], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path, env={**os.environ, "COLUMNS": "200"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    imported = {line.rsplit("|", 1)[-1].strip() for line in out.stderr.splitlines()
+                if line.startswith("import time:")}
+    assert "ssmr_cli.estimation.fast" in imported
+    assert not {m for m in imported if m == "torch" or m.startswith("torch.")}
+    (run,) = (tmp_path / "runs").iterdir()
+    meta = yaml.safe_load((run / "run.yaml").read_text())
+    assert meta["ended"] == "completed" and meta["estimator"]["members"] == 2
+    log = pd.read_csv(run / "log.csv")
+    assert log["s_v_hat"].notna().sum() > 50
