@@ -306,6 +306,20 @@ def cpu(workers: int, tmp: Path, n: int = 200) -> None:
           f"{per_drive['in process']:.1f} ms, in a pool worker {per_drive['pool worker']:.1f} ms")
 
 
+def compile_bytecode() -> None:
+    """Compile the package's modules to bytecode (``__pycache__``), as ``pip install`` does
+    and as a user's first run leaves them. Without it, where ``PYTHONDONTWRITEBYTECODE`` is
+    set (this machine sets it), an editable install compiles every module it imports from
+    source in every process (about 0.25 CPU s of each ``ssmr`` command's start-up), which no
+    user's second run pays; with it, both worker counts start as a user's campaign does."""
+    import compileall
+
+    ok = compileall.compile_dir(str(REPO / "ssmr_cli"), quiet=2)
+    flag = os.environ.get("PYTHONDONTWRITEBYTECODE")
+    print(f"the package's bytecode compiled ({'ok' if ok else 'with errors'}); "
+          f"PYTHONDONTWRITEBYTECODE={flag!r} for the campaigns")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
@@ -323,6 +337,7 @@ def main() -> None:
             os.setsid()
         Path("/proc/self/autogroup").write_text(str(args.autogroup_nice))
         print(f"autogroup: {Path('/proc/self/autogroup').read_text().strip()}")
+    compile_bytecode()
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
         if args.part in ("grid", "all"):
             grid(args.workers, Path(tmp), args.repeats)

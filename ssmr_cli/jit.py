@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.abc
 import os
 import sys
 import time
@@ -26,6 +27,43 @@ from typing import Any, TypeVar
 
 import numba as nb
 from numba.core.caching import NullCache
+
+
+class _NoScipy(importlib.abc.MetaPathFinder):
+    """A finder that refuses scipy's modules (in place only inside :func:`_import_array_maths`)."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+        if name == "scipy" or name.startswith("scipy."):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+
+def _import_array_maths() -> None:
+    """Import numba's array maths (``numba.np.arraymath``) with scipy hidden from it.
+
+    numba imports that module on the first compile or cache load of any function, and at
+    its import it probes for a BLAS by importing ``scipy.linalg`` (about 0.4 CPU s, every
+    process, before its first drive), only to choose how ``np.correlate`` and
+    ``np.convolve`` take inner products (a loop without a BLAS). No compiled function of the
+    package calls those or any other BLAS routine, and numba's ``np.dot`` and
+    ``np.linalg`` import scipy themselves when a function that uses them compiles, so hiding
+    scipy from the probe changes no compiled code of the package and breaks none of anyone
+    else's. Where ``scipy.linalg`` is imported already, the probe costs nothing and runs as
+    numba wrote it."""
+    if "numba.np.arraymath" in sys.modules:
+        return
+    if "scipy.linalg" in sys.modules:
+        import numba.np.arraymath
+        return
+    finder = _NoScipy()
+    sys.meta_path.insert(0, finder)
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        sys.meta_path.remove(finder)
+
+
+_import_array_maths()
 
 #: no fastmath (IEEE arithmetic in the Python function's order: the compiled function gives
 #: its Python reference's floats bit for bit), the compile cached on disk, no GIL held, no

@@ -233,3 +233,36 @@ def test_no_compiled_function_indexes_a_record_by_a_number() -> None:
                 if not _LITERAL_OK.match(text):
                     bad.append(f"{where}: {text}")
     assert not bad, "\n".join(bad)
+
+
+_PROBE = """
+import sys
+{first}
+import ssmr_cli.jit
+import numba.np.arraymath as arraymath
+print(arraymath._HAVE_BLAS, "scipy.linalg" in sys.modules)
+import numba
+import numpy as np
+
+@numba.njit(cache=False)
+def product(a, b):
+    return np.dot(a, b)
+
+a = np.arange(6.0).reshape(2, 3)
+b = np.arange(12.0).reshape(3, 4)
+print(bool((product(a, b) == a @ b).all()))
+"""
+
+
+@pytest.mark.parametrize(("first", "probed"), [("", False), ("import scipy.linalg", True)])
+def test_numbas_blas_probe_does_not_import_scipy_and_blas_still_works(first: str,
+                                                                      probed: bool) -> None:
+    """Importing ssmr_cli.jit imports numba's array maths with scipy hidden from its BLAS
+    probe (no scipy.linalg import, ~0.4 CPU s); where scipy.linalg is imported already the
+    probe runs as numba wrote it. Either way a compiled np.dot still gets its BLAS (numba
+    imports scipy for it when such a function compiles) and numpy's product."""
+    out = subprocess.run([sys.executable, "-c", _PROBE.format(first=first)],
+                         capture_output=True, text=True, timeout=300, check=True)
+    probe, same = out.stdout.split("\n")[:2]
+    assert probe == f"{probed} {probed}"  # _HAVE_BLAS, and scipy.linalg imported by then
+    assert same == "True"  # ... np.dot compiled, with numpy's product

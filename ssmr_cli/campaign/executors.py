@@ -417,6 +417,31 @@ def default_workers() -> int:
 MIN_POOL_S = 2.0
 
 
+#: what a drive that runs the learned estimator costs beside an SMC drive of the same
+#: simulated length (its networks, every cycle: about 6 times, 1.6 against 0.25 ms of CPU
+#: per simulated second on this machine's grid of benchmarks/bench_campaign.py); only the
+#: order of a pool's drives and the first drive's estimate of the rest use it
+LEARNED_COST = 6.0
+
+
+def drive_cost(job: Job) -> float:
+    """A drive's expected cost, in SMC-seconds: its simulated duration, times
+    :data:`LEARNED_COST` when its controller runs the learned estimator."""
+    controller = job.config.controller
+    learned = controller.kind != "smc" and controller.estimator.kind == "learned"
+    return job.config.manoeuvre.duration_s * (LEARNED_COST if learned else 1.0)
+
+
+def balanced(jobs: Sequence[Job]) -> list[Job]:
+    """The drives in the order a pool shares them best. The pool's processes take them from
+    the front and this process from the back, and the two meet somewhere in the middle; so
+    both ends start with the costliest drives and the cheapest are in the middle (the
+    longest first, from both ends): the last drives of both processes are the shortest, and
+    neither waits long for the other at the end. Ties keep the grid's order."""
+    ranked = sorted(jobs, key=drive_cost, reverse=True)
+    return ranked[0::2] + ranked[1::2][::-1]
+
+
 #: the memory one drive's process takes at most (RSS of a pool worker after a learned SMC-SS
 #: drive, torch loaded: ~0.2 GB; measured with benchmarks/bench_campaign.py --part cpu)
 WORKER_BYTES = 300 * 2**20
@@ -559,7 +584,7 @@ class PoolExecutor:
             on_status: OnStatus | None = None) -> Interruption | None:
         t0 = time.monotonic()
         counts = {"done": 0, "failed": 0}
-        pending: deque[Job] = deque(jobs)
+        pending: deque[Job] = deque(balanced(jobs) if self.drive_here else jobs)
         futures: dict[Future[Outcome], Job] = {}
         running_here: list[Job] = []
         runs_on = self.running = {}  # job name -> pid of the worker that took it
@@ -696,7 +721,9 @@ class PoolExecutor:
                             else:
                                 with deferred_interrupts():
                                     record(job, outcome)
-                            left_s = took * len(pending)
+                            # the rest, scaled by their expected cost beside this one's
+                            left_s = took * sum(map(drive_cost, pending)) / max(
+                                drive_cost(job), 1e-9)
                             if pending and left_s < self.min_pool_s:
                                 if self.on_note is not None:
                                     self.on_note(

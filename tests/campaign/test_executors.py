@@ -288,9 +288,28 @@ def test_the_pool_takes_drives_from_the_front_and_this_process_from_the_back(
     planned = [job.config.name for job in plan_campaign(
         load_config(tmp_path / "pool" / "c.yaml", CampaignConfig), tmp_path / "pool")]
     assert names == planned  # the result in the grid's order, whoever drove what
-    assert planned[0] in pool.running  # a pool process's first drive
-    assert planned[-1] not in pool.running  # this process's, taken back from the pool
+    order = [job.config.name for job in executors.balanced(plan_campaign(
+        load_config(tmp_path / "pool" / "c.yaml", CampaignConfig), tmp_path / "pool"))]
+    assert sorted(order) == sorted(planned)
+    assert order[0] in pool.running  # a pool process's first drive: the costliest
+    assert order[-1] not in pool.running  # this process's, taken back from the pool
     _same_runs(alone, tmp_path / "pool")
+
+
+def test_a_pool_shares_the_costliest_drives_first_from_both_ends(tmp_path: Path) -> None:
+    """The pool's processes take from the front, this one from the back: the order puts the
+    costliest drives at both ends and the cheapest in the middle, where the two meet."""
+    cfg = load_config(campaign_yaml(tmp_path, estimator="learned", seeds=[0, 1, 2]),
+                      CampaignConfig)
+    jobs = plan_campaign(cfg, tmp_path)
+    by_kind = {job.config.controller.kind: executors.drive_cost(job) for job in jobs}
+    assert by_kind["smc-ss"] == executors.LEARNED_COST * by_kind["smc"]
+    order = executors.balanced(jobs)
+    assert sorted(j.config.name for j in order) == sorted(str(j.config.name) for j in jobs)
+    costs = [executors.drive_cost(job) for job in order]
+    front, back = costs[: (len(costs) + 1) // 2], costs[(len(costs) + 1) // 2:][::-1]
+    assert front == sorted(front, reverse=True) and back == sorted(back, reverse=True)
+    assert costs[0] == costs[-1] == max(costs) and min(costs) in costs[2:-2]
 
 
 def test_drives_too_short_for_a_pool_are_driven_here_and_that_is_said_once(

@@ -171,7 +171,8 @@ def test_weights_that_do_not_fit_are_load_checkpoints_error_on_the_torch_free_pa
 
 def test_a_learned_drive_imports_no_torch(tmp_path: Path) -> None:
     """`ssmr drive --controller smc-ss` reads the shipped checkpoint without torch and its
-    compiled estimator runs: torch is never imported (~2-3 CPU s of start-up a process)."""
+    compiled estimator runs: torch is never imported (~2-3 CPU s of start-up a process), nor
+    scipy.linalg (~0.4 CPU s)."""
     drive = tmp_path / "short.yaml"
     drive.write_text(textwrap.dedent("""
         manoeuvre: {kind: circular, duration_s: 8, v0_mps: 0.2, w0_radps: 0.2}
@@ -187,6 +188,10 @@ def test_a_learned_drive_imports_no_torch(tmp_path: Path) -> None:
                 if line.startswith("import time:")}
     assert "ssmr_cli.estimation.fast" in imported  # the learned estimator ran ...
     assert not {m for m in imported if m == "torch" or m.startswith("torch.")}  # ... no torch
+    # ... and no scipy.linalg, which numba's BLAS probe would import (ssmr_cli.jit): the
+    # probe's attempt is listed, but none of the modules scipy.linalg's own import loads
+    assert "numba.np.arraymath" in imported
+    assert not {m for m in imported if m.startswith("scipy.linalg._")}
     (run,) = (tmp_path / "runs").iterdir()
     meta = (run / "run.yaml").read_text()
     assert "checkpoint_sha256" in meta and "ended: completed" in meta
