@@ -14,6 +14,7 @@ Dask's futures, ``retries`` and rescheduling of the tasks of a lost worker).
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import queue
@@ -409,12 +410,12 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-#: ``ssmr campaign``'s :attr:`PoolExecutor.min_pool_s`: a pool of forked processes costs a
-#: few tenths of a second of wall time (fork, the pool's threads, the results sent back, the
-#: stop), so a second core pays only when the drives left take well over twice that on one;
-#: the first drive's time is only an estimate of the others' (an SMC drive takes a fifth of a
-#: learned SMC-SS one), hence the margin: never slower than one worker comes first
-MIN_POOL_S = 2.0
+#: ``ssmr campaign``'s :attr:`PoolExecutor.min_pool_s`: a pool of one forked process costs
+#: about 0.02-0.03 s of wall time (the fork, the pool's threads, the results sent back, the
+#: stop; benchmarks/bench_campaign.py), so a second core pays once the drives left take a
+#: few times that on one; the first drive's time is only an estimate of the others' (scaled
+#: by :func:`drive_cost`), hence the margin: never slower than one worker comes first
+MIN_POOL_S = 0.2
 
 
 #: what a drive that runs the learned estimator costs beside an SMC drive of the same
@@ -536,6 +537,7 @@ class PoolExecutor:
         self._stopped: Any = None
         self._started: Any = None
         self._processes: dict[int, Any] = {}
+        self._frozen = False  # gc.freeze() called by start(), undone by close()
         #: the drives the pool's processes run or ran in this :meth:`run`: name -> pid
         self.running: dict[str, int] = {}
         #: how the pool's processes start (:func:`start_method`)
@@ -561,6 +563,13 @@ class PoolExecutor:
                                                   "ssmr_cli.campaign.worker_preload"])
             self._stopped = self._ctx.Event()
             self._started = self._ctx.Queue()
+        if self.method == "fork":
+            # what this process holds now is kept, in both processes, out of the cyclic
+            # collector's sight until close(): a collection touches every object it tracks,
+            # so each process would copy every page the fork shares (copy on write) and the
+            # drives of two processes would take ~10 % more CPU than those of one
+            gc.freeze()
+            self._frozen = True
         self._pool = ProcessPoolExecutor(max_workers=n, mp_context=self._ctx,
                                          initializer=init_worker,
                                          initargs=(self._stopped, self._started))
@@ -705,9 +714,10 @@ class PoolExecutor:
                         if self.method == "fork":  # once here, inherited by every worker
                             warm_up_for(jobs)
                         if self.drive_here and self.min_pool_s > 0 and len(jobs) > 1:
-                            # the first drive here (from the back, as below) says whether
-                            # the rest are worth a pool
-                            job = pending.pop()
+                            # the cheapest drive first, here: the soonest to say whether
+                            # the rest are worth a pool (its time, scaled by their costs)
+                            job = min(pending, key=drive_cost)
+                            pending.remove(job)
                             running_here.append(job)
                             status()
                             took = time.monotonic()
@@ -806,6 +816,9 @@ class PoolExecutor:
             self._started.join_thread()
             self._started = None
             self._ctx = None
+        if self._frozen:  # what start() froze is the collector's again
+            gc.unfreeze()
+            self._frozen = False
 
     def _stop(self, futures: dict[Future[Outcome], Job],
               settle: Callable[[Future[Outcome]], None]) -> None:
