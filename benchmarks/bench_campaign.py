@@ -128,16 +128,20 @@ def grid_config(tmp: Path, seeds: int, duration_s: float | None) -> Path:
 def grid(workers: int, tmp: Path, repeats: int = 1) -> None:
     for seeds, duration_s, what in ((20, None, "full-length"), (6, 5.0, "5 s")):
         config = grid_config(tmp, seeds, duration_s)
-        one = many = math.inf
-        for i in range(repeats):  # alternating, the fastest of each: the least disturbed
-            one = min(one, timed_campaign(config, tmp / f"grid{seeds}-w1-{i}", 1))
-            many = min(many, timed_campaign(config, tmp / f"grid{seeds}-w{workers}-{i}",
-                                            workers))
+        ones: list[float] = []
+        manys: list[float] = []
+        for i in range(repeats):  # alternating: each pair ran at about the same machine speed
+            ones.append(timed_campaign(config, tmp / f"grid{seeds}-w1-{i}", 1))
+            manys.append(timed_campaign(config, tmp / f"grid{seeds}-w{workers}-{i}", workers))
+        one, many = min(ones), min(manys)
+        pairs = [a / b for a, b in zip(ones, manys, strict=True)]
         n = sum(1 for p in (tmp / f"grid{seeds}-w1-0").iterdir()
                 if p.is_dir() and not p.name.startswith("."))
         print(f"grid of {n} {what} drives (SMC, SMC-SS learned; 3 manoeuvres, {seeds} seeds; "
               f"fastest of {repeats}): --workers 1 {one:.2f} s, --workers {workers} "
-              f"{many:.2f} s, speed-up {one / many:.2f}x; same run folders: "
+              f"{many:.2f} s, speed-up {one / many:.2f}x; each pair's speed-up "
+              f"{', '.join(f'{r:.2f}' for r in pairs)} (median {statistics.median(pairs):.2f}x)"
+              f"; same run folders: "
               f"{same_runs(tmp / f'grid{seeds}-w1-0', tmp / f'grid{seeds}-w{workers}-0')}",
               flush=True)
 

@@ -738,7 +738,7 @@ class PoolExecutor:
                                 if self.on_note is not None:
                                     self.on_note(
                                         f"the first drive took {took:.2f} s: the other "
-                                        f"{len(pending)} (~{left_s:.1f} s) are driven in "
+                                        f"{len(pending)} (~{left_s:.2f} s) are driven in "
                                         "this process, one after the other (a pool of "
                                         f"{self.workers} pays from ~{self.min_pool_s:g} s "
                                         "of drives)")

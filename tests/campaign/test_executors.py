@@ -325,7 +325,7 @@ def test_drives_too_short_for_a_pool_are_driven_here_and_that_is_said_once(
     assert not result.interrupted and len(result.runs) == 6 and not result.failed
     assert pool.running == {} and pool._processes == {}  # no pool process started
     assert len(notes) == 1 and re.fullmatch(
-        r"the first drive took \d+\.\d\d s: the other 5 \(~\d+\.\d s\) are driven in this "
+        r"the first drive took \d+\.\d\d s: the other 5 \(~\d+\.\d\d s\) are driven in this "
         r"process, one after the other \(a pool of 2 pays from ~1000 s of drives\)", notes[0])
     _same_runs(tmp_path / "one", tmp_path / "two")
 
