@@ -129,10 +129,13 @@ def register(app: typer.Typer) -> None:
                                    description=f"{name} epoch {ev.epoch}/{ev.epochs}")
 
                     result = run_training(cfg, on_progress)
-            for name, rep in result.reports.items():
-                typer.echo(f"{name}: {rep.epochs_run} epochs, best {rep.best_epoch} "
-                           f"(val loss {rep.best_val_loss:.4f}), "
-                           f"{rep.seconds_per_epoch:.2f} s/epoch")
+            fits = result.checkpoint.extra.get("members_fit")  # a deep ensemble: each member
+            for i, fit in enumerate(fits or [result.checkpoint.extra["fit"]]):
+                for name, rep in fit.items():
+                    typer.echo(f"{name}{f' member {i}' if fits else ''}: {rep['epochs_run']} "
+                               f"epochs, best {rep['best_epoch']} (val loss "
+                               f"{rep['best_val_loss']:.4f}), {rep['seconds_per_epoch']:.2f} "
+                               "s/epoch")
             typer.echo(result.metrics.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
             if result.summary is not None:
                 typer.echo(_summary_text(result.summary))

@@ -37,6 +37,18 @@ def test_train_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
     assert "checkpoint:" in res.output and "test  slip" in res.output
 
 
+def test_train_an_ensemble_prints_each_members_fit(tmp_path: Path) -> None:
+    for i in range(2):
+        write_run(tmp_path / f"run-{i}", synth_log(150, seed=i))
+    res = runner.invoke(app, ["train", str(_config(tmp_path, members=2)), "-q"])
+    assert res.exit_code == 0, res.output
+    for line in ("slip member 0: 1 epochs", "skid member 0: 1 epochs", "slip member 1: 1 epochs",
+                 "skid member 1: 1 epochs"):
+        assert line in res.output, res.output
+    assert "network-member-1" in res.output
+    assert load_checkpoint(tmp_path / "out" / "m.pt").members == 2
+
+
 def test_train_with_several_seeds_prints_and_writes_their_spread(tmp_path: Path) -> None:
     for i in range(2):
         write_run(tmp_path / f"run-{i}", synth_log(150, seed=i))
