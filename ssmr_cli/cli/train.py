@@ -65,8 +65,11 @@ def register(app: typer.Typer) -> None:
                                                "configs/train/warthog.yaml.")],
         epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
         seed: Annotated[int | None, typer.Option(
-            min=0, help="Train with this seed alone (overrides seed and seeds; e.g. a second "
-            "model of an ensemble, with --checkpoint and --metrics-csv).")] = None,
+            min=0, help="Train with this seed alone (overrides seed and seeds; e.g. with "
+            "--checkpoint and --metrics-csv).")] = None,
+        members: Annotated[int | None, typer.Option(
+            min=1, help="Override members: a deep ensemble of this many networks per model "
+            "(seeds seed, seed + 1, ...), its estimate their mean.")] = None,
         checkpoint: Annotated[Path | None, typer.Option(
             help="Override out.checkpoint (where the .pt file goes).")] = None,
         metrics_csv: Annotated[Path | None, typer.Option(
@@ -92,6 +95,7 @@ def register(app: typer.Typer) -> None:
                 "epochs": epochs,
                 "seed": seed,
                 "seeds": [] if seed is not None else None,
+                "members": members,
                 "out.checkpoint": cli_path(checkpoint),
                 "out.metrics_csv": cli_path(metrics_csv),
                 "out.overwrite": True if overwrite else None,

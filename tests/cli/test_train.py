@@ -40,7 +40,7 @@ def test_train_writes_checkpoint_and_metrics(tmp_path: Path) -> None:
 def test_train_an_ensemble_prints_each_members_fit(tmp_path: Path) -> None:
     for i in range(2):
         write_run(tmp_path / f"run-{i}", synth_log(150, seed=i))
-    res = runner.invoke(app, ["train", str(_config(tmp_path, members=2)), "-q"])
+    res = runner.invoke(app, ["train", str(_config(tmp_path)), "-q", "--members", "2"])
     assert res.exit_code == 0, res.output
     for line in ("slip member 0: 1 epochs", "skid member 0: 1 epochs", "slip member 1: 1 epochs",
                  "skid member 1: 1 epochs"):
