@@ -9,6 +9,8 @@ After (from the repository root)::
     ssmr campaign configs/campaign/training-warthog-twin.yaml      # drives on the twin
     ssmr train configs/train/warthog-twin-grass.yaml               # pretrained on them
     ssmr train configs/train/warthog-grass-cv-calibrated-ensemble.yaml
+    ssmr train configs/train/warthog-grass-cv-twin-ensemble.yaml --members 5 \
+        --metrics-csv runs/models/warthog-grass-cv-twin-ensemble5.csv
     python benchmarks/loo_label_noise.py --csv runs/models/warthog-grass-label-noise.csv
 
 run ``python benchmarks/loo_ensemble.py`` to print, for slip (pp) and skid (mm/s), one
@@ -38,7 +40,9 @@ from ssmr_cli.estimation.train import MEMBER_PREFIX
 #: (label, metrics CSV) of the ensembles' cross-validations
 ENSEMBLES = (("ensemble of 3, pretrained on the stand-in", "warthog-grass-cv-twin-ensemble.csv"),
              ("ensemble of 3, pretrained on the calibrated twin",
-              "warthog-grass-cv-calibrated-ensemble.csv"))
+              "warthog-grass-cv-calibrated-ensemble.csv"),
+             ("ensemble of 5, pretrained on the stand-in",
+              "warthog-grass-cv-twin-ensemble5.csv"))
 
 
 def main() -> None:
