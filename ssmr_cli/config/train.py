@@ -11,7 +11,7 @@ from pydantic import Field, model_validator
 from ssmr_cli.config.loader import StrictModel
 from ssmr_cli.config.paths import ConfigPath
 from ssmr_cli.config.profile import ProfileRef
-from ssmr_cli.model.architectures import SkidArch, SlipArch, min_window
+from ssmr_cli.model.architectures import InputSet, SkidArch, SlipArch, min_window
 from ssmr_cli.model.geometry import RobotProfile, load_profile
 from ssmr_cli.model.kinematics import SLIP_F1_THRESHOLD
 
@@ -152,6 +152,11 @@ class TrainConfig(StrictModel):
     #: domain standardised on its own data), so only the weights carry over. In
     #: cross-validation every fold starts from it.
     init_checkpoint: ConfigPath | None = None
+    #: the estimators' inputs: ``paper`` (Section V: commands and IMU; the default) or,
+    #: beyond the paper, ``paper+wheels`` (also the no-slip velocity of the measured wheel
+    #: speeds, v_Ix and omega_I of Eqs. 11 and 15); recorded in the checkpoint (its feature
+    #: lists), computed online from each Observation's wheel speeds
+    inputs: InputSet = "paper"
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:

@@ -22,6 +22,7 @@ from ssmr_cli.estimation.features import (
     FEATURE_SOURCE_COLUMNS,
     TRAINING_COLUMNS,
     WHEEL_COLUMNS,
+    InputSet,
     log_features,
     log_labels,
     moving_mask,
@@ -50,11 +51,13 @@ class RunRows:
 
     name: str
     t_s: FloatArray
-    features: FloatArray  # (n, 11), SKID_FEATURES order; NaN rows have no features
+    features: FloatArray  # (n, F), skid_features(inputs) order; NaN rows have no features
     s_v: FloatArray  # NaN: no slip label for the row
     sigma_v_mps: FloatArray  # NaN: no skid label for the row
     label_source: str = "log"
     meta: dict[str, Any] = field(default_factory=dict)
+    #: the estimator input set the feature columns are (features.skid_features)
+    inputs: InputSet = "paper"
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])
@@ -63,8 +66,10 @@ class RunRows:
 def rows_from_log(
     log: pd.DataFrame, name: str, profile: RobotProfile, rate_hz: float,
     min_wheel_speed_mps: float, max_abs_slip: float, slip_min_speed_mps: float = 0.0,
+    inputs: InputSet = "paper",
 ) -> RunRows:
-    """Features and labels of a log; checks its sample rate against ``rate_hz``.
+    """Features (of the input set ``inputs``) and labels of a log; checks its sample rate
+    against ``rate_hz``.
 
     Rows where the robot is at rest (:func:`~ssmr_cli.estimation.features.moving_mask`) get no
     labels; slip labels where the no-slip speed |v_Ix| (Eq. 11) is below ``slip_min_speed_mps``
@@ -82,7 +87,7 @@ def rows_from_log(
                 f"{name}: log is sampled every {dt:.4g} s ({1 / dt if dt > 0 else float('inf'):.4g}"
                 f" Hz) but the model's rate_hz is {rate_hz:g}: resample the log or set rate_hz"
             )
-    feats = log_features(log)
+    feats = log_features(log, inputs, profile)
     s_v, sigma_v, source = log_labels(log, profile)
     moving = moving_mask(log, profile, min_wheel_speed_mps)
     s_v = np.where(moving, s_v, np.nan)
@@ -94,12 +99,13 @@ def rows_from_log(
     too_big = np.abs(s_v) > max_abs_slip
     s_v = np.where(too_big, np.nan, s_v)
     return RunRows(name, t, feats, s_v, sigma_v, source,
-                   {"rows": len(t), "slip_dropped_over_max": int(too_big.sum())})
+                   {"rows": len(t), "slip_dropped_over_max": int(too_big.sum())}, inputs)
 
 
 def load_run_rows(
     folder: Path, profile: RobotProfile, rate_hz: float, min_wheel_speed_mps: float,
     max_abs_slip: float, slip_min_speed_mps: float = 0.0, name: str | None = None,
+    inputs: InputSet = "paper",
 ) -> RunRows:
     """Read a run folder's log (only the columns training needs) into :class:`RunRows`,
     named ``name`` (default: the folder's name; training passes
@@ -120,7 +126,7 @@ def load_run_rows(
             "robot): its wheel radius and track would give wrong labels"
         )
     rows = rows_from_log(run.log, str(folder), profile, rate_hz, min_wheel_speed_mps,
-                         max_abs_slip, slip_min_speed_mps)
+                         max_abs_slip, slip_min_speed_mps, inputs)
     return dataclasses.replace(rows, name=Path(folder).name if name is None else name)
 
 
@@ -133,7 +139,7 @@ def pad_start(rows: RunRows, window: int, rate_hz: float) -> RunRows:
         return rows
     first = int(np.argmax(valid))
     n_pad = window - 1
-    pad = np.repeat(rest_row(rows.features[first])[None, :], n_pad, axis=0)
+    pad = np.repeat(rest_row(rows.features[first], rows.inputs)[None, :], n_pad, axis=0)
     dt = 1.0 / rate_hz
     t_pad = rows.t_s[first] - dt * np.arange(n_pad, 0, -1)
     nan = np.full(n_pad, np.nan)
@@ -141,7 +147,7 @@ def pad_start(rows: RunRows, window: int, rate_hz: float) -> RunRows:
         rows.name, np.concatenate([t_pad, rows.t_s[first:]]),
         np.concatenate([pad, rows.features[first:]]),
         np.concatenate([nan, rows.s_v[first:]]), np.concatenate([nan, rows.sigma_v_mps[first:]]),
-        rows.label_source, {**rows.meta, "padded_rows": n_pad},
+        rows.label_source, {**rows.meta, "padded_rows": n_pad}, rows.inputs,
     )
 
 
@@ -153,7 +159,7 @@ def split_run_rows(rows: RunRows, tail_fraction: float) -> tuple[RunRows, RunRow
 
     def piece(sl: slice, suffix: str) -> RunRows:
         return RunRows(f"{rows.name}{suffix}", rows.t_s[sl], rows.features[sl], rows.s_v[sl],
-                       rows.sigma_v_mps[sl], rows.label_source, dict(rows.meta))
+                       rows.sigma_v_mps[sl], rows.label_source, dict(rows.meta), rows.inputs)
 
     return piece(slice(0, cut), "[head]"), piece(slice(cut, n), "[tail]")
 

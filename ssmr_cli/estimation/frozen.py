@@ -31,7 +31,15 @@ from ssmr_cli.errors import ModelError
 from ssmr_cli.estimation import torchzip
 from ssmr_cli.estimation.confidence import WindowDensity
 from ssmr_cli.estimation.dataset import Scaler
-from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES
+from ssmr_cli.estimation.features import (
+    INPUT_SETS,
+    SKID_FEATURES,
+    SLIP_FEATURES,
+    InputSet,
+    input_set_of,
+    skid_features,
+    slip_features,
+)
 from ssmr_cli.model.architectures import (
     SkidArch,
     SlipArch,
@@ -140,6 +148,16 @@ class CheckpointContext:
     confidence: WindowDensity | None = None
     path: Path | None = None
     file_sha256: str | None = None
+
+    @property
+    def inputs(self) -> InputSet:
+        """The input set of the feature lists (:func:`~ssmr_cli.estimation.features.
+        input_set_of`); a ModelError if they are none of this package's."""
+        inputs = input_set_of(self.slip_features, self.skid_features)
+        if inputs is None:
+            where = str(self.path) if self.path else "checkpoint"
+            raise ModelError(f"{where}: its features are none of this package's input sets")
+        return inputs
 
     def context(self) -> dict[str, Any]:
         """The context's fields by name (to build the other kind of checkpoint from it)."""
@@ -272,14 +290,16 @@ def check_compatible(ckpt: Any, profile: RobotProfile) -> None:
     are this package's and its robot geometry is ``profile``'s (the labels, and so the
     estimates, depend on r, 2c and x0)."""
     where = str(ckpt.path) if ckpt.path else "checkpoint"
-    if ckpt.slip_features != SLIP_FEATURES or ckpt.skid_features != SKID_FEATURES:
+    inputs = input_set_of(ckpt.slip_features, ckpt.skid_features)
+    if inputs is None:
+        known = "; ".join(f"{i}: slip {list(slip_features(i))}, skid {list(skid_features(i))}"
+                          for i in INPUT_SETS)
         raise ModelError(
             f"{where}: features do not match: checkpoint has slip {list(ckpt.slip_features)} and "
-            f"skid {list(ckpt.skid_features)}, this package computes slip {list(SLIP_FEATURES)} "
-            f"and skid {list(SKID_FEATURES)}"
+            f"skid {list(ckpt.skid_features)}, this package computes the input sets {known}"
         )
-    if ckpt.slip.arch.n_features != len(SLIP_FEATURES) or (
-        ckpt.skid.arch.n_features != len(SKID_FEATURES)
+    if ckpt.slip.arch.n_features != len(slip_features(inputs)) or (
+        ckpt.skid.arch.n_features != len(skid_features(inputs))
     ):
         raise ModelError(f"{where}: model input sizes do not match the feature lists")
     mine = robot_geometry(profile)

@@ -33,7 +33,7 @@ from ssmr_cli.estimation import confidence
 from ssmr_cli.estimation.base import Estimate
 from ssmr_cli.estimation.confidence import KIND, SMOOTHING_S, ScoreSmoother
 from ssmr_cli.estimation.dataset import GAP_FACTOR
-from ssmr_cli.estimation.features import SLIP_FEATURES, feature_rows, rest_row
+from ssmr_cli.estimation.features import feature_rows, needs_wheels, rest_row
 from ssmr_cli.estimation.frozen import FrozenCheckpoint, check_compatible, read_frozen
 from ssmr_cli.model.geometry import RobotProfile
 from ssmr_cli.types import Observation
@@ -79,7 +79,7 @@ class TorchEngine:
         self.ckpt: Checkpoint = ckpt
         self.window = ckpt.window
         self.period = ckpt.period_samples
-        self.n_slip = len(SLIP_FEATURES)
+        self.n_slip = len(ckpt.slip_features)  # the slip inputs: the row's first columns
         self._rows = np.zeros((self.window, len(ckpt.skid_features)), dtype=np.float64)
         self._count = 0
 
@@ -185,6 +185,9 @@ class LearnedEstimator:
         #: pad the run's first window with rest rows, as the models were trained
         self.pad_start = bool(ckpt.extra.get("pad_start", False))
         self._started = False
+        #: the checkpoint's input set (the paper's, or with the measured wheel speeds)
+        self.inputs = ckpt.inputs
+        self._wheels = needs_wheels(self.inputs)
 
     @classmethod
     def from_checkpoint(cls, path: Path | str, profile: RobotProfile, cycle_s: float,
@@ -253,7 +256,9 @@ class LearnedEstimator:
             v_cmd_mps, w_cmd_radps, imu.roll_rad, imu.pitch_rad,
             (imu.gyro_x_radps, imu.gyro_y_radps, imu.gyro_z_radps),
             (imu.acc_x_mps2, imu.acc_y_mps2, imu.acc_z_mps2),
-            imu.yaw_rad, self._prev_yaw,
+            imu.yaw_rad, self._prev_yaw, self.inputs,
+            obs.wheel_l_radps if self._wheels else None,
+            obs.wheel_r_radps if self._wheels else None, self.profile,
         )[0]
         self._prev_t, self._prev_yaw = obs.t_s, imu.yaw_rad
         if not np.isfinite(row).all():
@@ -262,7 +267,7 @@ class LearnedEstimator:
             return None
         if self.pad_start and not self._started:
             # the run starts at rest: its history before the first row is the rest row
-            rest = rest_row(row)
+            rest = rest_row(row, self.inputs)
             self._engine.pad(rest, self.ckpt.window - 1)
             self._rows[:] = rest
         self._started = True
@@ -292,6 +297,7 @@ class LearnedEstimator:
             "robot": ck.robot.get("name"),
             "rate_hz": ck.rate_hz,
             "window": ck.window,
+            "inputs": self.inputs,
             "period_s": ck.period_samples / ck.rate_hz,
             "backend": self.backend,
             "resets": self.resets,

@@ -28,7 +28,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 import pandas as pd
@@ -67,15 +67,23 @@ from ssmr_cli.estimation.dataset import (
     pad_start,
     split_run_rows,
 )
-from ssmr_cli.estimation.features import SKID_FEATURES, SLIP_FEATURES, TRAINING_COLUMNS
+from ssmr_cli.estimation.features import (
+    TRAINING_COLUMNS,
+    input_set_of,
+    skid_features,
+    slip_features,
+)
 from ssmr_cli.estimation.metrics import skid_metrics, slip_metrics
 from ssmr_cli.estimation.networks import SkidNet, SlipNet, trainable_parameters
+from ssmr_cli.model.architectures import SkidArch, SlipArch
 from ssmr_cli.runs.atomic import atomic_path
 from ssmr_cli.runs.guard import check_output
 from ssmr_cli.runs.reader import find_runs, run_labels
 from ssmr_cli.runs.schema import LOG_FILE, META_FILE
 
 # ----------------------------------------------------------------------------- configuration
+
+ArchT = TypeVar("ArchT", SlipArch, SkidArch)
 
 
 def load_train_config(path: Path | str, overrides: dict[str, Any] | None = None) -> TrainConfig:
@@ -244,7 +252,7 @@ def _load(folders: list[Path], cfg: TrainConfig, labels: dict[Path, str]) -> lis
     rows = []
     for f in folders:
         r = load_run_rows(f, cfg.profile, cfg.rate_hz, cfg.min_wheel_speed_mps, cfg.max_abs_slip,
-                          cfg.slip_min_speed_mps, labels[f])
+                          cfg.slip_min_speed_mps, labels[f], cfg.inputs)
         if len(r) < cfg.window + 1:
             raise DataError(
                 f"{f}: {len(r)} rows, too short for one window ({cfg.window} samples plus the "
@@ -402,8 +410,8 @@ def window_sets(cfg: TrainConfig, train_rows: list[RunRows], val_rows: list[RunR
     and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``)."""
     stride = cfg.period_samples
     sets: dict[str, dict[str, WindowSet]] = {}
-    for target, model_name, n_feat in (("s_v", "slip", len(SLIP_FEATURES)),
-                                       ("sigma_v_mps", "skid", len(SKID_FEATURES))):
+    for target, model_name, n_feat in (("s_v", "slip", len(slip_features(cfg.inputs))),
+                                       ("sigma_v_mps", "skid", len(skid_features(cfg.inputs)))):
         sets[model_name] = {
             "train": _subsample(build_windows(train_rows, target, n_feat, cfg.window, cfg.rate_hz),
                                 cfg.max_train_windows, cfg.seed),
@@ -458,13 +466,14 @@ def train_estimators(
     torch.set_num_threads(cfg.threads)
     try:
         torch.manual_seed(cfg.seed)
-        slip = SlipNet()
+        slip = SlipNet(input_arch(SlipArch(), cfg))
         torch.manual_seed(cfg.seed + 1)
-        skid = SkidNet()
+        skid = SkidNet(input_arch(SkidArch(), cfg))
         if cfg.init_checkpoint is not None:
             start_from(cfg, slip, skid)
         scalers = {m: Scaler.fit(sets[m]["train"]) for m in sets}
-        features: dict[str, tuple[str, ...]] = {"slip": SLIP_FEATURES, "skid": SKID_FEATURES}
+        features: dict[str, tuple[str, ...]] = {"slip": slip_features(cfg.inputs),
+                                                "skid": skid_features(cfg.inputs)}
         for m, feature_names in features.items():
             flat = constant_columns(sets[m]["train"], feature_names)
             if flat:  # trained anyway (centred only), but never silently
@@ -516,6 +525,7 @@ def train_estimators(
         slip=slip, skid=skid, slip_scaler=scalers["slip"], skid_scaler=scalers["skid"],
         robot=robot_geometry(cfg.profile), rate_hz=cfg.rate_hz, window=cfg.window,
         period_samples=stride, data_sha256=data_hash,
+        slip_features=features["slip"], skid_features=features["skid"],
         extra={
             "pad_start": cfg.pad_start,
             "train_config": portable_dump(cfg),
@@ -537,6 +547,13 @@ def train_estimators(
     return ckpt, metrics, reports, counts
 
 
+def input_arch(arch: ArchT, cfg: TrainConfig) -> ArchT:
+    """Table 1's architecture ``arch`` with one input channel per input of ``cfg.inputs``
+    (the paper's: 10 slip, 11 skid features, Table 1 as printed)."""
+    names = slip_features(cfg.inputs) if isinstance(arch, SlipArch) else skid_features(cfg.inputs)
+    return dataclasses.replace(arch, n_features=len(names))
+
+
 def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet) -> None:
     """Load ``cfg.init_checkpoint``'s weights into ``slip`` and ``skid`` (fine-tuning); a
     checkpoint for another robot geometry, rate, window or architecture is a ConfigError
@@ -547,6 +564,13 @@ def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet) -> None:
         check_compatible(ckpt, cfg.profile)
     except ModelError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    theirs_inputs = input_set_of(ckpt.slip_features, ckpt.skid_features)
+    if theirs_inputs != cfg.inputs:
+        raise ConfigError(f"{where}: trained with inputs {theirs_inputs or 'of its own'} "
+                          f"({len(ckpt.skid_features)} skid features), this config has inputs "
+                          f"{cfg.inputs} ({len(skid_features(cfg.inputs))}): a network cannot "
+                          "start from weights for other inputs; pretrain one with "
+                          f"inputs: {cfg.inputs}")
     for name, mine, theirs in (("rate_hz", cfg.rate_hz, ckpt.rate_hz),
                                ("window", cfg.window, ckpt.window)):
         if not math.isclose(float(mine), float(theirs)):

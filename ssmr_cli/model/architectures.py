@@ -5,7 +5,12 @@ without importing the networks (:mod:`ssmr_cli.estimation.networks` builds them)
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Literal
+
+#: The estimators' input sets (their columns: ssmr_cli.estimation.features): the paper's
+#: (Section V) and, beyond the paper, the paper's plus the wheels' measured no-slip velocity.
+#: Here, below both, so that the training config and the feature code share one definition.
+InputSet = Literal["paper", "paper+wheels"]
 
 
 @dataclass(frozen=True)
