@@ -21,6 +21,17 @@ deviation over the folds, on how many folds it is below every baseline (constant
 boosted trees) and its distance to the label noise floor (mean MAE minus the mean floor);
 then the floor's row, and whether each network meets the target (below every baseline on at
 least 5 of the 6 folds, mean at least 20 % below the training-mean constant).
+
+``--inputs paper+wheels`` prints the table of the inputs beyond the paper's instead, after::
+
+    ssmr train configs/train/warthog-sim-grass-inputs-wheels.yaml
+    ssmr train configs/train/warthog-grass-cv-inputs-wheels.yaml
+    ssmr train configs/train/warthog-grass-cv-inputs-wheels.yaml --seed 1 \
+        --metrics-csv runs/models/warthog-grass-cv-inputs-wheels-s1.csv
+
+its deep rows with those inputs and the stand-in's with the paper's, the baselines of both
+input sets (the same predictors given the wheel inputs, and the paper's), and "below every
+baseline" counted against the lowest of all of them on each fold.
 """
 
 from __future__ import annotations
@@ -44,6 +55,17 @@ NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
 #: MAE of one training over the seeds; not an ensemble: no model averages their estimates)
 SEED_MEANS = tuple((f"{src}, mean of seeds 0 and 1", (src, f"{src}, training seed 1"))
                    for src in (STAND_IN, TWIN))
+#: --inputs paper+wheels: the deep rows with the wheel inputs (and the stand-in's with the
+#: paper's, for reference), and (label suffix, CSV) of each input set's baselines
+WHEELS = "deep model, inputs paper+wheels, pretrained on the stand-in"
+WHEELS_NETWORKS = ((WHEELS, "warthog-grass-cv-inputs-wheels.csv"),
+                   (f"{WHEELS}, training seed 1", "warthog-grass-cv-inputs-wheels-s1.csv"),
+                   *NETWORKS[1:3])
+WHEELS_SEED_MEANS = ((f"{WHEELS}, mean of seeds 0 and 1", (WHEELS, f"{WHEELS}, training seed 1")),
+                     SEED_MEANS[0])
+WHEELS_BASELINES = ((", inputs paper+wheels", "warthog-grass-cv-inputs-wheels.csv"),
+                    (", the paper's inputs", "warthog-grass-cv-twin.csv"))
+PROBE = "warthog-grass-loo-probe.csv"  # python benchmarks/loo_probe.py --csv MODELS/PROBE
 BASELINES = {"gbm-l1": "boosted trees (L1)", "ridge": "ridge",
              "train-mean": "constant: training mean",
              "train-median": "constant: training median",
@@ -68,6 +90,25 @@ def val_maes(path: Path, model: str) -> pd.Series:
     return v.set_index("fold")["mae"]
 
 
+def wheels_baselines(models: Path, model: str) -> list[tuple[str, pd.DataFrame]]:
+    """(label suffix, fold x predictor test MAE) of the baselines of each input set: from
+    the wheel inputs' cross-validation, and from the paper's (its CSV, or where none was
+    run here benchmarks/loo_probe.py's rows of the paper's inputs: the same predictors on
+    the same windows, by the same per-fold code)."""
+    out = []
+    for suffix, name in WHEELS_BASELINES:
+        if (models / name).is_file():
+            out.append((suffix, test_maes(models / name, model)))
+            continue
+        probe = models / PROBE
+        if suffix == WHEELS_BASELINES[1][0] and probe.is_file():
+            p = pd.read_csv(probe)
+            p = p[(p["inputs"] == "paper") & (p["split"] == "test") & (p["model"] == model)]
+            out.append((suffix, p.pivot_table(index="fold", columns="predictor",
+                                              values="mae", sort=False)))
+    return out
+
+
 def short(fold: str) -> str:
     return fold.removeprefix("grass_2024_")
 
@@ -90,12 +131,17 @@ def main() -> None:
     ap.add_argument("--floor", type=Path, default=None,
                     help="benchmarks/loo_label_noise.py's CSV (default: "
                          "MODELS/warthog-grass-label-noise.csv)")
+    ap.add_argument("--inputs", choices=["paper", "paper+wheels"], default="paper",
+                    help="the table of the paper's inputs (default) or of the wheel inputs")
     args = ap.parse_args()
+    wheels = args.inputs == "paper+wheels"
+    networks = WHEELS_NETWORKS if wheels else NETWORKS
+    seed_means = WHEELS_SEED_MEANS if wheels else SEED_MEANS
     floor_path = args.floor or args.models / "warthog-grass-label-noise.csv"
     floor = pd.read_csv(floor_path) if floor_path.is_file() else None
     for model, unit in UNITS.items():
         nets, vals, base = {}, {}, None
-        for label, name in NETWORKS:
+        for label, name in networks:
             path = args.models / name
             if not path.is_file():
                 print(f"(missing {path}: run its config first)")
@@ -111,14 +157,22 @@ def main() -> None:
             if len(nets[label]) < len(base):  # a cross-validation stopped or still running
                 print(f"({label}: {len(nets[label])} of {len(base)} folds so far; left out)")
                 del nets[label], vals[label]
-        for label, members in SEED_MEANS:
+        for label, members in seed_means:
             if all(m in nets for m in members):
                 nets[label] = pd.concat([nets[m] for m in members], axis=1).mean(axis=1)
                 vals[label] = pd.concat([vals[m] for m in members], axis=1).mean(axis=1)
         folds = list(base.index)
         floor_by_run = (floor[floor["model"] == model].set_index("run")["floor_mae"]
                         if floor is not None else None)
-        best_baseline = base[[c for c in BASELINES if c in base]].min(axis=1)
+        # (row label, per-fold MAE) of every baseline row
+        baselines = [(label, base[key]) for key, label in BASELINES.items() if key in base]
+        if wheels:  # the trees and ridge of each input set, the constants once
+            baselines = [(BASELINES[key] + suffix, maes[key])
+                         for suffix, maes in wheels_baselines(args.models, model)
+                         for key in ("gbm-l1", "ridge")] + [
+                             (label, m) for label, m in baselines
+                             if label not in (BASELINES["gbm-l1"], BASELINES["ridge"])]
+        best_baseline = pd.concat([b for _, b in baselines], axis=1).min(axis=1)
         print(f"\n{model} MAE ({unit}), test run of each fold; mean ± sd over the folds")
         print("| predictor | " + " | ".join(short(f) for f in folds)
               + " | mean ± sd | folds below every baseline | above the floor |")
@@ -126,9 +180,8 @@ def main() -> None:
 
         for label, maes in nets.items():
             print(row(label, maes, folds, best_baseline, floor_by_run))
-        for key, label in BASELINES.items():
-            if key in base:
-                print(row(label, base[key], folds, None, floor_by_run))
+        for label, maes in baselines:
+            print(row(label, maes, folds, None, floor_by_run))
         if floor_by_run is not None:
             v = floor_by_run.loc[folds].to_numpy(float)
             print(f"| label noise floor | {' | '.join(f'{x:.2f}' for x in v)} | "

@@ -8,8 +8,10 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
+import yaml
 
 from ssmr_cli.config.drive import DriveConfig
 from ssmr_cli.config.train import DataConfig, OutputConfig, TrainConfig
@@ -37,6 +39,7 @@ from ssmr_cli.model.architectures import SkidArch, SlipArch
 from ssmr_cli.model.geometry import PIONEER_3AT
 from ssmr_cli.model.kinematics import no_slip_velocity
 
+from ..conftest import TRAJECTORIES
 from .synth import synth_log, write_run
 from .test_online import observations
 
@@ -231,3 +234,34 @@ def test_a_non_finite_wheel_speed_empties_the_window_not_the_estimate() -> None:
     bad = dataclasses.replace(obs[20][0], wheel_l_radps=float("nan"))
     assert est.update(bad, obs[20][1], obs[20][2]) is None
     assert est.resets == 1
+
+
+def test_a_simulated_smc_ss_drive_estimates_from_the_wheel_inputs(tmp_path: Path) -> None:
+    """End to end: ``ssmr drive``'s loop with a paper+wheels checkpoint; its logged estimates
+    are the models' on the windows of its own log (the features training would cut from it)."""
+    from ssmr_cli.config.loader import load_config
+    from ssmr_cli.drive import loop
+
+    wheels_checkpoint(window=20, period=2).save(tmp_path / "w.pt")
+    cfg = load_config(TRAJECTORIES / "straight.yaml", DriveConfig, {
+        "output_dir": str(tmp_path / "runs"), "manoeuvre.duration_s": 6.0,
+        "controller.kind": "smc-ss", "controller.estimator.kind": "learned",
+        "controller.estimator.checkpoint": str(tmp_path / "w.pt"),
+        "controller.estimator.fallback": False})
+    res = loop.drive(cfg)
+    assert res.ended == "completed"
+    meta = yaml.safe_load((res.path / "run.yaml").read_text())
+    assert meta["estimator"]["inputs"] == WHEELS
+    log = pd.read_csv(res.path / "log.csv")
+    rows = rows_from_log(log.assign(s_v=0.0, sigma_v_mps=0.0), "drive", PIONEER_3AT, 10.0, 0.0,
+                         1e9, inputs=WHEELS)
+    ws = build_windows([rows], "s_v", 12, 20, 10.0)
+    ck = load_checkpoint(tmp_path / "w.pt")
+    # the drive hands the estimator the cycles after the one the robot opened with: its
+    # first window ends one row after the log's first, then one estimate every 2 rows
+    fresh = (ws.end_row >= ws.end_row[0] + 1) & ((ws.end_row - ws.end_row[0] - 1) % 2 == 0)
+    logged = log["s_v_hat"].to_numpy()
+    assert np.isnan(logged[: ws.end_row[0] + 1]).all() and fresh.sum() > 10
+    # the log's floats are rounded as written: the estimates agree to that
+    np.testing.assert_allclose(logged[ws.end_row[fresh]],
+                               predict(ck.slip, ck.slip_scaler, ws.x[fresh]), atol=1e-5)
