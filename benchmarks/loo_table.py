@@ -95,10 +95,11 @@ def wheels_baselines(models: Path, model: str) -> list[tuple[str, pd.DataFrame]]
     the wheel inputs' cross-validation, and from the paper's (its CSV, or where none was
     run here benchmarks/loo_probe.py's rows of the paper's inputs: the same predictors on
     the same windows, by the same per-fold code)."""
-    out = []
+    out: list[tuple[str, pd.DataFrame]] = []
     for suffix, name in WHEELS_BASELINES:
-        if (models / name).is_file():
-            out.append((suffix, test_maes(models / name, model)))
+        t = test_maes(models / name, model) if (models / name).is_file() else None
+        if t is not None and (not out or len(t) >= len(out[0][1])):  # all its folds
+            out.append((suffix, t))
             continue
         probe = models / PROBE
         if suffix == WHEELS_BASELINES[1][0] and probe.is_file():
