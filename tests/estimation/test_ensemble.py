@@ -309,3 +309,26 @@ def test_a_drive_with_an_ensemble_imports_no_torch(tmp_path: Path) -> None:
     assert meta["ended"] == "completed" and meta["estimator"]["members"] == 2
     log = pd.read_csv(run / "log.csv")
     assert log["s_v_hat"].notna().sum() > 50
+
+
+def test_an_ensemble_with_the_wheel_inputs_trains_and_runs_compiled(tmp_path: Path) -> None:
+    """Each member is built with the config's inputs (paper+wheels: 12 slip, 13 skid); the
+    torch-free reading of its checkpoint runs compiled as the torch mean."""
+    result = run_training(load_train_config(_tiny(tmp_path, members=2,
+                                                  inputs="paper+wheels")))
+    ck = load_checkpoint(tmp_path / "m.pt")
+    assert ck.members == 2 and isinstance(ck.skid, Ensemble)
+    assert [m.arch.n_features for m in ck.skid.members] == [13, 13]
+    assert len(ck.skid_features) == 13 and result.checkpoint.members == 2
+    frozen = read_frozen(tmp_path / "m.pt")
+    assert frozen is not None and frozen.members == 2
+    ref, fast = TorchEngine(ck), EnsembleEngine(frozen)
+    rows = in_distribution(ck.skid_scaler, 1, 80, seed=3)[0]
+    n = 0
+    for row in rows:
+        a, b = ref.push(row), fast.push(row)
+        assert (a is None) == (b is None)
+        if a is not None and b is not None:
+            n += 1
+            np.testing.assert_allclose(b, a, atol=1e-5, rtol=0)
+    assert n == (80 - ck.window) // ck.period_samples + 1
