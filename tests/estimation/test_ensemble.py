@@ -323,12 +323,8 @@ def test_an_ensemble_with_the_wheel_inputs_trains_and_runs_compiled(tmp_path: Pa
     frozen = read_frozen(tmp_path / "m.pt")
     assert frozen is not None and frozen.members == 2
     ref, fast = TorchEngine(ck), EnsembleEngine(frozen)
-    rows = in_distribution(ck.skid_scaler, 1, 80, seed=3)[0]
-    n = 0
-    for row in rows:
-        a, b = ref.push(row), fast.push(row)
-        assert (a is None) == (b is None)
-        if a is not None and b is not None:
-            n += 1
-            np.testing.assert_allclose(b, a, atol=1e-5, rtol=0)
-    assert n == (80 - ck.window) // ck.period_samples + 1
+    got = [(ref.push(r), fast.push(r)) for r in in_distribution(ck.skid_scaler, 1, 80, 3)[0]]
+    assert all((a is None) == (b is None) for a, b in got)
+    pairs = [(a, b) for a, b in got if a is not None and b is not None]
+    assert len(pairs) == (80 - ck.window) // ck.period_samples + 1
+    np.testing.assert_allclose([b for _, b in pairs], [a for a, _ in pairs], atol=1e-5, rtol=0)
