@@ -55,7 +55,8 @@ NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
             (f"{TWIN}, training seed 1", "warthog-grass-cv-calibrated-s1.csv"),
             # deep ensembles (members: 3): the mean of three networks' estimates
             (f"{STAND_IN}, ensemble of 3", "warthog-grass-cv-twin-ensemble.csv"),
-            (f"{TWIN}, ensemble of 3", "warthog-grass-cv-calibrated-ensemble.csv"))
+            (f"{TWIN}, ensemble of 3", "warthog-grass-cv-calibrated-ensemble.csv"),
+            (f"{STAND_IN}, ensemble of 5", "warthog-grass-cv-twin-ensemble5.csv"))
 #: (label, labels of NETWORKS): a row of the per-fold mean of those rows' MAE (the expected
 #: MAE of one training over the seeds; not an ensemble, which averages the estimates)
 SEED_MEANS = tuple((f"{src}, mean of seeds 0 and 1", (src, f"{src}, training seed 1"))
