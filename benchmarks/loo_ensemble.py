@@ -25,7 +25,6 @@ target, and by how much the ensemble's MAE is below its members' mean on each fo
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -33,7 +32,18 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # loo_table, beside this file
 
-from loo_table import BASELINES, MODELS, UNITS, row, short, test_maes
+from loo_table import (
+    BASELINES,
+    UNITS,
+    arguments,
+    floor_of,
+    print_floor,
+    print_header,
+    print_verdicts,
+    read_floor,
+    row,
+    test_maes,
+)
 
 from ssmr_cli.estimation.train import MEMBER_PREFIX
 
@@ -46,14 +56,8 @@ ENSEMBLES = (("ensemble of 3, pretrained on the stand-in", "warthog-grass-cv-twi
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--models", type=Path, default=MODELS, help="folder of the CSVs")
-    ap.add_argument("--floor", type=Path, default=None,
-                    help="benchmarks/loo_label_noise.py's CSV (default: "
-                         "MODELS/warthog-grass-label-noise.csv)")
-    args = ap.parse_args()
-    floor_path = args.floor or args.models / "warthog-grass-label-noise.csv"
-    floor = pd.read_csv(floor_path) if floor_path.is_file() else None
+    args = arguments(__doc__.splitlines()[0]).parse_args()
+    floor = read_floor(args)
     for model, unit in UNITS.items():
         tables: dict[str, pd.DataFrame] = {}
         for label, name in ENSEMBLES:
@@ -70,13 +74,9 @@ def main() -> None:
                 print(f"({label}: {len(tables[label])} of {len(base)} folds so far; left out)")
                 del tables[label]
         folds = list(base.index)
-        floor_by_run = (floor[floor["model"] == model].set_index("run")["floor_mae"]
-                        if floor is not None else None)
+        floor_by_run = floor_of(floor, model)
         best_baseline = base[[c for c in BASELINES if c in base]].min(axis=1)
-        print(f"\n{model} MAE ({unit}), test run of each fold; mean ± sd over the folds")
-        print("| predictor | " + " | ".join(short(f) for f in folds)
-              + " | mean ± sd | folds below every baseline | above the floor |")
-        print("|---" * (len(folds) + 4) + "|")
+        print_header(model, unit, folds)
         gains = []
         for label, t in tables.items():
             members = sorted((c for c in t.columns if c.startswith(MEMBER_PREFIX)),
@@ -95,19 +95,10 @@ def main() -> None:
         for key, label in BASELINES.items():
             if key in base:
                 print(row(label, base[key], folds, None, floor_by_run))
-        if floor_by_run is not None:
-            v = floor_by_run.loc[folds].to_numpy(float)
-            print(f"| label noise floor | {' | '.join(f'{x:.2f}' for x in v)} | "
-                  f"{v.mean():.2f} ± {v.std(ddof=1):.2f} | | 0 |")
+        print_floor(floor_by_run, folds)
         mean_tm = base["train-mean"].loc[folds].mean()
-        for label, t in tables.items():
-            v = t["network"].loc[folds].to_numpy(float)
-            n_below = int((v < best_baseline.loc[folds].to_numpy()).sum())
-            cut = 100.0 * (1.0 - v.mean() / mean_tm)
-            ok = n_below >= 5 and cut >= 20.0
-            print(f"{label}: below every baseline on {n_below}/{len(v)} folds, mean "
-                  f"{cut:.1f} % below the training mean ({v.mean():.2f} vs {mean_tm:.2f}; the "
-                  f"target needs <= {0.8 * mean_tm:.2f}): {'met' if ok else 'not met'}")
+        print_verdicts([(label, t["network"]) for label, t in tables.items()], folds,
+                       best_baseline, mean_tm)
         for label, g in gains:
             cells = ", ".join(f"{x:+.2f}" for x in g.loc[folds])
             print(f"{label}: ensemble minus its members' mean MAE per fold {cells} "

@@ -132,20 +132,65 @@ def row(label: str, maes: pd.Series, folds: list[str], best_baseline: pd.Series 
     return f"| {label} | {cells} | {v.mean():.2f} ± {v.std(ddof=1):.2f} | {below} | {gap} |"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def arguments(description: str) -> argparse.ArgumentParser:
+    """The options every leave-one-run-out table takes: the CSVs' folder and the floor's CSV."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--models", type=Path, default=MODELS, help="folder of the CSVs")
     ap.add_argument("--floor", type=Path, default=None,
                     help="benchmarks/loo_label_noise.py's CSV (default: "
                          "MODELS/warthog-grass-label-noise.csv)")
+    return ap
+
+
+def read_floor(args: argparse.Namespace) -> pd.DataFrame | None:
+    """The label noise floor's CSV (``--floor``, or the one in ``--models``), None if absent."""
+    path = args.floor or args.models / "warthog-grass-label-noise.csv"
+    return pd.read_csv(path) if path.is_file() else None
+
+
+def floor_of(floor: pd.DataFrame | None, model: str) -> pd.Series | None:
+    """The floor's MAE of ``model`` by run (None without a floor CSV)."""
+    return floor[floor["model"] == model].set_index("run")["floor_mae"] if floor is not None \
+        else None
+
+
+def print_header(model: str, unit: str, folds: list[str]) -> None:
+    print(f"\n{model} MAE ({unit}), test run of each fold; mean ± sd over the folds")
+    print("| predictor | " + " | ".join(short(f) for f in folds)
+          + " | mean ± sd | folds below every baseline | above the floor |")
+    print("|---" * (len(folds) + 4) + "|")
+
+
+def print_floor(floor_by_run: pd.Series | None, folds: list[str]) -> None:
+    if floor_by_run is not None:
+        v = floor_by_run.loc[folds].to_numpy(float)
+        print(f"| label noise floor | {' | '.join(f'{x:.2f}' for x in v)} | "
+              f"{v.mean():.2f} ± {v.std(ddof=1):.2f} | | 0 |")
+
+
+def print_verdicts(predictors: list[tuple[str, pd.Series]], folds: list[str],
+                   best_baseline: pd.Series, mean_tm: float) -> None:
+    """Whether each predictor meets the target: below every baseline on at least 5 folds and
+    its mean at least 20 % below the training mean's (``mean_tm``)."""
+    for label, maes in predictors:
+        v = maes.loc[folds].to_numpy(float)
+        n_below = int((v < best_baseline.loc[folds].to_numpy()).sum())
+        cut = 100.0 * (1.0 - v.mean() / mean_tm)
+        ok = n_below >= 5 and cut >= 20.0
+        print(f"{label}: below every baseline on {n_below}/{len(v)} folds, mean "
+              f"{cut:.1f} % below the training mean ({v.mean():.2f} vs {mean_tm:.2f}; the "
+              f"target needs <= {0.8 * mean_tm:.2f}): {'met' if ok else 'not met'}")
+
+
+def main() -> None:
+    ap = arguments(__doc__.splitlines()[0])
     ap.add_argument("--inputs", choices=["paper", "paper+wheels"], default="paper",
                     help="the table of the paper's inputs (default) or of the wheel inputs")
     args = ap.parse_args()
     wheels = args.inputs == "paper+wheels"
     networks = WHEELS_NETWORKS if wheels else NETWORKS
     seed_means = WHEELS_SEED_MEANS if wheels else SEED_MEANS
-    floor_path = args.floor or args.models / "warthog-grass-label-noise.csv"
-    floor = pd.read_csv(floor_path) if floor_path.is_file() else None
+    floor = read_floor(args)
     for model, unit in UNITS.items():
         nets, vals, base = {}, {}, None
         for label, name in networks:
@@ -169,8 +214,7 @@ def main() -> None:
                 nets[label] = pd.concat([nets[m] for m in members], axis=1).mean(axis=1)
                 vals[label] = pd.concat([vals[m] for m in members], axis=1).mean(axis=1)
         folds = list(base.index)
-        floor_by_run = (floor[floor["model"] == model].set_index("run")["floor_mae"]
-                        if floor is not None else None)
+        floor_by_run = floor_of(floor, model)
         # (row label, per-fold MAE) of every baseline row
         baselines = [(label, base[key]) for key, label in BASELINES.items() if key in base]
         if wheels:  # the trees and ridge of each input set, the constants once
@@ -180,28 +224,15 @@ def main() -> None:
                              (label, m) for label, m in baselines
                              if label not in (BASELINES["gbm-l1"], BASELINES["ridge"])]
         best_baseline = pd.concat([b for _, b in baselines], axis=1).min(axis=1)
-        print(f"\n{model} MAE ({unit}), test run of each fold; mean ± sd over the folds")
-        print("| predictor | " + " | ".join(short(f) for f in folds)
-              + " | mean ± sd | folds below every baseline | above the floor |")
-        print("|---" * (len(folds) + 4) + "|")
+        print_header(model, unit, folds)
 
         for label, maes in nets.items():
             print(row(label, maes, folds, best_baseline, floor_by_run))
         for label, maes in baselines:
             print(row(label, maes, folds, None, floor_by_run))
-        if floor_by_run is not None:
-            v = floor_by_run.loc[folds].to_numpy(float)
-            print(f"| label noise floor | {' | '.join(f'{x:.2f}' for x in v)} | "
-                  f"{v.mean():.2f} ± {v.std(ddof=1):.2f} | | 0 |")
+        print_floor(floor_by_run, folds)
         mean_tm = base["train-mean"].loc[folds].mean()
-        for label, maes in nets.items():
-            v = maes.loc[folds].to_numpy(float)
-            n_below = int((v < best_baseline.loc[folds].to_numpy()).sum())
-            cut = 100.0 * (1.0 - v.mean() / mean_tm)
-            ok = n_below >= 5 and cut >= 20.0
-            print(f"{label}: below every baseline on {n_below}/{len(v)} folds, mean "
-                  f"{cut:.1f} % below the training mean ({v.mean():.2f} vs {mean_tm:.2f}; the "
-                  f"target needs <= {0.8 * mean_tm:.2f}): {'met' if ok else 'not met'}")
+        print_verdicts(list(nets.items()), folds, best_baseline, mean_tm)
         for label, v in vals.items():
             print(f"{label}: validation MAE (training runs' tails) {v.loc[folds].mean():.2f} "
                   f"{unit}, mean over the folds")
