@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -51,3 +57,24 @@ def make_checkpoint(window: int = 50, period: int = 2, seed: int = 0,
 @pytest.fixture
 def checkpoint() -> Checkpoint:
     return make_checkpoint()
+
+
+def learned_drive_imports(folder: Path, estimator: str) -> tuple[set[str], Path]:
+    """`ssmr drive` of a short learned SMC-SS circle on simulated grass in ``folder`` under
+    ``python -X importtime``, ``estimator`` the YAML flow mapping of its
+    ``controller.estimator``: the modules the drive imported, and its run folder."""
+    drive = folder / "short.yaml"
+    drive.write_text(textwrap.dedent(f"""
+        manoeuvre: {{kind: circular, duration_s: 8, v0_mps: 0.2, w0_radps: 0.2}}
+        controller: {{kind: smc-ss, estimator: {estimator}}}
+        robot: {{url: "sim://grass?seed=1", profile: pioneer-3at, pose_source: truth}}
+        output_dir: runs
+    """))
+    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "ssmr_cli.cli.main",
+                          "drive", str(drive)], capture_output=True, text=True, timeout=300,
+                         cwd=folder, env={**os.environ, "COLUMNS": "200"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    imported = {line.rsplit("|", 1)[-1].strip() for line in out.stderr.splitlines()
+                if line.startswith("import time:")}
+    (run,) = (folder / "runs").iterdir()
+    return imported, run

@@ -25,7 +25,7 @@ from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine, load_check
 from ssmr_cli.estimation.train import load_train_config, predict, run_training
 from ssmr_cli.model.geometry import PIONEER_3AT
 
-from .conftest import in_distribution, make_checkpoint
+from .conftest import in_distribution, learned_drive_imports, make_checkpoint
 from .synth import synth_log, write_run
 
 torch.set_num_threads(1)
@@ -280,31 +280,13 @@ def _two_copies(source: Path, path: Path) -> None:
 def test_a_drive_with_an_ensemble_imports_no_torch(tmp_path: Path) -> None:
     """The torch-free reader takes an ensemble's checkpoint and the compiled engines run it:
     a learned drive never imports torch."""
-    import os
-    import subprocess
-    import sys
-    import textwrap
-
     from ssmr_cli.estimation.online import SHIPPED_CHECKPOINTS
 
     _two_copies(SHIPPED_CHECKPOINTS / "pioneer-3at.pt", tmp_path / "ens.pt")
-    drive = tmp_path / "short.yaml"
-    drive.write_text(textwrap.dedent("""
-        manoeuvre: {kind: circular, duration_s: 8, v0_mps: 0.2, w0_radps: 0.2}
-        controller: {kind: smc-ss, estimator: {kind: learned, fallback: true,
-                                               checkpoint: ens.pt}}
-        robot: {url: "sim://grass?seed=1", profile: pioneer-3at, pose_source: truth}
-        output_dir: runs
-    """))
-    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "ssmr_cli.cli.main",
-                          "drive", str(drive)], capture_output=True, text=True, timeout=300,
-                         cwd=tmp_path, env={**os.environ, "COLUMNS": "200"})
-    assert out.returncode == 0, out.stderr[-2000:]
-    imported = {line.rsplit("|", 1)[-1].strip() for line in out.stderr.splitlines()
-                if line.startswith("import time:")}
+    imported, run = learned_drive_imports(
+        tmp_path, "{kind: learned, fallback: true, checkpoint: ens.pt}")
     assert "ssmr_cli.estimation.fast" in imported
     assert not {m for m in imported if m == "torch" or m.startswith("torch.")}
-    (run,) = (tmp_path / "runs").iterdir()
     meta = yaml.safe_load((run / "run.yaml").read_text())
     assert meta["ended"] == "completed" and meta["estimator"]["members"] == 2
     log = pd.read_csv(run / "log.csv")

@@ -7,9 +7,6 @@ from __future__ import annotations
 import io
 import math
 import os
-import subprocess
-import sys
-import textwrap
 import zipfile
 from collections import OrderedDict
 from pathlib import Path
@@ -25,6 +22,8 @@ from ssmr_cli.estimation.fast import StreamingEngine
 from ssmr_cli.estimation.frozen import FrozenCheckpoint, read_frozen
 from ssmr_cli.estimation.networks import SkidNet, SlipNet
 from ssmr_cli.model.architectures import SkidArch, SlipArch, weight_shapes
+
+from .conftest import learned_drive_imports
 
 SHIPPED = sorted(online.SHIPPED_CHECKPOINTS.glob("*.pt"))
 
@@ -173,25 +172,12 @@ def test_a_learned_drive_imports_no_torch(tmp_path: Path) -> None:
     """`ssmr drive --controller smc-ss` reads the shipped checkpoint without torch and its
     compiled estimator runs: torch is never imported (~2-3 CPU s of start-up a process), nor
     scipy.linalg (~0.4 CPU s)."""
-    drive = tmp_path / "short.yaml"
-    drive.write_text(textwrap.dedent("""
-        manoeuvre: {kind: circular, duration_s: 8, v0_mps: 0.2, w0_radps: 0.2}
-        controller: {kind: smc-ss, estimator: {kind: learned, fallback: true}}
-        robot: {url: "sim://grass?seed=1", profile: pioneer-3at, pose_source: truth}
-        output_dir: runs
-    """))
-    out = subprocess.run([sys.executable, "-X", "importtime", "-m", "ssmr_cli.cli.main",
-                          "drive", str(drive)], capture_output=True, text=True, timeout=300,
-                         cwd=tmp_path, env={**os.environ, "COLUMNS": "200"})
-    assert out.returncode == 0, out.stderr[-2000:]
-    imported = {line.rsplit("|", 1)[-1].strip() for line in out.stderr.splitlines()
-                if line.startswith("import time:")}
+    imported, run = learned_drive_imports(tmp_path, "{kind: learned, fallback: true}")
     assert "ssmr_cli.estimation.fast" in imported  # the learned estimator ran ...
     assert not {m for m in imported if m == "torch" or m.startswith("torch.")}  # ... no torch
     # ... and no scipy.linalg, which numba's BLAS probe would import (ssmr_cli.jit): the
     # probe's attempt is listed, but none of the modules scipy.linalg's own import loads
     assert "numba.np.arraymath" in imported
     assert not {m for m in imported if m.startswith("scipy.linalg._")}
-    (run,) = (tmp_path / "runs").iterdir()
     meta = (run / "run.yaml").read_text()
     assert "checkpoint_sha256" in meta and "ended: completed" in meta
