@@ -19,7 +19,13 @@ scored for the boosted trees (L1) and ridge, on three input sets:
   between their refresh points (0.25 s apart at the median, up to 1.05 s where a wheel held
   its value), so a row's wheel value can lean on a reading up to 1.05 s later, which a live
   robot would not have yet; 1.1 s late, every wheel value is one the robot had: what is left
-  of the gain is not look-ahead.
+  of the gain is not look-ahead;
+- ``paper+motor currents``: the paper's inputs plus each side's motor current (A), which
+  the DRIVE CSVs log (``left_wheel_current``, ``right_wheel_current``; refreshed about once
+  a second) and the importer does not carry into the log (no input set has them): read from
+  the CSV, each row takes the last value logged at or before its time (what a live robot
+  would have); a current is the side's drive torque, which the ground's resistance shapes;
+- ``paper+motor currents+voltages``: the same plus each side's motor voltage (V).
 
 Each predictor sees the window summaries ``ssmr train``'s baselines see (last value, mean of
 the last second, window mean and standard deviation per input). Prints, per input set,
@@ -35,6 +41,7 @@ The runs are imported first if their folders are missing (as ``ssmr train`` does
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -43,7 +50,7 @@ import numpy.typing as npt
 import pandas as pd
 
 from ssmr_cli.estimation.baselines import constant_predictions, fit_baseline, window_summary
-from ssmr_cli.estimation.dataset import WindowSet, map_windows, split_run_rows
+from ssmr_cli.estimation.dataset import RunRows, WindowSet, map_windows, split_run_rows
 from ssmr_cli.estimation.features import skid_features, slip_features
 from ssmr_cli.estimation.train import _load, assign_runs, load_train_config, window_sets
 from ssmr_cli.interchange.warthog import run_imports
@@ -55,7 +62,15 @@ CONFIG = ROOT / "configs" / "train" / "warthog-grass-cv.yaml"
 #: wheel inputs are delayed by)
 VARIANTS = (("paper", "paper", False, 0), ("paper+wheels", "paper+wheels", False, 0),
             ("paper+wheels+errors", "paper+wheels", True, 0),
-            ("paper+wheels, 1.1 s late", "paper+wheels", False, 11))
+            ("paper+wheels, 1.1 s late", "paper+wheels", False, 11),
+            ("paper+motor currents", "paper", False, 0),
+            ("paper+motor currents+voltages", "paper", False, 0))
+#: the DRIVE CSV columns a probe reads besides the run folders (by probe name)
+CSV_INPUTS = {
+    "paper+motor currents": ("left_wheel_current", "right_wheel_current"),
+    "paper+motor currents+voltages": ("left_wheel_current", "right_wheel_current",
+                                      "left_wheel_voltage", "right_wheel_voltage"),
+}
 WHEEL_INPUTS = ("v_wheel_mps", "w_wheel_radps")
 SCALE = {"slip": 100.0, "skid": 1000.0}
 
@@ -79,6 +94,29 @@ def summaries(ws: WindowSet, rate_hz: float, errors: bool, names: tuple[str, ...
     return map_windows(ws, one)
 
 
+def last_logged(t_csv: npt.NDArray[np.float64], value: npt.NDArray[np.float64],
+                t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """A CSV column (repeating its sensor's last value between refreshes) at times ``t``:
+    the value logged at or before each time (NaN before the first row)."""
+    i = np.searchsorted(t_csv, t, side="right") - 1
+    return np.where(i >= 0, value[np.clip(i, 0, None)], np.nan)
+
+
+def with_csv_inputs(rows: list[RunRows], csvs: list[Path],
+                    columns: tuple[str, ...]) -> list[RunRows]:
+    """Each run's rows with ``columns`` of its DRIVE CSV inserted after the slip inputs (before
+    the skid model's change of yaw, so the slip model's inputs stay the first columns)."""
+    out = []
+    for r, csv in zip(rows, csvs, strict=True):
+        raw = pd.read_csv(csv, usecols=["t_s", *columns])
+        t_csv = raw["t_s"].to_numpy(float)
+        t = r.t_s + t_csv[0]  # the importer's log times start at the CSV's first row
+        extra = np.column_stack([last_logged(t_csv, raw[c].to_numpy(float), t) for c in columns])
+        out.append(dataclasses.replace(
+            r, features=np.concatenate([r.features[:, :-1], extra, r.features[:, -1:]], axis=1)))
+    return out
+
+
 def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int) -> pd.DataFrame:
     cfg = load_train_config(CONFIG, {"inputs": inputs, "seed": seed})
     if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
@@ -86,11 +124,20 @@ def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int) -> pd.Da
     runs, _, _ = assign_runs(cfg.data)
     rows = _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
     names = {"slip": slip_features(cfg.inputs), "skid": skid_features(cfg.inputs)}
+    n_features = None
+    if variant in CSV_INPUTS:
+        extra = CSV_INPUTS[variant]
+        csv_of = {Path(imp.out).resolve(): Path(imp.csv) for imp in cfg.data.imports}
+        rows = with_csv_inputs(rows, [csv_of[Path(f).resolve()] for f in runs], extra)
+        names = {"slip": (*names["slip"], *extra),
+                 "skid": (*names["skid"][:-1], *extra, names["skid"][-1])}
+        n_features = (len(names["slip"]), len(names["skid"]))
     out = []
     for k, held_out in enumerate(rows):
         pieces = [split_run_rows(r, cfg.data.val_tail_fraction)
                   for j, r in enumerate(rows) if j != k]
-        sets = window_sets(cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out])
+        sets = window_sets(cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
+                           n_features)
         for model, s in sets.items():
             y_train = s["train"].y.astype(np.float64)
             x_train = summaries(s["train"], cfg.rate_hz, errors, names[model], lag)

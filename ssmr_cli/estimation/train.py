@@ -407,13 +407,16 @@ def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.n
 
 
 def window_sets(cfg: TrainConfig, train_rows: list[RunRows], val_rows: list[RunRows],
-                test_rows: list[RunRows]) -> dict[str, dict[str, WindowSet]]:
+                test_rows: list[RunRows], n_features: tuple[int, int] | None = None,
+                ) -> dict[str, dict[str, WindowSet]]:
     """Each model's (slip, skid) train, val and test windows as :func:`train_estimators` fits
-    and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``)."""
+    and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``).
+    ``n_features``: the slip and skid models' numbers of feature columns, if the rows hold
+    more than ``cfg.inputs`` gives (a probe of inputs no input set has yet)."""
     stride = cfg.period_samples
     sets: dict[str, dict[str, WindowSet]] = {}
-    for target, model_name, n_feat in (("s_v", "slip", len(slip_features(cfg.inputs))),
-                                       ("sigma_v_mps", "skid", len(skid_features(cfg.inputs)))):
+    n_slip, n_skid = n_features or (len(slip_features(cfg.inputs)), len(skid_features(cfg.inputs)))
+    for target, model_name, n_feat in (("s_v", "slip", n_slip), ("sigma_v_mps", "skid", n_skid)):
         sets[model_name] = {
             "train": _subsample(build_windows(train_rows, target, n_feat, cfg.window, cfg.rate_hz),
                                 cfg.max_train_windows, cfg.seed),
