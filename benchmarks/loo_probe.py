@@ -137,7 +137,7 @@ def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int) -> pd.Da
         pieces = [split_run_rows(r, cfg.data.val_tail_fraction)
                   for j, r in enumerate(rows) if j != k]
         sets = window_sets(cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
-                           n_features)
+                           n_features=n_features)
         for model, s in sets.items():
             y_train = s["train"].y.astype(np.float64)
             x_train = summaries(s["train"], cfg.rate_hz, errors, names[model], lag)

@@ -407,7 +407,7 @@ def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.n
 
 
 def window_sets(cfg: TrainConfig, train_rows: list[RunRows], val_rows: list[RunRows],
-                test_rows: list[RunRows], n_features: tuple[int, int] | None = None,
+                test_rows: list[RunRows], *, n_features: tuple[int, int] | None = None,
                 ) -> dict[str, dict[str, WindowSet]]:
     """Each model's (slip, skid) train, val and test windows as :func:`train_estimators` fits
     and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``).
