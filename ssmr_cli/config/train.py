@@ -150,8 +150,11 @@ class TrainConfig(StrictModel):
     #: random ones; its robot geometry, rate and window must be this config's. The input
     #: and label scalers are fitted on this config's training windows as always (each
     #: domain standardised on its own data), so only the weights carry over. In
-    #: cross-validation every fold starts from it.
-    init_checkpoint: ConfigPath | None = None
+    #: cross-validation every fold starts from it. A list (one checkpoint per member, as
+    #: many as ``members``): member k starts from entry k, e.g. networks pretrained with
+    #: other seeds or on other simulated grounds, so the members differ in more than their
+    #: batch order; each entry is checked as a single one is.
+    init_checkpoint: ConfigPath | list[ConfigPath] | None = None
     #: a deep ensemble (Lakshminarayanan et al. 2017): K networks per model, trained one
     #: after another on the same windows, scalers and settings with the training seeds
     #: seed, seed + 1, ... (the initial weights, unless init_checkpoint gives them, and the
@@ -183,11 +186,26 @@ class TrainConfig(StrictModel):
             if self.cross_validation != "none":
                 raise ValueError("seeds: not with cross_validation (train each seed's folds "
                                  "with its own config)")
+        if isinstance(self.init_checkpoint, list) and len(self.init_checkpoint) != self.members:
+            raise ValueError(f"init_checkpoint: a list of {len(self.init_checkpoint)} "
+                             f"checkpoint{'s' if len(self.init_checkpoint) != 1 else ''}, "
+                             f"but members is {self.members}: give one per member (member k "
+                             "starts from entry k), or one path for every member")
         if self.cross_validation != "none" and (self.data.val or self.data.test
                                                 or self.data.split):
             raise ValueError("cross_validation: the folds come from data.train alone; "
                              "remove data.val, data.test and data.split")
         return self
+
+    def member_start(self, member: int) -> tuple[str, str] | None:
+        """Where member ``member`` starts from: ``(field, path)``, the field as an error names
+        it (``init_checkpoint``, or ``init_checkpoint[k]`` for entry k of a list); None for
+        random weights."""
+        if self.init_checkpoint is None:
+            return None
+        if isinstance(self.init_checkpoint, list):
+            return f"init_checkpoint[{member}]", self.init_checkpoint[member]
+        return "init_checkpoint", self.init_checkpoint
 
     @property
     def training_seeds(self) -> list[int]:

@@ -478,6 +478,7 @@ def train_estimators(
                               "not logged?); the model learns nothing from "
                               f"{'it' if len(flat) == 1 else 'them'}",
                               DegenerateInputWarning, stacklevel=2)
+        starts = check_member_starts(cfg)  # a bad entry refused before any member trains
         trained = [_fit_member(cfg, sets, scalers, i, progress) for i in range(cfg.members)]
         reports = trained[0][2]
         slip: SlipNet | Ensemble = trained[0][0]
@@ -537,6 +538,7 @@ def train_estimators(
             **({"members": cfg.members,
                 "members_fit": [_fit_record(t[2]) for t in trained]}
                if cfg.members > 1 else {}),
+            **({"member_starts": starts} if starts else {}),
             "metrics": rows,
             "ood_scores": ood,
         },
@@ -572,7 +574,7 @@ def _fit_member(cfg: TrainConfig, sets: dict[str, dict[str, WindowSet]],
     torch.manual_seed(seed + 1)
     skid = SkidNet(input_arch(SkidArch(), cfg))
     if cfg.init_checkpoint is not None:
-        start_from(cfg, slip, skid)
+        start_from(cfg, slip, skid, member)
     reports = {
         "slip": fit_model("slip", slip, sets["slip"]["train"], sets["slip"]["val"],
                           scalers["slip"], cfg.slip_batch_size, cfg.epochs, cfg.patience,
@@ -591,13 +593,37 @@ def input_arch(arch: ArchT, cfg: TrainConfig) -> ArchT:
     return dataclasses.replace(arch, n_features=len(names))
 
 
-def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet) -> None:
-    """Load ``cfg.init_checkpoint``'s weights into ``slip`` and ``skid`` (fine-tuning); a
-    checkpoint for another robot geometry, rate, window or architecture is a ConfigError
-    naming the field."""
-    where = f"init_checkpoint: {cfg.init_checkpoint}"
+def check_member_starts(cfg: TrainConfig) -> list[dict[str, Any]]:
+    """With a list of ``init_checkpoint`` entries (one per member): every entry loaded into
+    networks of this config's architecture before any member trains, so a bad one is refused
+    at once (naming ``init_checkpoint[k]``), not after the members before it; returns what
+    the checkpoint records of each member's start (its file's name and SHA-256). Empty for a
+    single path or none (that start is checked where member 0 starts, as always)."""
+    if not isinstance(cfg.init_checkpoint, list):
+        return []
+    starts = []
+    for member in range(cfg.members):
+        # throwaway networks: the members' own are built after torch.manual_seed(their seed)
+        start_from(cfg, SlipNet(input_arch(SlipArch(), cfg)),
+                   SkidNet(input_arch(SkidArch(), cfg)), member)
+        path = Path(str(cfg.init_checkpoint[member]))
+        starts.append({"member": member, "name": path.name,
+                       "sha256": hashlib.sha256(path.read_bytes()).hexdigest()})
+    return starts
+
+
+def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) -> None:
+    """Load the weights member ``member`` starts from (``cfg.init_checkpoint``, or its entry
+    ``member`` when it is a list) into ``slip`` and ``skid`` (fine-tuning); a checkpoint for
+    another robot geometry, rate, window, inputs or architecture is a ConfigError naming the
+    field (and the entry)."""
+    start = cfg.member_start(member)
+    if start is None:
+        raise ConfigError("init_checkpoint: none given, so there is no start to load")
+    field_name, path = start
+    where = f"{field_name}: {path}"
     try:
-        ckpt = load_checkpoint(Path(str(cfg.init_checkpoint)))
+        ckpt = load_checkpoint(Path(path))
         check_compatible(ckpt, cfg.profile)
     except ModelError as exc:
         raise ConfigError(f"{where}: {exc}") from None

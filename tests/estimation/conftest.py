@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from ssmr_cli.estimation.checkpoint import Checkpoint, robot_geometry
 from ssmr_cli.estimation.confidence import WindowDensity
@@ -52,6 +53,21 @@ def make_checkpoint(window: int = 50, period: int = 2, seed: int = 0,
     return Checkpoint(slip_scaler, skid_scaler, robot_geometry(PIONEER_3AT), 10.0, window,
                       period, "0" * 64, confidence=conf, slip=SlipNet().eval(),
                       skid=SkidNet().eval())
+
+
+def tiny_train_config(tmp_path: Path, **extra: object) -> Path:
+    """Two training runs (their tails validate) and one test run of synthetic logs, and a
+    training config beside them (``train.yaml``, ``extra`` merged into it)."""
+    from .synth import synth_log, write_run
+
+    for i, name in enumerate(["grass-a", "grass-b", "test-a"]):
+        write_run(tmp_path / "runs" / name, synth_log(150, seed=i))
+    cfg = {"data": {"train": ["runs/grass-*"], "test": ["runs/test-*"]},
+           "window": 20, "epochs": 2, "max_train_windows": 64, "baselines": ["constants"],
+           "out": {"checkpoint": "m.pt", "metrics_csv": "m.csv"}, **extra}
+    path = tmp_path / "train.yaml"
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    return path
 
 
 @pytest.fixture

@@ -25,7 +25,12 @@ from ssmr_cli.estimation.online import LearnedEstimator, TorchEngine, load_check
 from ssmr_cli.estimation.train import load_train_config, predict, run_training
 from ssmr_cli.model.geometry import PIONEER_3AT
 
-from .conftest import in_distribution, learned_drive_imports, make_checkpoint
+from .conftest import (
+    in_distribution,
+    learned_drive_imports,
+    make_checkpoint,
+    tiny_train_config,
+)
 from .synth import synth_log, write_run
 
 torch.set_num_threads(1)
@@ -33,14 +38,7 @@ torch.set_num_threads(1)
 
 def _tiny(tmp_path: Path, **extra: object) -> Path:
     """Two training runs (their tails validate) and one test run, a config beside them."""
-    for i, name in enumerate(["grass-a", "grass-b", "test-a"]):
-        write_run(tmp_path / "runs" / name, synth_log(150, seed=i))
-    cfg = {"data": {"train": ["runs/grass-*"], "test": ["runs/test-*"]},
-           "window": 20, "epochs": 2, "max_train_windows": 64, "baselines": ["constants"],
-           "out": {"checkpoint": "m.pt", "metrics_csv": "m.csv"}, **extra}
-    path = tmp_path / "train.yaml"
-    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
-    return path
+    return tiny_train_config(tmp_path, **extra)
 
 
 def _ensemble_checkpoint(k: int, confidence: bool = False) -> Checkpoint:

@@ -1,0 +1,120 @@
+"""Ensemble members from different starts (``init_checkpoint`` as a list, one checkpoint per
+member): member k starts from entry k, the checkpoint records each member's start (name and
+SHA-256 of the file), a list of the wrong length or a bad entry is one error naming the file,
+the field and the entry, before any member trains; a single path is the single start of every
+member as before."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import pytest
+import torch
+
+import ssmr_cli.estimation.train as train_module
+from ssmr_cli.errors import ConfigError
+from ssmr_cli.estimation.checkpoint import load_checkpoint
+from ssmr_cli.estimation.networks import Ensemble
+from ssmr_cli.estimation.train import load_train_config, run_training
+
+from .conftest import make_checkpoint, tiny_train_config
+
+torch.set_num_threads(1)
+
+
+def _tiny(tmp_path: Path, **extra: object) -> Path:
+    """The tiny runs and config of :func:`tiny_train_config` (one epoch), and two different
+    start checkpoints beside them (a.pt, b.pt: untrained networks of other seeds)."""
+    path = tiny_train_config(tmp_path, **{"epochs": 1, **extra})
+    make_checkpoint(window=20, seed=7).save(tmp_path / "a.pt")
+    make_checkpoint(window=20, seed=8).save(tmp_path / "b.pt")
+    return path
+
+
+def _max_diff(a: torch.nn.Module, b: torch.nn.Module) -> float:
+    sa, sb = a.state_dict(), b.state_dict()
+    return max(float((sa[k].float() - sb[k].float()).abs().max()) for k in sa)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_each_member_starts_from_its_own_entry_and_the_checkpoint_records_it(
+        tmp_path: Path) -> None:
+    # paths relative to the YAML file; a learning rate so small that one epoch cannot move
+    # a weight measurably, so each member ends where it started
+    cfg = load_train_config(_tiny(tmp_path, members=2, learning_rate=1e-12,
+                                  init_checkpoint=["a.pt", "b.pt"]))
+    result = run_training(cfg)
+    a, b = load_checkpoint(tmp_path / "a.pt"), load_checkpoint(tmp_path / "b.pt")
+    for net in ("slip", "skid"):
+        ens = getattr(result.checkpoint, net)
+        assert isinstance(ens, Ensemble)
+        assert _max_diff(ens.members[0], getattr(a, net)) < 1e-6
+        assert _max_diff(ens.members[1], getattr(b, net)) < 1e-6
+        # the two starts really differ, so the checks above could fail
+        assert _max_diff(getattr(a, net), getattr(b, net)) > 1e-2
+    saved = load_checkpoint(tmp_path / "m.pt")
+    assert saved.extra["member_starts"] == [
+        {"member": 0, "name": "a.pt", "sha256": _sha256(tmp_path / "a.pt")},
+        {"member": 1, "name": "b.pt", "sha256": _sha256(tmp_path / "b.pt")}]
+    assert saved.extra["train_config"]["init_checkpoint"] == ["a.pt", "b.pt"]
+
+
+def test_a_single_path_starts_every_member_there_as_before(tmp_path: Path) -> None:
+    single = run_training(load_train_config(_tiny(tmp_path / "one", members=2,
+                                                  init_checkpoint="a.pt")))
+    listed = run_training(load_train_config(_tiny(tmp_path / "two", members=2,
+                                                  init_checkpoint=["a.pt", "a.pt"])))
+    # the same start for both members: the list trains exactly what the single path does
+    for net in ("slip", "skid"):
+        for m_single, m_listed in zip(getattr(single.checkpoint, net).members,
+                                      getattr(listed.checkpoint, net).members, strict=True):
+            assert _max_diff(m_single, m_listed) == 0.0
+    assert single.metrics.drop(columns="run").equals(listed.metrics.drop(columns="run"))
+    # and a single path's checkpoint records what it did before: the config, no list
+    assert "member_starts" not in load_checkpoint(tmp_path / "one" / "m.pt").extra
+    assert "member_starts" in load_checkpoint(tmp_path / "two" / "m.pt").extra
+
+
+@pytest.mark.parametrize(("members", "starts", "match"), [
+    (2, ["a.pt", "b.pt", "a.pt"], r"train\.yaml.*init_checkpoint: a list of 3 checkpoints, "
+                                  r"but members is 2"),
+    (3, ["a.pt"], r"train\.yaml.*init_checkpoint: a list of 1 checkpoint, but members is 3"),
+])
+def test_a_list_of_another_length_than_members_is_refused(
+        tmp_path: Path, members: int, starts: list[str], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_train_config(_tiny(tmp_path, members=members, init_checkpoint=starts))
+
+
+def test_the_members_override_is_checked_against_the_list(tmp_path: Path) -> None:
+    path = _tiny(tmp_path, members=2, init_checkpoint=["a.pt", "b.pt"])
+    with pytest.raises(ConfigError, match=r"init_checkpoint: a list of 2 checkpoints, but "
+                                          r"members is 3"):
+        load_train_config(path, {"members": 3})
+
+
+@pytest.mark.parametrize(("bad", "match"), [
+    ("window", r"init_checkpoint\[1\]: .*c\.pt: trained with window 30, this config has 20"),
+    ("missing", r"init_checkpoint\[1\]: .*nope\.pt: checkpoint not found"),
+])
+def test_a_bad_entry_is_named_before_any_member_trains(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, bad: str, match: str) -> None:
+    entry = "nope.pt" if bad == "missing" else "c.pt"
+    path = _tiny(tmp_path, members=2, init_checkpoint=["a.pt", entry])
+    make_checkpoint(window=30, seed=9).save(tmp_path / "c.pt")
+    fits: list[str] = []
+    real_fit = train_module.fit_model
+
+    def counting_fit(name: str, *args: object, **kw: object) -> object:
+        fits.append(name)
+        return real_fit(name, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(train_module, "fit_model", counting_fit)
+    with pytest.raises(ConfigError, match=match):
+        run_training(load_train_config(path))
+    assert fits == []  # member 0 (a good entry) was not trained first
+    assert not (tmp_path / "m.pt").exists()
