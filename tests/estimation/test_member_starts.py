@@ -16,7 +16,7 @@ import ssmr_cli.estimation.train as train_module
 from ssmr_cli.errors import ConfigError
 from ssmr_cli.estimation.checkpoint import load_checkpoint
 from ssmr_cli.estimation.networks import Ensemble
-from ssmr_cli.estimation.train import load_train_config, run_training
+from ssmr_cli.estimation.train import load_train_config, run_cross_validation, run_training
 
 from .conftest import make_checkpoint, tiny_train_config
 
@@ -79,6 +79,29 @@ def test_a_single_path_starts_every_member_there_as_before(tmp_path: Path) -> No
     assert "member_starts" in load_checkpoint(tmp_path / "two" / "m.pt").extra
 
 
+def test_in_cross_validation_every_fold_starts_member_k_from_entry_k(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = _tiny(tmp_path, members=2, init_checkpoint=["a.pt", "b.pt"],
+                 cross_validation="leave-one-run-out", data={"train": ["runs/*"]},
+                 out={"metrics_csv": "cv.csv"})
+    starts = [load_checkpoint(tmp_path / n) for n in ("a.pt", "b.pt")]
+    seen: list[int] = []
+    real_start = train_module.start_from
+
+    def checking_start(cfg: object, slip: torch.nn.Module, skid: torch.nn.Module,
+                       member: int = 0) -> None:
+        real_start(cfg, slip, skid, member)  # type: ignore[arg-type]
+        assert _max_diff(slip, starts[member].slip) == 0.0
+        assert _max_diff(skid, starts[member].skid) == 0.0
+        seen.append(member)
+
+    monkeypatch.setattr(train_module, "start_from", checking_start)
+    cv = run_cross_validation(load_train_config(path))
+    # three folds, each: both entries checked first, then member 0 and member 1 started
+    assert seen == [0, 1, 0, 1] * 3
+    assert set(cv.metrics["predictor"]) >= {"network", "network-member-0", "network-member-1"}
+
+
 @pytest.mark.parametrize(("members", "starts", "match"), [
     (2, ["a.pt", "b.pt", "a.pt"], r"train\.yaml.*init_checkpoint: a list of 3 checkpoints, "
                                   r"but members is 2"),
@@ -118,3 +141,26 @@ def test_a_bad_entry_is_named_before_any_member_trains(
         run_training(load_train_config(path))
     assert fits == []  # member 0 (a good entry) was not trained first
     assert not (tmp_path / "m.pt").exists()
+
+
+def test_the_shipped_diverse_ensemble_fits_its_pretrainings(repo: Path) -> None:
+    """configs/train/warthog-grass-cv-diverse-ensemble.yaml: the three-member twin
+    ensemble's cross-validation (the same real runs, windows, settings and baselines) with four
+    members, each from one of the pretrainings its header names: the twin's and the
+    stand-in's, seeds 0 and 1 (seed 0 at the pretraining configs' own checkpoint paths)."""
+    configs = repo / "configs" / "train"
+    cv = load_train_config(configs / "warthog-grass-cv-diverse-ensemble.yaml")
+    ref = load_train_config(configs / "warthog-grass-cv-calibrated-ensemble.yaml")
+    twin = load_train_config(configs / "warthog-twin-grass.yaml")
+    stand_in = load_train_config(configs / "warthog-sim-grass.yaml")
+    assert isinstance(cv.init_checkpoint, list) and cv.members == len(cv.init_checkpoint) == 4
+    assert cv.init_checkpoint[:2] == [twin.out.checkpoint, stand_in.out.checkpoint]
+    for seed_0, seed_1 in ((twin, cv.init_checkpoint[2]), (stand_in, cv.init_checkpoint[3])):
+        assert seed_1 == str(Path(str(seed_0.out.checkpoint)).with_name(
+            Path(str(seed_0.out.checkpoint)).stem + "-s1.pt"))
+    assert len(set(cv.init_checkpoint)) == 4
+    assert cv.model_dump(exclude={"init_checkpoint", "members", "out"}) == \
+        ref.model_dump(exclude={"init_checkpoint", "members", "out"})
+    header = (configs / "warthog-grass-cv-diverse-ensemble.yaml").read_text()
+    for entry in cv.init_checkpoint[2:]:  # the commands that make the seed-1 starts
+        assert f"--checkpoint runs/models/{Path(entry).name}" in header
