@@ -11,6 +11,13 @@ After (from the repository root)::
     ssmr train configs/train/warthog-grass-cv-calibrated-ensemble.yaml
     ssmr train configs/train/warthog-grass-cv-twin-ensemble.yaml --members 5 \
         --metrics-csv runs/models/warthog-grass-cv-twin-ensemble5.csv
+    ssmr train configs/train/warthog-twin-grass.yaml --seed 1 \
+        --checkpoint runs/models/warthog-twin-grass-s1.pt \
+        --metrics-csv runs/models/warthog-twin-grass-s1-metrics.csv
+    ssmr train configs/train/warthog-sim-grass.yaml --seed 1 \
+        --checkpoint runs/models/warthog-sim-grass-s1.pt \
+        --metrics-csv runs/models/warthog-sim-grass-s1-metrics.csv
+    ssmr train configs/train/warthog-grass-cv-diverse-ensemble.yaml  # 4 members, 4 starts
     python benchmarks/loo_label_noise.py --csv runs/models/warthog-grass-label-noise.csv
 
 run ``python benchmarks/loo_ensemble.py`` to print, for slip (pp) and skid (mm/s), one
@@ -18,9 +25,10 @@ Markdown row per predictor in the format of ``benchmarks/loo_table.py`` (per-fol
 mean ± sd over the folds, folds below every baseline, distance to the noise floor): each
 ensemble (the mean of its members' estimates, ``predictor`` network of the metrics CSV), each
 of its members alone (``network-member-<i>``, trained in the same run: member i is what a
-single network with training seed i gives) and the per-fold mean of the members' MAE (the
-expected MAE of one network); then the baselines, the floor, whether each ensemble meets the
-target, and by how much the ensemble's MAE is below its members' mean on each fold.
+single network with training seed i gives, from the pretrained start it had) and the
+per-fold mean of the members' MAE (the expected MAE of one network); then the baselines,
+the floor, whether each ensemble meets the target, and by how much the ensemble's MAE is
+below its members' mean on each fold.
 """
 
 from __future__ import annotations
@@ -52,7 +60,14 @@ ENSEMBLES = (("ensemble of 3, pretrained on the stand-in", "warthog-grass-cv-twi
              ("ensemble of 3, pretrained on the calibrated twin",
               "warthog-grass-cv-calibrated-ensemble.csv"),
              ("ensemble of 5, pretrained on the stand-in",
-              "warthog-grass-cv-twin-ensemble5.csv"))
+              "warthog-grass-cv-twin-ensemble5.csv"),
+             ("ensemble of 4 from different pretrained starts",
+              "warthog-grass-cv-diverse-ensemble.csv"))
+#: metrics CSV -> where each member started, when the members' starts differ (a list of
+#: init_checkpoint entries); the others' members all start from one pretrained network
+MEMBER_STARTS = {"warthog-grass-cv-diverse-ensemble.csv": (
+    "the twin's pretraining seed 0", "the stand-in's pretraining seed 0",
+    "the twin's pretraining seed 1", "the stand-in's pretraining seed 1")}
 
 
 def main() -> None:
@@ -78,14 +93,17 @@ def main() -> None:
         best_baseline = base[[c for c in BASELINES if c in base]].min(axis=1)
         print_header(model, unit, folds)
         gains = []
+        names = dict(ENSEMBLES)
         for label, t in tables.items():
+            starts = MEMBER_STARTS.get(names[label], ())
             members = sorted((c for c in t.columns if c.startswith(MEMBER_PREFIX)),
                              key=lambda c: int(c.removeprefix(MEMBER_PREFIX)))
             print(row(f"{label}: the mean of the members' estimates", t["network"], folds,
                       best_baseline, floor_by_run))
             for c in members:
                 i = c.removeprefix(MEMBER_PREFIX)
-                print(row(f"{label}: member {i} alone (training seed {i})", t[c], folds,
+                start = f", from {starts[int(i)]}" if int(i) < len(starts) else ""
+                print(row(f"{label}: member {i} alone (training seed {i}{start})", t[c], folds,
                           best_baseline, floor_by_run))
             if members:
                 mean_member = t[members].mean(axis=1)

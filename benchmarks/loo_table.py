@@ -15,6 +15,7 @@ After (from the repository root)::
         --metrics-csv runs/models/warthog-grass-cv-twin-s1.csv
     ssmr train configs/train/warthog-grass-cv-twin-ensemble.yaml   # deep ensembles (3 members)
     ssmr train configs/train/warthog-grass-cv-calibrated-ensemble.yaml
+    ssmr train configs/train/warthog-grass-cv-diverse-ensemble.yaml  # 4 pretrained starts
     python benchmarks/loo_label_noise.py --csv runs/models/warthog-grass-label-noise.csv
 
 run ``python benchmarks/loo_table.py`` to print, for slip (pp) and skid (mm/s), one Markdown
@@ -56,7 +57,10 @@ NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
             # deep ensembles (members: 3): the mean of three networks' estimates
             (f"{STAND_IN}, ensemble of 3", "warthog-grass-cv-twin-ensemble.csv"),
             (f"{TWIN}, ensemble of 3", "warthog-grass-cv-calibrated-ensemble.csv"),
-            (f"{STAND_IN}, ensemble of 5", "warthog-grass-cv-twin-ensemble5.csv"))
+            (f"{STAND_IN}, ensemble of 5", "warthog-grass-cv-twin-ensemble5.csv"),
+            # members from different pretrained starts (a list of init_checkpoint entries)
+            ("deep model, ensemble of 4 from the twin's and the stand-in's pretrainings "
+             "(seeds 0 and 1)", "warthog-grass-cv-diverse-ensemble.csv"))
 #: (label, labels of NETWORKS): a row of the per-fold mean of those rows' MAE (the expected
 #: MAE of one training over the seeds; not an ensemble, which averages the estimates)
 SEED_MEANS = tuple((f"{src}, mean of seeds 0 and 1", (src, f"{src}, training seed 1"))
