@@ -55,6 +55,25 @@ class DataConfig(StrictModel):
     split: SplitConfig | None = None
     val_tail_fraction: float = Field(0.2, gt=0.0, lt=1.0)
     imports: list[ImportConfig] = Field(default_factory=list)
+    #: joint training: runs (paths or globs, e.g. simulated drives of a calibrated twin)
+    #: whose windows join the networks' training windows, of a plain training and of every
+    #: fold of a cross-validation, but that are never a fold, never validate and are never
+    #: tested; the scalers, the baselines and the OOD fit stay on the other training runs'
+    #: windows (those of the robot the model estimates for)
+    extra_train: list[ConfigPath] = Field(default_factory=list)
+    #: with extra_train (required there): the share of the networks' training windows drawn
+    #: from the extra runs, e.g. 0.5 (as many as the real ones); max_train_windows caps the
+    #: sum, the real windows getting (1 - extra_share) of it
+    extra_share: float | None = Field(None, gt=0.0, lt=1.0)
+
+    @model_validator(mode="after")
+    def _extra_needs_share(self) -> DataConfig:
+        if self.extra_train and self.extra_share is None:
+            raise ValueError("extra_share: required with extra_train (the share of the "
+                             "training windows drawn from the extra runs, e.g. 0.5)")
+        if self.extra_share is not None and not self.extra_train:
+            raise ValueError("extra_share: only with extra_train (no extra runs given)")
+        return self
 
 
 class OutputConfig(StrictModel):

@@ -262,6 +262,19 @@ class WindowSet:
         return WindowSet(self.rows, self.last[sel], self.y[sel], self.names, self.piece[sel],
                          self.end_row[sel], self.window)
 
+    def join(self, other: WindowSet) -> WindowSet:
+        """This set's windows, then ``other``'s (same window and features): their rows one
+        after the other, ``other``'s pieces renumbered after this set's (joint training:
+        the real runs' windows and those of the extra runs)."""
+        if other.window != self.window or other.n_features != self.n_features:
+            raise ValueError(f"cannot join windows of {other.window} x {other.n_features} to "
+                             f"windows of {self.window} x {self.n_features}")
+        return WindowSet(np.concatenate([self.rows, other.rows]),
+                         np.concatenate([self.last, other.last + len(self.rows)]),
+                         np.concatenate([self.y, other.y]), self.names + other.names,
+                         np.concatenate([self.piece, other.piece + len(self.names)]),
+                         np.concatenate([self.end_row, other.end_row]), self.window)
+
     @classmethod
     def from_windows(cls, x: npt.ArrayLike, y: npt.ArrayLike, run: list[str] | None = None,
                      end_row: npt.ArrayLike | None = None) -> WindowSet:

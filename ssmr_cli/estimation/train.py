@@ -226,6 +226,21 @@ def assign_runs(data: DataConfig) -> tuple[list[Path], list[Path], list[Path]]:
     return train, val, test
 
 
+def assign_extra_runs(data: DataConfig, others: list[Path]) -> list[Path]:
+    """The run folders of ``data.extra_train`` (joint training; none without it). A run that
+    is also one of ``others`` (the training, validation and test runs, or the folds) is a
+    ConfigError: its windows would be trained on where it validates or is tested."""
+    if not data.extra_train:
+        return []
+    extra = _resolve_runs(data.extra_train, "extra_train")
+    both = {p.resolve() for p in extra} & {p.resolve() for p in others}
+    if both:
+        raise ConfigError("data.extra_train: run(s) also in data.train, data.val or data.test "
+                          "(an extra run is never a fold, never validates and is never "
+                          f"tested): {', '.join(sorted(map(str, both)))}")
+    return extra
+
+
 def _log_sha256(path: Path) -> bytes:
     """SHA-256 of the columns of one log that training reads (TRAINING_COLUMNS, those the log
     has, as written): a column added to the schema later changes no data hash."""
@@ -407,16 +422,25 @@ def _split_rows(split: str, model: str, ws: WindowSet, estimates: dict[str, np.n
 
 
 def window_sets(cfg: TrainConfig, train_rows: list[RunRows], val_rows: list[RunRows],
-                test_rows: list[RunRows]) -> dict[str, dict[str, WindowSet]]:
+                test_rows: list[RunRows], extra_rows: list[RunRows] | None = None,
+                ) -> dict[str, dict[str, WindowSet]]:
     """Each model's (slip, skid) train, val and test windows as :func:`train_estimators` fits
-    and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``)."""
+    and scores them (the training windows sampled down to ``max_train_windows`` by ``seed``).
+    With ``extra_rows`` (``data.extra_train``'s runs) also ``extra_train``: the windows of
+    those runs that join the networks' training, ``data.extra_share`` of the two together
+    (:func:`_extra_windows`); the real ones are then sampled down to ``(1 - extra_share)``
+    of ``max_train_windows``."""
     stride = cfg.period_samples
     sets: dict[str, dict[str, WindowSet]] = {}
+    share = cfg.data.extra_share if extra_rows else None
+    limit = cfg.max_train_windows
+    if share is not None and limit is not None:
+        limit = max(1, round(limit * (1.0 - share)))
     for target, model_name, n_feat in (("s_v", "slip", len(slip_features(cfg.inputs))),
                                        ("sigma_v_mps", "skid", len(skid_features(cfg.inputs)))):
         sets[model_name] = {
             "train": _subsample(build_windows(train_rows, target, n_feat, cfg.window, cfg.rate_hz),
-                                cfg.max_train_windows, cfg.seed),
+                                limit, cfg.seed),
             "val": build_windows(val_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
             "test": build_windows(test_rows, target, n_feat, cfg.window, cfg.rate_hz, stride),
         }
@@ -431,7 +455,27 @@ def window_sets(cfg: TrainConfig, train_rows: list[RunRows], val_rows: list[RunR
                     f"have no {cfg.window}-sample stretch with features and a {target} label "
                     f"(robot moving, no gap){tail}"
                 )
+        if extra_rows and share is not None:
+            sets[model_name]["extra_train"] = _extra_windows(
+                build_windows(extra_rows, target, n_feat, cfg.window, cfg.rate_hz),
+                len(sets[model_name]["train"]), share, cfg.seed, model_name)
     return sets
+
+
+def _extra_windows(extra: WindowSet, n_real: int, share: float, seed: int,
+                   model_name: str) -> WindowSet:
+    """``extra``'s windows sampled (without replacement, by ``seed``) so that they are
+    ``share`` of them and the ``n_real`` real ones together; fewer than that is a DataError
+    naming ``data.extra_share`` (never a smaller share than asked, silently)."""
+    need = round(n_real * share / (1.0 - share))
+    if len(extra) < need:
+        raise DataError(f"data.extra_share: {share:g} of the {model_name} model's training "
+                        f"windows beside its {n_real} real ones needs {need} windows of the "
+                        f"data.extra_train runs, which have {len(extra)}: lower extra_share "
+                        "or add runs")
+    # a stream of its own: the real windows' sample (by seed) does not move with it
+    rng = np.random.default_rng([seed, 1])
+    return extra.subset(np.sort(rng.choice(len(extra), size=need, replace=False)))
 
 
 def fit_confidence(skid: dict[str, WindowSet], scaler: Scaler,
@@ -458,11 +502,17 @@ def train_estimators(
     test_rows: list[RunRows],
     data_hash: str,
     progress: ProgressFn | None = None,
+    extra_rows: list[RunRows] | None = None,
 ) -> tuple[Checkpoint, pd.DataFrame, dict[str, FitReport], dict[str, dict[str, int]]]:
     """Fit both models on already-loaded rows; returns the checkpoint (not yet saved), the
-    metrics table, the fit reports and the window counts."""
+    metrics table, the fit reports and the window counts. ``extra_rows`` (joint training,
+    ``data.extra_train``): runs whose windows join the networks' training windows only; the
+    scalers, baselines, constants and the OOD fit are the real training windows'."""
     stride = cfg.period_samples
-    sets = window_sets(cfg, train_rows, val_rows, test_rows)
+    sets = window_sets(cfg, train_rows, val_rows, test_rows, extra_rows)
+    # what the networks train on: the real training windows and the extra runs' after them
+    net_sets = {m: {**s, "train": s["train"].join(s["extra_train"])} if "extra_train" in s
+                else s for m, s in sets.items()}
     counts = {m: {k: len(v) for k, v in s.items()} for m, s in sets.items()}
     old_threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
@@ -478,7 +528,8 @@ def train_estimators(
                               "not logged?); the model learns nothing from "
                               f"{'it' if len(flat) == 1 else 'them'}",
                               DegenerateInputWarning, stacklevel=2)
-        trained = [_fit_member(cfg, sets, scalers, i, progress) for i in range(cfg.members)]
+        trained = [_fit_member(cfg, net_sets, scalers, i, progress)
+                   for i in range(cfg.members)]
         reports = trained[0][2]
         slip: SlipNet | Ensemble = trained[0][0]
         skid: SkidNet | Ensemble = trained[0][1]
@@ -529,8 +580,10 @@ def train_estimators(
             "train_config": portable_dump(cfg),
             "windows": counts,
             "runs": {"train": [r.name for r in train_rows], "val": [r.name for r in val_rows],
-                     "test": [r.name for r in test_rows]},
-            "label_sources": sorted({r.label_source for r in train_rows + val_rows}),
+                     "test": [r.name for r in test_rows],
+                     **({"extra_train": [r.name for r in extra_rows]} if extra_rows else {})},
+            "label_sources": sorted({r.label_source
+                                     for r in train_rows + val_rows + (extra_rows or [])}),
             "trainable_parameters": {"slip": trainable_parameters(slip),
                                      "skid": trainable_parameters(skid)},
             "fit": _fit_record(reports),
@@ -714,7 +767,7 @@ def _runs_read(cfg: TrainConfig) -> list[Path]:
     """The run folders training reads (those the data patterns find now; a pattern that
     finds none is reported where the runs are assigned)."""
     found: list[Path] = []
-    for patterns in (cfg.data.train, cfg.data.val, cfg.data.test):
+    for patterns in (cfg.data.train, cfg.data.val, cfg.data.test, cfg.data.extra_train):
         with contextlib.suppress(DataError, ConfigError):
             found += find_runs(patterns) if patterns else []
     return found
@@ -764,14 +817,18 @@ def _cross_validate(cfg: TrainConfig, paths: dict[str, Path], progress: Progress
     if len(runs) < 2:
         raise ConfigError(f"cross_validation: leave-one-run-out needs at least 2 runs in "
                           f"data.train, got {len(runs)}")
-    rows = _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+    extra = assign_extra_runs(cfg.data, runs)  # in every fold's training, never a fold
+    labels = dict(zip(runs + extra, run_labels(runs + extra), strict=True))
+    rows = _load(runs, cfg, labels)
+    extra_rows = _load(extra, cfg, labels) if extra else None
     frames = []
     for k, held_out in enumerate(rows):
         pieces = [split_run_rows(r, cfg.data.val_tail_fraction)
                   for j, r in enumerate(rows) if j != k]
         _, metrics, _, _ = train_estimators(
             cfg, [p[0] for p in pieces], [p[1] for p in pieces], [held_out],
-            data_sha256([f for j, f in enumerate(runs) if j != k]), progress)
+            data_sha256([f for j, f in enumerate(runs) if j != k] + extra), progress,
+            extra_rows)
         frames.append(metrics.assign(fold=held_out.name))
         # the folds so far on disk at once: a fold takes minutes on real runs, and an
         # interrupted cross-validation should keep what it finished
@@ -803,12 +860,15 @@ def run_training(cfg: TrainConfig, progress: ProgressFn | None = None) -> TrainR
         return _train(cfg, paths, progress)
 
 
-def load_splits(cfg: TrainConfig) -> tuple[list[RunRows], list[RunRows], list[RunRows], str]:
+def load_splits(cfg: TrainConfig,
+                ) -> tuple[list[RunRows], list[RunRows], list[RunRows], str, list[RunRows]]:
     """The train, val and test rows as :func:`run_training` trains on them (with no data.val
-    runs, the last ``val_tail_fraction`` of each training run validates) and the training
-    data's hash (:func:`data_sha256`)."""
+    runs, the last ``val_tail_fraction`` of each training run validates), the training
+    data's hash (:func:`data_sha256`, the extra runs' included) and the rows of
+    ``data.extra_train``'s runs (joint training; empty without it)."""
     train_f, val_f, test_f = assign_runs(cfg.data)
-    every = train_f + val_f + test_f
+    extra_f = assign_extra_runs(cfg.data, train_f + val_f + test_f)
+    every = train_f + val_f + test_f + extra_f
     labels = dict(zip(every, run_labels(every), strict=True))
     train_rows = _load(train_f, cfg, labels)
     if val_f:
@@ -818,7 +878,9 @@ def load_splits(cfg: TrainConfig) -> tuple[list[RunRows], list[RunRows], list[Ru
         train_rows = [p[0] for p in pieces]
         val_rows = [p[1] for p in pieces]
     test_rows = _load(test_f, cfg, labels) if test_f else []
-    return train_rows, val_rows, test_rows, data_sha256(train_f + val_f)
+    extra_rows = _load(extra_f, cfg, labels) if extra_f else []
+    return (train_rows, val_rows, test_rows, data_sha256(train_f + val_f + extra_f),
+            extra_rows)
 
 
 def refit_confidence(cfg: TrainConfig, ckpt: Checkpoint) -> Checkpoint:
@@ -827,13 +889,14 @@ def refit_confidence(cfg: TrainConfig, ckpt: Checkpoint) -> Checkpoint:
     weights, scalers and every other field stay as they are. A checkpoint that is not what
     ``cfg`` trains (another data hash, or skid scaler moments that the windows do not give)
     is a DataError: its confidence fit would describe other data."""
-    train_rows, val_rows, test_rows, data_hash = load_splits(cfg)
+    train_rows, val_rows, test_rows, data_hash, extra_rows = load_splits(cfg)
     where = str(ckpt.path) if ckpt.path else "the checkpoint"
     if data_hash != ckpt.data_sha256:
         raise DataError(f"{where}: trained on other data (data_sha256 {ckpt.data_sha256[:12]}, "
                         f"this config's runs {data_hash[:12]}): no confidence fit for it here")
     seed = cfg.training_seeds[0]
-    sets = window_sets(cfg.model_copy(update={"seed": seed}), train_rows, val_rows, test_rows)
+    sets = window_sets(cfg.model_copy(update={"seed": seed}), train_rows, val_rows, test_rows,
+                       extra_rows or None)
     if Scaler.fit(sets["skid"]["train"]) != ckpt.skid_scaler:
         raise DataError(f"{where}: its skid scaler is not this config's training windows' "
                         "(another window, rate or max_train_windows?)")
@@ -844,7 +907,7 @@ def refit_confidence(cfg: TrainConfig, ckpt: Checkpoint) -> Checkpoint:
 
 def _train(cfg: TrainConfig, paths: dict[str, Path], progress: ProgressFn | None) -> TrainResult:
     ckpt_path, metrics_path = paths["out.checkpoint"], paths["out.metrics_csv"]
-    train_rows, val_rows, test_rows, data_hash = load_splits(cfg)
+    train_rows, val_rows, test_rows, data_hash, extra_rows = load_splits(cfg)
     trained = []
     for seed in cfg.training_seeds:
         tagged = progress
@@ -853,7 +916,8 @@ def _train(cfg: TrainConfig, paths: dict[str, Path], progress: ProgressFn | None
                        report: ProgressFn = progress) -> None:
                 report(dataclasses.replace(ev, seed=seed))
         trained.append(train_estimators(cfg.model_copy(update={"seed": seed}), train_rows,
-                                        val_rows, test_rows, data_hash, tagged))
+                                        val_rows, test_rows, data_hash, tagged,
+                                        extra_rows or None))
     ckpt, metrics, reports, counts = trained[0]
     frames = [(metrics, metrics_path)]
     summary = summarise(metrics) if len(test_rows) > 1 else None
