@@ -103,14 +103,16 @@ def register(app: typer.Typer) -> None:
             })
             run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
             if cfg.cross_validation != "none":
-                cv = run_cross_validation(cfg, None if quiet else _dots, _fold_line)
+                with _blame_config(config):
+                    cv = run_cross_validation(cfg, None if quiet else _dots, _fold_line)
                 typer.echo("")
                 typer.echo(_summary_text(cv.summary))
                 typer.echo(f"metrics per fold: {cv.metrics_path}")
                 typer.echo(f"summary: {cv.summary_path}")
                 return
             if quiet:
-                result = run_training(cfg)
+                with _blame_config(config):
+                    result = run_training(cfg)
             else:
                 with Progress(TextColumn("{task.description}"), BarColumn(),
                               MofNCompleteColumn(), TextColumn("{task.fields[loss]}"),
@@ -132,7 +134,8 @@ def register(app: typer.Typer) -> None:
                         bar.update(task, completed=ev.batch, loss=loss,
                                    description=f"{name} epoch {ev.epoch}/{ev.epochs}")
 
-                    result = run_training(cfg, on_progress)
+                    with _blame_config(config):
+                        result = run_training(cfg, on_progress)
             fits = result.checkpoint.extra.get("members_fit")  # a deep ensemble: each member
             for i, fit in enumerate(fits or [result.checkpoint.extra["fit"]]):
                 for name, rep in fit.items():
@@ -151,6 +154,21 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"checkpoint: {result.checkpoint_path} "
                        f"(sha256 {result.checkpoint.file_sha256})")
             typer.echo(f"metrics: {result.metrics_path}")
+
+
+@contextlib.contextmanager
+def _blame_config(config: Path) -> Iterator[None]:
+    """A run-time error about a field of the config's data (``data.train: ...``,
+    ``data.extra_train: ...``: a glob that finds no run) names the config file, as the
+    errors of loading it do."""
+    from ssmr_cli.errors import ConfigError, DataError
+
+    try:
+        yield
+    except (ConfigError, DataError) as exc:
+        if not str(exc).startswith("data."):
+            raise
+        raise type(exc)(f"{config}: {exc}") from None
 
 
 @contextlib.contextmanager
