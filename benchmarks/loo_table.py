@@ -16,6 +16,9 @@ After (from the repository root)::
     ssmr train configs/train/warthog-grass-cv-twin-ensemble.yaml   # deep ensembles (3 members)
     ssmr train configs/train/warthog-grass-cv-calibrated-ensemble.yaml
     ssmr train configs/train/warthog-grass-cv-joint.yaml           # simulated and real together
+    ssmr train configs/train/warthog-grass-cv-joint-share20.yaml
+    ssmr train configs/train/warthog-grass-cv-joint-share20.yaml --members 3 \
+        --metrics-csv runs/models/warthog-grass-cv-joint-share20-ensemble.csv
     python benchmarks/loo_label_noise.py --csv runs/models/warthog-grass-label-noise.csv
 
 run ``python benchmarks/loo_table.py`` to print, for slip (pp) and skid (mm/s), one Markdown
@@ -49,7 +52,7 @@ MODELS = Path(__file__).resolve().parents[1] / "runs" / "models"
 #: (label, metrics CSV of ssmr train's cross-validation) of the deep rows
 STAND_IN = "deep model, pretrained on the stand-in (preset grass)"
 TWIN = "deep model, pretrained on the calibrated twin"
-JOINT = f"{TWIN}, trained on its drives and the real runs together (half each)"
+JOINT = "joint training with the calibrated twin's drives (pretrained on them)"
 NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
             (STAND_IN, "warthog-grass-cv-twin.csv"),
             (f"{STAND_IN}, training seed 1", "warthog-grass-cv-twin-s1.csv"),
@@ -59,9 +62,11 @@ NETWORKS = (("deep model, random start", "warthog-grass-cv.csv"),
             (f"{STAND_IN}, ensemble of 3", "warthog-grass-cv-twin-ensemble.csv"),
             (f"{TWIN}, ensemble of 3", "warthog-grass-cv-calibrated-ensemble.csv"),
             (f"{STAND_IN}, ensemble of 5", "warthog-grass-cv-twin-ensemble5.csv"),
-            # joint training: the twin's drives as half of every fold's training windows
-            (JOINT, "warthog-grass-cv-joint.csv"),
-            (f"{JOINT}, ensemble of 3", "warthog-grass-cv-joint-ensemble.csv"))
+            # joint training: the twin's drives as a share of every fold's training windows
+            (f"{JOINT}, half the windows simulated", "warthog-grass-cv-joint.csv"),
+            (f"{JOINT}, a fifth simulated", "warthog-grass-cv-joint-share20.csv"),
+            (f"{JOINT}, a fifth simulated, ensemble of 3",
+             "warthog-grass-cv-joint-share20-ensemble.csv"))
 #: (label, labels of NETWORKS): a row of the per-fold mean of those rows' MAE (the expected
 #: MAE of one training over the seeds; not an ensemble, which averages the estimates)
 SEED_MEANS = tuple((f"{src}, mean of seeds 0 and 1", (src, f"{src}, training seed 1"))

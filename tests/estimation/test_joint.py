@@ -202,8 +202,11 @@ def test_bad_extra_runs_are_one_clear_error(tmp_path: Path) -> None:
         DataConfig(train=["x"], extra_train=["y"], extra_share=1.0)
 
 
-def test_the_shipped_joint_config_is_the_twin_chains_with_the_twins_drives(repo: Path) -> None:
-    """configs/train/warthog-grass-cv-joint.yaml: warthog-grass-cv-calibrated.yaml's runs,
+@pytest.mark.parametrize(("name", "share"), [("warthog-grass-cv-joint", 0.5),
+                                             ("warthog-grass-cv-joint-share20", 0.2)])
+def test_the_shipped_joint_configs_are_the_twin_chains_with_the_twins_drives(
+        repo: Path, name: str, share: float) -> None:
+    """configs/train/warthog-grass-cv-joint*.yaml: warthog-grass-cv-calibrated.yaml's runs,
     settings, baselines and starting point, plus the twin campaign's drives as extra runs,
     with a cap that keeps every real window of a fold."""
     import fnmatch
@@ -213,14 +216,15 @@ def test_the_shipped_joint_config_is_the_twin_chains_with_the_twins_drives(repo:
     from ssmr_cli.config.loader import load_config
 
     configs = repo / "configs"
-    joint = load_train_config(configs / "train" / "warthog-grass-cv-joint.yaml")
+    joint = load_train_config(configs / "train" / f"{name}.yaml")
     ref = load_train_config(configs / "train" / "warthog-grass-cv-calibrated.yaml")
     camp = load_config(configs / "campaign" / "training-warthog-twin.yaml", CampaignConfig)
     (pattern,) = joint.data.extra_train
     assert Path(pattern).parent == Path(camp.output_dir)
     names = [run_name(it, camp.estimator) for it in items(camp)]
     assert all(fnmatch.fnmatch(n, Path(pattern).name) for n in names)
-    assert joint.data.extra_share == 0.5
+    assert joint.data.extra_share == share
+    assert Path(joint.out.metrics_csv).name == f"{name}.csv"
     assert joint.max_train_windows is not None
     # the largest fold's real skid training windows (5,753) are not sampled down
     assert joint.max_train_windows * (1 - joint.data.extra_share) >= 5753
