@@ -11,6 +11,10 @@ Every function compiled through :func:`njit` is keyed instead by a digest of the
 every module of its top-level package (and numba's own stamp): any change to any module drops
 every cached function of the package, so no cached code can ever be stale. A package compiled
 by hand (a developer's edit) then recompiles once; an installed one never changes.
+
+A cached function loads without numba's compiler registries (:func:`_load_without_registries`):
+the machine code needs numba's runtime, not the typing and lowering tables a compile needs,
+and numba installs those itself before anything compiles.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import importlib.abc
 import os
 import sys
 import time
+import types
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -93,7 +98,8 @@ def package_digest(package: str) -> str:
 
 def key_cache(dispatcher: Any) -> Any:
     """Key ``dispatcher``'s on-disk cache by :func:`package_digest` of its function's
-    top-level package beside numba's own stamp (see the module's docstring); the dispatcher
+    top-level package beside numba's own stamp (see the module's docstring), and let it load
+    without numba's compiler registries (:func:`_load_without_registries`); the dispatcher
     is returned. If numba's cache internals are not the ones this relies on, the dispatcher's
     disk cache is turned off (a compile every process, never stale code)."""
     cache = getattr(dispatcher, "_cache", None)
@@ -106,7 +112,45 @@ def key_cache(dispatcher: Any) -> Any:
     package = dispatcher.py_func.__module__.partition(".")[0]
     cache_file._source_stamp = ("ssmr-package-digest", package_digest(package),
                                 cache_file._source_stamp)
+    if _LAZY_LOAD:
+        cache.load_overload = types.MethodType(_load_without_registries, cache)
     return dispatcher
+
+
+def _lazy_load_possible() -> bool:
+    """Whether numba's cache and runtime have the internals :func:`_load_without_registries`
+    calls (else each cached function loads as numba loads it)."""
+    from numba.core.caching import Cache
+    from numba.core.runtime import rtsys
+
+    return (callable(getattr(rtsys, "initialize", None))
+            and all(callable(getattr(Cache, n, None))
+                    for n in ("load_overload", "_load_overload",
+                              "_guard_against_spurious_io_errors")))
+
+
+_LAZY_LOAD = _lazy_load_possible()
+
+
+def _load_without_registries(cache: Any, sig: Any, target_context: Any) -> Any:
+    """numba's ``Cache.load_overload`` without its first step, ``target_context.refresh()``.
+
+    That refresh makes the context ready to compile: it imports some thirty of numba's
+    implementation modules (lists, sets, dicts, strings, linalg, random generators,
+    polynomials, datetimes, jitclasses, ...) and installs their typing and lowering
+    registries, about 0.2 CPU s in every process before its first drive. A function loaded
+    from the disk cache is machine code already: its callees are linked into it, and what it
+    needs at run time is numba's runtime (NRT: memory management, whose compiled helpers
+    the loaded code links against), which is initialised here as the refresh would. Nothing
+    is lost: numba refreshes both contexts itself when anything compiles (its compiler's
+    constructor calls ``refresh()`` on them), so a later compile, of a function of this
+    package or of anyone's, finds them as it always did."""
+    from numba.core.runtime import rtsys
+
+    rtsys.initialize(target_context)
+    with cache._guard_against_spurious_io_errors():
+        return cache._load_overload(sig, target_context)
+    return None  # numba's guard swallowed an I/O error: no cached version (a compile)
 
 
 def njit(fn: F | None = None, /, **options: Any) -> Any:

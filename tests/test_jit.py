@@ -15,6 +15,8 @@ import pytest
 
 from ssmr_cli import jit
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_a_compile_is_announced_once_in_one_line() -> None:
     f = nb.njit(lambda x: x + 1.0)  # not cached on disk: a compile is due
@@ -266,3 +268,48 @@ def test_numbas_blas_probe_does_not_import_scipy_and_blas_still_works(first: str
     probe, same = out.stdout.split("\n")[:2]
     assert probe == f"{probed} {probed}"  # _HAVE_BLAS, and scipy.linalg imported by then
     assert same == "True"  # ... np.dot compiled, with numpy's product
+
+
+_LAZY = """
+import sys
+from pathlib import Path
+
+from ssmr_cli.config.drive import DriveConfig
+from ssmr_cli.config.loader import load_config
+from ssmr_cli.drive.loop import drive
+
+root, out = Path(sys.argv[1]), sys.argv[2]
+logs = []
+for compiled in (True, False):  # the compiled cycles first: all loaded from the disk cache
+    cfg = load_config(root / "trajectories" / "bow.yaml", DriveConfig, {
+        "robot.url": "sim://grass", "seed": 1, "manoeuvre.duration_s": 20.0,
+        "controller.kind": "smc-ss", "controller.estimator.kind": "oracle",
+        "output_dir": out, "name": f"c{compiled}"})
+    logs.append((drive(cfg, compiled_cycle=compiled).path / "log.csv").read_bytes())
+    if compiled:
+        print("numba.typed.typedlist" in sys.modules, "numba.cpython.setobj" in sys.modules)
+print(logs[0] == logs[1])
+import numba
+
+@numba.njit(cache=False)
+def members(xs):
+    return len(set(xs))  # a compile that needs the set implementations
+
+print(members((1.0, 2.0, 1.0)))
+"""
+
+
+def test_cached_kernels_load_without_numbas_compiler_registries(tmp_path: Path) -> None:
+    """A fresh process loads the drive's kernels from the disk cache without numba's
+    compiler registries (its set, list, dict... implementations never imported), and they
+    drive the same log, byte for byte, as the per-cycle loop; a compile afterwards finds
+    them (numba refreshes its contexts when it compiles)."""
+    from ssmr_cli.drive import loop
+    from ssmr_cli.sim import physics_kernels
+
+    loop.warm_up()  # in the disk cache, so the child only loads them
+    physics_kernels.warm_up()
+    assert jit._LAZY_LOAD
+    out = subprocess.run([sys.executable, "-c", _LAZY, str(ROOT), str(tmp_path)],
+                         capture_output=True, text=True, timeout=600, check=True)
+    assert out.stdout.split("\n")[:3] == ["False False", "True", "2"]
