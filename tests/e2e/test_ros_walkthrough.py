@@ -19,7 +19,15 @@ import pandas as pd
 import yaml
 
 from tests.conftest import REPO
-from tests.links.ros.rosgraph import Child, RosCore, RosSim, require_ros, ssmr, wait_until
+from tests.links.ros.rosgraph import (
+    Child,
+    RosCore,
+    RosSim,
+    require_ros,
+    ssmr,
+    stop_recorder,
+    wait_until,
+)
 
 TOPICS = ["/RosAria/cmd_vel", "/RosAria/pose", "/imu/data", "/gps/fix", "/joint_states",
           "/rtk/odom"]
@@ -48,12 +56,8 @@ def test_record_import_train_and_drive_smc_ss_over_ros(tmp_path: Path) -> None:
                     tmp_path / "record.out", cwd=work)
         wait_until(lambda: (work / "drive.bag.active").exists(), 60.0, "rosbag record")
         _run(ssmr("drive", "drive-record.yaml"), core.env, work)
-        rec.stop(signal.SIGINT, 60.0)
+        stop_recorder(rec, work / "drive.bag")
         rec = None
-        # `rosbag record` is a script whose recorder child closes the bag (renames
-        # drive.bag.active) after the script itself has exited: wait for the child
-        wait_until(lambda: (work / "drive.bag").is_file()
-                   and not (work / "drive.bag.active").exists(), 60.0, "rosbag closing drive.bag")
 
         _run(ssmr("import", "import.yaml"), core.env, work)
         imported = pd.read_csv(work / "runs" / "imported" / "ros-circle" / "log.csv")

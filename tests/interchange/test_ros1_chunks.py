@@ -28,7 +28,7 @@ from ssmr_cli.errors import DataError
 from ssmr_cli.interchange.bag_import import import_bag
 from ssmr_cli.interchange.ros1_chunks import ChunkReader
 
-from ..links.ros.rosgraph import Child, RosCore, require_ros, wait_until
+from ..links.ros.rosgraph import Child, RosCore, require_ros, stop_recorder, wait_until
 from .bags import T0_NS, write_rosaria_bag
 
 TS = get_typestore(Stores.ROS1_NOETIC)
@@ -147,8 +147,8 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
         wait_until(recorded, 120.0, "60 kB recorded by each")
         recs[2].stop(signal.SIGKILL)
-        for rec in recs[:2]:
-            rec.stop(signal.SIGINT, 60.0)  # rosbag writes its index on SIGINT
+        for rec, name in zip(recs[:2], ("plain.bag", "lz4.bag"), strict=True):
+            stop_recorder(rec, tmp / name)  # rosbag writes its index on SIGINT
     finally:
         for child in [*pubs, *recs]:
             child.stop()

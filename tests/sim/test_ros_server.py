@@ -7,7 +7,6 @@ Skipped without ROS, failed instead with SSMR_REQUIRE_ROS=1.
 
 from __future__ import annotations
 
-import signal
 import subprocess
 from collections.abc import Iterator
 from pathlib import Path
@@ -31,6 +30,7 @@ from tests.links.ros.rosgraph import (
     run_yaml,
     running_graph,
     ssmr,
+    stop_recorder,
     wait_until,
 )
 
@@ -97,8 +97,7 @@ def record_drive(core: RosCore, sim: RosSim, tmp: Path, name: str, duration_s: f
         assert child.wait(300) == 0, child.text()
         child.stop()
     finally:
-        rec.stop(signal.SIGINT, 60.0)  # rosbag closes the bag on SIGINT
-    assert bag.is_file(), rec.text()
+        stop_recorder(rec, bag)
     return bag
 
 

@@ -185,6 +185,16 @@ class Child:
         return int(self.proc.returncode)
 
 
+def stop_recorder(rec: Child, bag: Path, timeout_s: float = 60.0) -> None:
+    """Stop ``rosbag record`` with Ctrl-C and wait until the bag is closed. ``rosbag record``
+    is a script whose recorder child writes the index and renames ``BAG.active`` to ``BAG``
+    after the script itself has exited, later the busier the machine is."""
+    rec.stop(signal.SIGINT, timeout_s)
+    active = bag.with_name(bag.name + ".active")
+    wait_until(lambda: bag.is_file() and not active.exists(), timeout_s,
+               f"rosbag closing {bag.name} ({rec.text()[-300:]!r})")
+
+
 def ssmr(*args: str) -> list[str]:
     return [sys.executable, "-m", "ssmr_cli.cli.main", *args]
 
