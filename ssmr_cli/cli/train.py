@@ -159,14 +159,15 @@ def register(app: typer.Typer) -> None:
 @contextlib.contextmanager
 def _blame_config(config: Path) -> Iterator[None]:
     """A run-time error about a field of the config's data (``data.train: ...``,
-    ``data.extra_train: ...``: a glob that finds no run) names the config file, as the
-    errors of loading it do."""
+    ``data.extra_train: ...``: a glob that finds no run) or its starting checkpoints
+    (``init_checkpoint[k]: ...``: missing, or not for this robot) names the config file, as
+    the errors of loading it do."""
     from ssmr_cli.errors import ConfigError, DataError
 
     try:
         yield
     except (ConfigError, DataError) as exc:
-        if not str(exc).startswith("data."):
+        if not str(exc).startswith(("data.", "init_checkpoint")):
             raise
         raise type(exc)(f"{config}: {exc}") from None
 

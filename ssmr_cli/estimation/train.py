@@ -681,8 +681,10 @@ def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) 
     try:
         ckpt = load_checkpoint(Path(path))
         check_compatible(ckpt, cfg.profile)
-    except ModelError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+    except ModelError as exc:  # (its message may begin with the path already)
+        said = str(exc)
+        raise ConfigError(f"{field_name}: {said}" if said.startswith(str(path))
+                          else f"{where}: {said}") from None
     if ckpt.members > 1:
         raise ConfigError(f"{where}: a deep ensemble of {ckpt.members} members; fine-tuning "
                           "starts from one network per model (train it with members: 1)")

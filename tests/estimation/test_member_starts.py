@@ -143,6 +143,21 @@ def test_a_bad_entry_is_named_before_any_member_trains(
     assert not (tmp_path / "m.pt").exists()
 
 
+def test_from_the_command_line_a_missing_entry_names_the_config_file_and_the_path_once(
+        tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from ssmr_cli.cli.main import app
+
+    path = _tiny(tmp_path, members=2, init_checkpoint=["a.pt", "nope.pt"])
+    res = CliRunner().invoke(app, ["train", str(path), "-q"])
+    assert res.exit_code == 2, res.output
+    line = next(x for x in res.output.splitlines() if x.startswith("error:"))
+    assert line == (f"error: {path}: init_checkpoint[1]: {tmp_path / 'nope.pt'}: "
+                    "checkpoint not found")
+    assert not (tmp_path / "m.pt").exists()
+
+
 def test_the_shipped_diverse_ensemble_fits_its_pretrainings(repo: Path) -> None:
     """configs/train/warthog-grass-cv-diverse-ensemble.yaml: the three-member twin
     ensemble's cross-validation (the same real runs, windows, settings and baselines) with four
