@@ -256,6 +256,23 @@ def _failed(exc: BaseException) -> Outcome:
     return Outcome("error", 1, f"{type(exc).__name__}: {exc}")
 
 
+def shutdown_pool(pool: ProcessPoolExecutor, timeout_s: float = 10.0) -> None:
+    """``pool.shutdown(wait=True, cancel_futures=True)``, also after a Ctrl-C that came while
+    the pool started its manager thread: ``Thread.start()`` waits for the new thread to say
+    it runs, a KeyboardInterrupt can end that wait first, and ``shutdown`` then finds a
+    thread it "cannot join before it is started" (RuntimeError) although it starts a moment
+    later. Wait for it (up to ``timeout_s``) and shut down again."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            pool.shutdown(wait=True, cancel_futures=True)
+            return
+        except RuntimeError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.01)
+
+
 class _StopSignal(BaseException):
     def __init__(self, exit_code: int, message: str) -> None:
         super().__init__(message)
@@ -586,7 +603,7 @@ class PoolExecutor:
 
     def _shutdown(self) -> None:
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            shutdown_pool(self._pool)
             self._pool = None
 
     def run(self, jobs: Sequence[Job], on_outcome: OnOutcome,

@@ -338,3 +338,27 @@ def test_drives_worth_a_pool_get_one_after_the_first(tmp_path: Path) -> None:
     assert not result.interrupted and len(result.runs) == 8 and not result.failed
     assert notes == [] and pool.running  # the pool's process drove some of them
     assert len(set(pool.running.values())) == 1 and os.getpid() not in pool.running.values()
+
+
+def test_a_pool_shuts_down_after_a_ctrl_c_caught_its_manager_thread_starting() -> None:
+    """A Ctrl-C that ends ``Thread.start()``'s wait for the pool's new manager thread leaves
+    a thread that starts a moment later; ``shutdown`` before that raised "cannot join thread
+    before it is started" and the campaign ended in a traceback instead of exit 130."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(1, mp_context=mp.get_context("fork"))
+    assert pool.submit(int, "3").result(timeout=60) == 3
+    real = pool._executor_manager_thread  # type: ignore[attr-defined]
+    procs = list(pool._processes.values())  # type: ignore[attr-defined]
+    assert real is not None and procs
+    late = threading.Thread(target=real.join)  # stands in for it, started 0.2 s late
+    pool._executor_manager_thread = late  # type: ignore[attr-defined]
+    starter = threading.Timer(0.2, late.start)
+    starter.start()
+    t0 = time.monotonic()
+    executors.shutdown_pool(pool)
+    starter.join()
+    assert time.monotonic() - t0 >= 0.19  # it waited for the late start
+    assert not real.is_alive() and not late.is_alive()
+    assert not any(p.is_alive() for p in procs)
