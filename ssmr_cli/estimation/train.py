@@ -660,19 +660,18 @@ def check_member_starts(cfg: TrainConfig) -> list[dict[str, Any]]:
     starts = []
     for member in range(cfg.members):
         # throwaway networks: the members' own are built after torch.manual_seed(their seed)
-        start_from(cfg, SlipNet(input_arch(SlipArch(), cfg)),
-                   SkidNet(input_arch(SkidArch(), cfg)), member)
-        path = Path(str(cfg.init_checkpoint[member]))
-        starts.append({"member": member, "name": path.name,
-                       "sha256": hashlib.sha256(path.read_bytes()).hexdigest()})
+        ckpt = start_from(cfg, SlipNet(input_arch(SlipArch(), cfg)),
+                          SkidNet(input_arch(SkidArch(), cfg)), member)
+        starts.append({"member": member, "name": Path(str(ckpt.path)).name,
+                       "sha256": ckpt.file_sha256})
     return starts
 
 
-def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) -> None:
+def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) -> Checkpoint:
     """Load the weights member ``member`` starts from (``cfg.init_checkpoint``, or its entry
-    ``member`` when it is a list) into ``slip`` and ``skid`` (fine-tuning); a checkpoint for
-    another robot geometry, rate, window, inputs or architecture is a ConfigError naming the
-    field (and the entry)."""
+    ``member`` when it is a list) into ``slip`` and ``skid`` (fine-tuning); returns the
+    checkpoint read. A checkpoint for another robot geometry, rate, window, inputs or
+    architecture is a ConfigError naming the field (and the entry)."""
     start = cfg.member_start(member)
     if start is None:
         raise ConfigError("init_checkpoint: none given, so there is no start to load")
@@ -681,10 +680,8 @@ def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) 
     try:
         ckpt = load_checkpoint(Path(path))
         check_compatible(ckpt, cfg.profile)
-    except ModelError as exc:  # (its message may begin with the path already)
-        said = str(exc)
-        raise ConfigError(f"{field_name}: {said}" if said.startswith(str(path))
-                          else f"{where}: {said}") from None
+    except ModelError as exc:  # a ModelError names the file already
+        raise ConfigError(f"{field_name}: {exc}") from None
     if ckpt.members > 1:
         raise ConfigError(f"{where}: a deep ensemble of {ckpt.members} members; fine-tuning "
                           "starts from one network per model (train it with members: 1)")
@@ -707,6 +704,7 @@ def start_from(cfg: TrainConfig, slip: SlipNet, skid: SkidNet, member: int = 0) 
             first = str(exc).strip().splitlines()[-1].strip()
             raise ConfigError(f"{where}: its {name} network is not this package's "
                               f"architecture ({first})") from None
+    return ckpt
 
 
 def summarise(metrics: pd.DataFrame, over: str = "run") -> pd.DataFrame:

@@ -72,10 +72,11 @@ def test_fine_tuning_moves_the_weights_and_every_fold_starts_there(tmp_path: Pat
     original = train_module.start_from
 
     def spy(cfg: TrainConfig, slip: torch.nn.Module, skid: torch.nn.Module,
-            member: int = 0) -> None:
-        original(cfg, slip, skid, member)  # type: ignore[arg-type]
+            member: int = 0) -> object:
+        ckpt = original(cfg, slip, skid, member)  # type: ignore[arg-type]
         assert _max_diff(slip, start.slip) == 0.0 and _max_diff(skid, start.skid) == 0.0
         seen.append("fold")
+        return ckpt
 
     train_module.start_from = spy  # type: ignore[assignment]
     try:

@@ -89,11 +89,12 @@ def test_in_cross_validation_every_fold_starts_member_k_from_entry_k(
     real_start = train_module.start_from
 
     def checking_start(cfg: object, slip: torch.nn.Module, skid: torch.nn.Module,
-                       member: int = 0) -> None:
-        real_start(cfg, slip, skid, member)  # type: ignore[arg-type]
+                       member: int = 0) -> object:
+        ckpt = real_start(cfg, slip, skid, member)  # type: ignore[arg-type]
         assert _max_diff(slip, starts[member].slip) == 0.0
         assert _max_diff(skid, starts[member].skid) == 0.0
         seen.append(member)
+        return ckpt
 
     monkeypatch.setattr(train_module, "start_from", checking_start)
     cv = run_cross_validation(load_train_config(path))
