@@ -153,6 +153,25 @@ def _interruptible() -> Iterator[None]:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+#: the signals a new pool process must not act on before :func:`init_worker` has set its own
+#: handlers: a forked process starts with the campaign's (Ctrl-C would end it in
+#: multiprocessing's start-up, with a traceback of its own)
+_FORK_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """Block :data:`_FORK_SIGNALS` in this thread for the block (the pool forks its
+    processes, and starts its manager thread, in its first ``submit``): a process forked
+    meanwhile starts with them blocked and unblocks them in :func:`init_worker`, once its
+    own handlers are set; one sent to this process meanwhile is acted on after the block."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _FORK_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def _set_aside(folder: Path, out: Path) -> None:
     """Move a run folder that is not a campaign result to ``out/.attempts/``."""
     attempts = out / ATTEMPTS
@@ -350,6 +369,9 @@ def init_worker(stopped: Any, started: Any = None) -> None:
     # drive loop's own handlers end the drive first
     for s in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, signal.SIG_DFL)
+    # blocked by the campaign while it forked this process (_signals_blocked); one that came
+    # meanwhile is acted on now, by the handlers above (a pending signal is not inherited)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _FORK_SIGNALS)
     # one core per worker, the pool being the parallelism: torch (the learned estimator,
     # imported when a drive needs it) reads this when it is imported
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -555,6 +577,7 @@ class PoolExecutor:
         self._started: Any = None
         self._processes: dict[int, Any] = {}
         self._frozen = False  # gc.freeze() called by start(), undone by close()
+        self._unlaunched = 0  # the pool's submits that may still start a process
         #: the drives the pool's processes run or ran in this :meth:`run`: name -> pid
         self.running: dict[str, int] = {}
         #: how the pool's processes start (:func:`start_method`)
@@ -590,10 +613,24 @@ class PoolExecutor:
         self._pool = ProcessPoolExecutor(max_workers=n, mp_context=self._ctx,
                                          initializer=init_worker,
                                          initargs=(self._stopped, self._started))
+        # with fork the first submit starts every process, else each submit one, up to n
+        self._unlaunched = 1 if self.method == "fork" else n
         if self.method != "fork":  # every process started now, each warming itself up
             for _ in range(n):
-                self._pool.submit(_warm_worker)
+                self._submit(_warm_worker)
         self._snapshot()
+
+    def _submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        """``submit`` to the pool; one that may start a pool process (with fork the first
+        starts them all) does so with Ctrl-C and SIGTERM/SIGHUP blocked
+        (:func:`_signals_blocked`)."""
+        assert self._pool is not None
+        if self._unlaunched <= 0:
+            return self._pool.submit(fn, *args)
+        with _signals_blocked():
+            fut = self._pool.submit(fn, *args)
+        self._unlaunched -= 1
+        return fut
 
     def _snapshot(self) -> None:
         """Keep the pool's process objects: after the pool broke, their exit codes say how
@@ -670,7 +707,7 @@ class PoolExecutor:
             assert self._pool is not None
             while pending:
                 job = pending.popleft()
-                fut = self._pool.submit(_pool_job, job)
+                fut = self._submit(_pool_job, job)
                 futures[fut] = job
                 fut.add_done_callback(ended.put)
 

@@ -8,6 +8,7 @@ import contextlib
 import os
 import re
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -362,3 +363,44 @@ def test_a_pool_shuts_down_after_a_ctrl_c_caught_its_manager_thread_starting() -
     assert time.monotonic() - t0 >= 0.19  # it waited for the late start
     assert not real.is_alive() and not late.is_alive()
     assert not any(p.is_alive() for p in procs)
+
+
+#: a campaign on a pool whose every new process is sent Ctrl-C the instant it is forked
+_CTRL_C_AT_FORK = """
+import os, signal, sys
+from pathlib import Path
+from ssmr_cli.campaign.executors import PoolExecutor
+from ssmr_cli.campaign.runner import run_campaign
+from ssmr_cli.config.campaign import CampaignConfig
+from ssmr_cli.config.loader import load_config
+from tests.campaign.conftest import campaign_yaml
+
+main = os.getpid()
+os.register_at_fork(after_in_child=lambda: os.kill(os.getpid(), signal.SIGINT))
+folder = Path(sys.argv[1])
+folder.mkdir()
+cfg = load_config(campaign_yaml(folder, seeds=[0, 1, 2, 3]), CampaignConfig)
+pool = PoolExecutor(2, min_pool_s=1e-6)
+result = run_campaign(cfg, folder, pool)
+assert os.getpid() == main, "a forked process ran on in the campaign's code"
+print(len(result.runs), len(result.failed), result.interrupted,
+      len(set(pool.running.values())), flush=True)
+"""
+
+
+def test_a_ctrl_c_in_the_instant_a_pool_process_is_forked_is_ignored_by_it(
+        tmp_path: Path) -> None:
+    """A pool process starts as a copy of the campaign, with its handlers: Ctrl-C before its
+    initializer ran ended it in multiprocessing's start-up (its own KeyboardInterrupt
+    traceback; the pool broke). The signals are blocked while the pool forks and unblocked
+    once the process ignores Ctrl-C: the campaign completes, and no process says a word."""
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(root), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    done = subprocess.run([sys.executable, "-c", _CTRL_C_AT_FORK, str(tmp_path / "c")],
+                          capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["8", "0", "False", "1"]  # one pool process drove some
+    assert "Traceback" not in done.stderr and "KeyboardInterrupt" not in done.stderr, \
+        done.stderr

@@ -283,3 +283,33 @@ def test_an_output_inside_the_package_is_refused_unless_asked(tmp_path: Path,
     assert line.startswith(f"error: {field}: {target} is inside the ssmr package")
     assert line.endswith("or pass --allow-package-write if you mean it")
     assert not target.exists()
+
+
+#: the console script's start-up with a Ctrl-C (a real SIGINT) arriving while numba imports
+_CTRL_C_AT_START_UP = """
+import importlib.abc, os, signal, sys
+
+class CtrlC(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "numba":
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+sys.meta_path.insert(0, CtrlC())
+sys.argv = ["ssmr", "drive", "--help"]
+from ssmr_cli.cli.entry import main
+main()
+"""
+
+
+def test_ctrl_c_while_the_command_starts_is_one_line_and_130() -> None:
+    """The ``ssmr`` script imports the commands (about a second); a Ctrl-C meanwhile printed
+    a traceback through whatever module was importing."""
+    from importlib.metadata import entry_points
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "ssmr"]
+    assert script.value == "ssmr_cli.cli.entry:main"
+    done = subprocess.run([sys.executable, "-c", _CTRL_C_AT_START_UP], capture_output=True,
+                          text=True, timeout=120)
+    assert (done.returncode, done.stdout, done.stderr) == (
+        130, "", "interrupted (Ctrl-C) before the command started; nothing was done\n")
