@@ -151,17 +151,19 @@ def pad_start(rows: RunRows, window: int, rate_hz: float) -> RunRows:
     )
 
 
+def run_rows_piece(rows: RunRows, sl: slice, suffix: str) -> RunRows:
+    """The rows ``sl`` of a run, named ``name + suffix``. Windows are built on each piece
+    separately, so none crosses a cut."""
+    return RunRows(f"{rows.name}{suffix}", rows.t_s[sl], rows.features[sl], rows.s_v[sl],
+                   rows.sigma_v_mps[sl], rows.label_source, dict(rows.meta), rows.inputs)
+
+
 def split_run_rows(rows: RunRows, tail_fraction: float) -> tuple[RunRows, RunRows]:
-    """Cut a run in time: the first ``1 - tail_fraction`` of its rows and the rest. Windows are
-    built on each piece separately, so none crosses the cut."""
+    """Cut a run in time: the first ``1 - tail_fraction`` of its rows and the rest."""
     n = len(rows)
     cut = round(n * (1.0 - tail_fraction))
-
-    def piece(sl: slice, suffix: str) -> RunRows:
-        return RunRows(f"{rows.name}{suffix}", rows.t_s[sl], rows.features[sl], rows.s_v[sl],
-                       rows.sigma_v_mps[sl], rows.label_source, dict(rows.meta), rows.inputs)
-
-    return piece(slice(0, cut), "[head]"), piece(slice(cut, n), "[tail]")
+    return (run_rows_piece(rows, slice(0, cut), "[head]"),
+            run_rows_piece(rows, slice(cut, n), "[tail]"))
 
 
 def window_ends(t_s: FloatArray, valid: npt.NDArray[np.bool_], window: int, rate_hz: float,
