@@ -117,8 +117,12 @@ def with_csv_inputs(rows: list[RunRows], csvs: list[Path],
     return out
 
 
-def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int) -> pd.DataFrame:
-    cfg = load_train_config(CONFIG, {"inputs": inputs, "seed": seed})
+def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int,
+          window: int | None = None) -> pd.DataFrame:
+    over: dict[str, object] = {"inputs": inputs, "seed": seed}
+    if window is not None:
+        over["window"] = window
+    cfg = load_train_config(CONFIG, over)
     if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
         run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
     runs, _, _ = assign_runs(cfg.data)
@@ -163,11 +167,13 @@ def main() -> None:
                     "predictor) MAE here")
     ap.add_argument("--seed", type=int, default=0, help="the training seed (window sample, "
                     "trees)")
+    ap.add_argument("--window", type=int, help="window length in samples (default: the "
+                    "config's, 50 at 10 Hz)")
     ap.add_argument("--variants", nargs="+", default=[v[0] for v in VARIANTS],
                     choices=[v[0] for v in VARIANTS])
     args = ap.parse_args()
     t0 = time.perf_counter()
-    frames = [probe(v, i, e, lag, args.seed) for v, i, e, lag in VARIANTS
+    frames = [probe(v, i, e, lag, args.seed, args.window) for v, i, e, lag in VARIANTS
               if v in args.variants]
     res = pd.concat(frames, ignore_index=True)
     if args.csv:
