@@ -27,18 +27,27 @@ the run, the blocks together) and their mean. Run from the repository root (abou
 
     python benchmarks/loo_ceiling.py [--csv runs/models/warthog-grass-loo-ceiling.csv]
 
+With ``--deep``, the deep models of the config instead (random start, the config's epochs and
+early stopping on the other runs' validation tails), trained on ``other runs`` and on ``other
+runs + rest of the run``: ``6 x blocks x 2`` trainings, spread over ``--workers`` processes of
+one thread each (about 1.5 min per training on the machine below)::
+
+    python benchmarks/loo_ceiling.py --deep --blocks 2 [--csv ...]
+
 The runs are imported first if their folders are missing (as ``ssmr train`` does).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ssmr_cli.config.train import TrainConfig
 from ssmr_cli.estimation.baselines import fit_baseline, window_summary
 from ssmr_cli.estimation.dataset import RunRows, map_windows, run_rows_piece, split_run_rows
 from ssmr_cli.estimation.train import _load, assign_runs, load_train_config, window_sets
@@ -106,6 +115,47 @@ def ceiling(n_blocks: int, gap_s: float, seed: int) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _rows(seed: int) -> tuple[TrainConfig, list[RunRows]]:
+    cfg = load_train_config(CONFIG, {"seed": seed, "baselines": ["constants"], "threads": 1})
+    if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
+        run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
+    runs, _, _ = assign_runs(cfg.data)
+    return cfg, _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+
+
+def _deep_task(task: tuple[int, int, str, int, float, int]) -> list[dict[str, object]]:
+    """Train the deep models of one (fold, block, training set) and score them on the block:
+    the test rows of the metrics table (network and the training-mean constant)."""
+    from ssmr_cli.estimation.train import train_estimators
+
+    k, b, name, n_blocks, gap_s, seed = task
+    cfg, rows = _rows(seed)
+    held_out = rows[k]
+    pieces = [split_run_rows(r, cfg.data.val_tail_fraction) for j, r in enumerate(rows) if j != k]
+    block, rest = blocks(held_out, n_blocks, round(gap_s * cfg.rate_hz))[b]
+    train = [p[0] for p in pieces] + (rest if name == TRAINED[1] else [])
+    _, metrics, _, _ = train_estimators(cfg, train, [p[1] for p in pieces], [block], "ceiling")
+    test = metrics[(metrics["split"] == "test")
+                   & metrics["predictor"].isin(["network", "train-mean"])]
+    label = {"network": f"networks: {name}", "train-mean": f"{name}' mean"
+             if name == TRAINED[0] else f"{name}'s mean"}
+    return [{"fold": held_out.name, "block": block.name, "model": r.model,  # mae: pp, mm/s
+             "predictor": label[str(r.predictor)], "mae": r.mae, "n_windows": r.n_windows}
+            for r in test.itertuples()]
+
+
+def deep_ceiling(n_blocks: int, gap_s: float, seed: int, workers: int) -> pd.DataFrame:
+    _, rows = _rows(seed)
+    tasks = [(k, b, name, n_blocks, gap_s, seed) for k in range(len(rows))
+             for b in range(n_blocks) for name in TRAINED[:2]]
+    out: list[dict[str, object]] = []
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for i, part in enumerate(pool.imap_unordered(_deep_task, tasks)):
+            out += part
+            print(f"  {i + 1}/{len(tasks)} trainings done", flush=True)
+    return pd.DataFrame(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--csv", type=Path, help="write each fold's, model's and predictor's "
@@ -115,15 +165,25 @@ def main() -> None:
                     "block do not train its models (s)")
     ap.add_argument("--seed", type=int, default=0, help="the training seed (window sample, "
                     "trees)")
+    ap.add_argument("--deep", action="store_true", help="the deep models instead of the trees")
+    ap.add_argument("--workers", type=int, default=2, help="with --deep: trainings at once")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    errors = ceiling(args.blocks, args.gap_s, args.seed)
-    mae = errors.groupby(["model", "predictor", "fold"], sort=False)["error"].agg(
-        ["mean", "size"]).reset_index().rename(columns={"mean": "mae", "size": "n_windows"})
+    if args.deep:
+        per_block = deep_ceiling(args.blocks, args.gap_s, args.seed, args.workers)
+        per_block["weighted"] = per_block["mae"] * per_block["n_windows"]
+        g = per_block.groupby(["model", "predictor", "fold"], sort=False)[
+            ["weighted", "n_windows"]].sum().reset_index()
+        g["mae"] = g["weighted"] / g["n_windows"]
+        mae = g.drop(columns="weighted")
+    else:
+        errors = ceiling(args.blocks, args.gap_s, args.seed)
+        mae = errors.groupby(["model", "predictor", "fold"], sort=False)["error"].agg(
+            ["mean", "size"]).reset_index().rename(columns={"mean": "mae", "size": "n_windows"})
     if args.csv:
         args.csv.parent.mkdir(parents=True, exist_ok=True)
         mae.to_csv(args.csv, index=False, float_format="%.4f")
-    folds = list(dict.fromkeys(mae["fold"]))
+    folds = sorted(set(mae["fold"]))  # the runs' names sort by date and time
     for model, unit in (("slip", "pp"), ("skid", "mm/s")):
         print(f"\n{model} MAE ({unit}) on each held-out run ({args.blocks} blocks, gap "
               f"{args.gap_s:g} s)")
