@@ -30,7 +30,7 @@ the run, the blocks together) and their mean. Run from the repository root (abou
 With ``--deep``, the deep models of the config instead (random start, the config's epochs and
 early stopping on the other runs' validation tails), trained on ``other runs`` and on ``other
 runs + rest of the run``: ``6 x blocks x 2`` trainings, spread over ``--workers`` processes of
-one thread each (about 1.5 min per training on the machine below)::
+one thread each (12 min for ``--blocks 2`` with 2 workers on a 2-core AMD EPYC)::
 
     python benchmarks/loo_ceiling.py --deep --blocks 2 [--csv ...]
 
