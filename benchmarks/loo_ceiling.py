@@ -46,17 +46,12 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from loo_probe import SCALE, cv_rows
 
-from ssmr_cli.config.train import TrainConfig
 from ssmr_cli.estimation.baselines import fit_baseline, window_summary
 from ssmr_cli.estimation.dataset import RunRows, map_windows, run_rows_piece, split_run_rows
-from ssmr_cli.estimation.train import _load, assign_runs, load_train_config, window_sets
-from ssmr_cli.interchange.warthog import run_imports
-from ssmr_cli.runs.reader import run_labels
+from ssmr_cli.estimation.train import window_sets
 
-ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "configs" / "train" / "warthog-grass-cv.yaml"
-SCALE = {"slip": 100.0, "skid": 1000.0}
 TRAINED = ("other runs", "other runs + rest of the run", "rest of the run")
 
 
@@ -76,11 +71,7 @@ def blocks(run: RunRows, n_blocks: int, gap: int) -> list[tuple[RunRows, list[Ru
 
 
 def ceiling(n_blocks: int, gap_s: float, seed: int) -> pd.DataFrame:
-    cfg = load_train_config(CONFIG, {"seed": seed})
-    if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
-        run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
-    runs, _, _ = assign_runs(cfg.data)
-    rows = _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+    cfg, _, rows = cv_rows({"seed": seed})
     gap = round(gap_s * cfg.rate_hz)
     out: list[dict[str, object]] = []
     for k, held_out in enumerate(rows):
@@ -115,12 +106,8 @@ def ceiling(n_blocks: int, gap_s: float, seed: int) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def _rows(seed: int) -> tuple[TrainConfig, list[RunRows]]:
-    cfg = load_train_config(CONFIG, {"seed": seed, "baselines": ["constants"], "threads": 1})
-    if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
-        run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
-    runs, _, _ = assign_runs(cfg.data)
-    return cfg, _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+#: the deep run's settings: the networks and the constants only, one thread per process
+DEEP = {"baselines": ["constants"], "threads": 1}
 
 
 def _deep_task(task: tuple[int, int, str, int, float, int]) -> list[dict[str, object]]:
@@ -129,7 +116,7 @@ def _deep_task(task: tuple[int, int, str, int, float, int]) -> list[dict[str, ob
     from ssmr_cli.estimation.train import train_estimators
 
     k, b, name, n_blocks, gap_s, seed = task
-    cfg, rows = _rows(seed)
+    cfg, _, rows = cv_rows({**DEEP, "seed": seed})
     held_out = rows[k]
     pieces = [split_run_rows(r, cfg.data.val_tail_fraction) for j, r in enumerate(rows) if j != k]
     block, rest = blocks(held_out, n_blocks, round(gap_s * cfg.rate_hz))[b]
@@ -145,7 +132,7 @@ def _deep_task(task: tuple[int, int, str, int, float, int]) -> list[dict[str, ob
 
 
 def deep_ceiling(n_blocks: int, gap_s: float, seed: int, workers: int) -> pd.DataFrame:
-    _, rows = _rows(seed)
+    _, _, rows = cv_rows({**DEEP, "seed": seed})
     tasks = [(k, b, name, n_blocks, gap_s, seed) for k in range(len(rows))
              for b in range(n_blocks) for name in TRAINED[:2]]
     out: list[dict[str, object]] = []

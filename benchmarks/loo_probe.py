@@ -49,6 +49,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from ssmr_cli.config.train import TrainConfig
 from ssmr_cli.estimation.baselines import constant_predictions, fit_baseline, window_summary
 from ssmr_cli.estimation.dataset import RunRows, WindowSet, map_windows, split_run_rows
 from ssmr_cli.estimation.features import skid_features, slip_features
@@ -117,16 +118,22 @@ def with_csv_inputs(rows: list[RunRows], csvs: list[Path],
     return out
 
 
+def cv_rows(overrides: dict[str, object]) -> tuple[TrainConfig, list[Path], list[RunRows]]:
+    """``CONFIG`` with ``overrides``, its runs (imported first if their folders are missing,
+    as ``ssmr train`` does) and their rows, as its cross-validation loads them."""
+    cfg = load_train_config(CONFIG, overrides)
+    if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
+        run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
+    runs, _, _ = assign_runs(cfg.data)
+    return cfg, runs, _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+
+
 def probe(variant: str, inputs: str, errors: bool, lag: int, seed: int,
           window: int | None = None) -> pd.DataFrame:
     over: dict[str, object] = {"inputs": inputs, "seed": seed}
     if window is not None:
         over["window"] = window
-    cfg = load_train_config(CONFIG, over)
-    if not all(Path(imp.out).is_dir() for imp in cfg.data.imports):
-        run_imports(cfg.data.imports, cfg.profile, cfg.rate_hz)
-    runs, _, _ = assign_runs(cfg.data)
-    rows = _load(runs, cfg, dict(zip(runs, run_labels(runs), strict=True)))
+    cfg, runs, rows = cv_rows(over)
     names = {"slip": slip_features(cfg.inputs), "skid": skid_features(cfg.inputs)}
     n_features = None
     if variant in CSV_INPUTS:
